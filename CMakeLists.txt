@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.18)
+project(rockcd_solver LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+option(ROCKCD_SANITIZE "Build the solver with AddressSanitizer and UBSan" OFF)
+
+# Eigen: the cmeel-eigen build requirement puts Eigen3Config.cmake on the
+# build environment's site-packages prefix (scikit-build-core adds it to
+# CMAKE_PREFIX_PATH); a system libeigen3-dev works as well.
+find_package(Python COMPONENTS Interpreter)
+if(Python_Interpreter_FOUND)
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -c "import sysconfig,os;print(os.path.join(sysconfig.get_paths()['purelib'],'cmeel.prefix'))"
+    OUTPUT_VARIABLE ROCKCD_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND CMAKE_PREFIX_PATH "${ROCKCD_CMEEL_PREFIX}")
+endif()
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_library(rockcd_solver SHARED solver_ext/src/solver.cpp solver_ext/src/collide.cpp)
+target_include_directories(rockcd_solver PRIVATE solver_ext/include solver_ext/src)
+target_link_libraries(rockcd_solver PRIVATE Eigen3::Eigen)
+set_target_properties(rockcd_solver PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib")
+target_compile_definitions(rockcd_solver PRIVATE ROCKCD_BUILDING_DLL EIGEN_NO_DEBUG)
+if(ROCKCD_SANITIZE)
+  target_compile_options(rockcd_solver PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g)
+  target_link_options(rockcd_solver PRIVATE -fsanitize=address,undefined)
+else()
+  target_compile_options(rockcd_solver PRIVATE -O3 -Wall -Wextra)
+endif()
+
+if(SKBUILD)
+  install(TARGETS rockcd_solver LIBRARY DESTINATION rockcd/solver_ext RUNTIME DESTINATION rockcd/solver_ext)
+else()
+  install(TARGETS rockcd_solver LIBRARY DESTINATION ${CMAKE_INSTALL_PREFIX})
+endif()

@@ -1,0 +1,1 @@
+"""The ``rockcd`` command line: one module per command group, no numerics here."""

@@ -1,0 +1,50 @@
+"""Entry point of the ``rockcd`` command line.
+
+Each command lives in its own module and is imported lazily, so that
+``rockcd --help`` stays fast and a broken optional piece does not take the
+whole tool down.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+
+import click
+
+# command name -> (module, attribute)
+_COMMANDS = {
+    "mesh": ("rockcd.cli.mesh", "mesh"),
+    "run": ("rockcd.cli.run", "run"),
+    "show": ("rockcd.cli.show", "show"),
+    "export": ("rockcd.cli.show", "export"),
+    "sweep": ("rockcd.cli.sweep", "sweep"),
+    "report": ("rockcd.cli.sweep", "report"),
+    "demo": ("rockcd.cli.demo", "demo"),
+}
+
+
+class _LazyGroup(click.Group):
+    def list_commands(self, ctx):
+        return sorted(name for name in _COMMANDS if self._available(name))
+
+    @staticmethod
+    def _available(name):
+        mod, _ = _COMMANDS[name]
+        return importlib.util.find_spec(mod) is not None
+
+    def get_command(self, ctx, name):
+        if name not in _COMMANDS or not self._available(name):
+            return None
+        mod, attr = _COMMANDS[name]
+        return getattr(importlib.import_module(mod), attr)
+
+
+@click.group(cls=_LazyGroup)
+@click.version_option(package_name="rockcd")
+def main():
+    """rockcd: Brazilian tests of anisotropic bonded-cell rock by contact dynamics."""
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,1 @@
+"""rockcd's Python core: samples, scenes, runs, measurements, sweeps, reports."""

@@ -1,0 +1,3 @@
+from rockcd.cli.main import main
+
+main()

@@ -1,0 +1,122 @@
+// collide.h: contact detection between convex polygons (internal to the solver).
+//
+// Broad phase: a uniform grid sized on the largest small body, plus a direct
+// test of every "large" body (the platens) against all others, so the cost
+// grows about linearly with the number of cells. Narrow phase: separating
+// axis test and reference-face clipping between two convex polygons, giving
+// at most two contact points (an edge-edge contact gives its two ends, as in
+// LMGC90's polygon contactor).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace rcd {
+
+using Vec2 = Eigen::Vector2d;
+
+struct Aabb {
+    Vec2 lo, hi;
+};
+
+// One contact point between polygons a and b found by the narrow phase.
+struct Manifold {
+    int n = 0;          // 0, 1 or 2 points
+    Vec2 normal;        // from a to b
+    Vec2 point[2];      // world [m], midway between the two surfaces
+    double gap[2];      // signed separation [m] (< 0: overlap)
+    uint32_t id[2];     // feature key (reference edge, incident vertex, flip)
+};
+
+// World-frame polygon view: verts[0..n) counter-clockwise.
+struct PolyView {
+    const Vec2* v;
+    int n;
+};
+
+// Narrow phase; points farther apart than `alert` are dropped.
+void collide_polygons(const PolyView& a, const PolyView& b, double alert, Manifold& out);
+
+// Broad phase: candidate pairs (i < j), sorted, whose boxes (already grown
+// by the alert distance) overlap. `skip(i, j)` excludes pairs (bonded ones).
+class BroadPhase {
+public:
+    template <class Skip>
+    void find_pairs(const std::vector<Aabb>& boxes, const std::vector<uint8_t>& movable,
+                    Skip skip, std::vector<std::pair<int, int>>& pairs);
+
+private:
+    std::vector<int> small_, large_;
+    std::vector<std::pair<int64_t, int>> keyed_;
+};
+
+inline bool overlap(const Aabb& a, const Aabb& b) {
+    return a.lo.x() <= b.hi.x() && b.lo.x() <= a.hi.x() && a.lo.y() <= b.hi.y() &&
+           b.lo.y() <= a.hi.y();
+}
+
+template <class Skip>
+void BroadPhase::find_pairs(const std::vector<Aabb>& boxes, const std::vector<uint8_t>& movable,
+                            Skip skip, std::vector<std::pair<int, int>>& pairs) {
+    pairs.clear();
+    const int n = static_cast<int>(boxes.size());
+    if (n < 2) return;
+    // size the grid on the median box extent; boxes much larger are "large"
+    std::vector<double> ext(n);
+    for (int i = 0; i < n; ++i) ext[i] = (boxes[i].hi - boxes[i].lo).maxCoeff();
+    std::vector<double> sorted = ext;
+    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+    const double median = sorted[n / 2];
+    small_.clear();
+    large_.clear();
+    double cell = 0.0;
+    for (int i = 0; i < n; ++i) {
+        if (ext[i] > 4.0 * median) {
+            large_.push_back(i);
+        } else {
+            small_.push_back(i);
+            cell = std::max(cell, ext[i]);
+        }
+    }
+    if (cell <= 0.0) cell = 1.0;
+    // grid of small bodies keyed by the cell of their box's lower corner
+    keyed_.clear();
+    auto key = [](int64_t ix, int64_t iy) { return (ix << 32) ^ (iy & 0xffffffff); };
+    for (int i : small_) {
+        const int64_t ix = static_cast<int64_t>(std::floor(boxes[i].lo.x() / cell));
+        const int64_t iy = static_cast<int64_t>(std::floor(boxes[i].lo.y() / cell));
+        keyed_.push_back({key(ix, iy), i});
+    }
+    std::sort(keyed_.begin(), keyed_.end());
+    auto emit = [&](int i, int j) {
+        if (i == j) return;
+        if (i > j) std::swap(i, j);
+        if (!movable[i] && !movable[j]) return;
+        if (!overlap(boxes[i], boxes[j]) || skip(i, j)) return;
+        pairs.push_back({i, j});
+    };
+    // a box spans at most two cells per axis, so neighbours lie in the 3x3 block
+    for (int i : small_) {
+        const int64_t ix = static_cast<int64_t>(std::floor(boxes[i].lo.x() / cell));
+        const int64_t iy = static_cast<int64_t>(std::floor(boxes[i].lo.y() / cell));
+        for (int64_t dx = -1; dx <= 1; ++dx) {
+            for (int64_t dy = -1; dy <= 1; ++dy) {
+                const int64_t k = key(ix + dx, iy + dy);
+                auto it = std::lower_bound(keyed_.begin(), keyed_.end(), std::make_pair(k, -1));
+                for (; it != keyed_.end() && it->first == k; ++it)
+                    if (it->second > i) emit(i, it->second);
+            }
+        }
+    }
+    for (int L : large_)
+        for (int j = 0; j < n; ++j)
+            if (j != L && !(ext[j] > 4.0 * median && j < L)) emit(L, j);
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+}
+
+}  // namespace rcd

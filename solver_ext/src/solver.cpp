@@ -1,0 +1,1041 @@
+// solver.cpp: Moreau–Jean contact dynamics of bonded rigid polygons.
+//
+// Derivation
+// ----------
+// Bodies are rigid polygons with 3 dof q = (x, y, phi) and generalised
+// velocity v. Over a step h the Moreau–Jean theta-method reads
+//
+//     M (v+ - v-) = h f(t + theta h) + H r,     q+ = q- + h ((1-theta) v- + theta v+),
+//
+// with r the contact impulses over the step. At a contact point between
+// bodies a and b with normal n (from a to b) and tangent t = perp(n), the
+// local relative velocity u = (u_n, u_t) = H^T v is the velocity of b's
+// material point minus a's; the impulse r = (r_n, r_t) acts on b and -r on a.
+// Eliminating v gives the local problem  u+ = W r + u_free  with the Delassus
+// operator W = H^T M^-1 H, never assembled: the nonsmooth Gauss–Seidel (NSGS)
+// sweep visits the contacts one at a time, takes the other contacts' impulses
+// as known through the current body velocities (q = u - W_cc r_c), solves the
+// 2x2 problem exactly, and applies the impulse change to the two bodies.
+//
+// Every law here is one 2x2 problem with the parameters (A, T0, mu_T, b):
+//
+//     normal:      r_n >= -A,  u_n >= b_n,  (r_n + A)(u_n - b_n) = 0
+//     tangential:  |r_t| <= T(r_n) = T0 + mu_T max(r_n, 0),
+//                  |r_t| < T  =>  u_t = b_t,   else r_t = -T sign(u_t - b_t)
+//
+//  - Signorini–Coulomb (broken bonds, platens, new contacts): A = 0, T0 = 0,
+//    mu_T = mu; b_n from the gap (position-level where the gap is open).
+//  - intact bond (share s): A = C_n s h (tension cut-off), T0 = C_t s h
+//    (Tresca), mu_T = 0 or mu (Mohr–Coulomb option); b = -beta e / h pulls
+//    back the drift e of the interface from its plastic reference.
+// W is symmetric positive definite for any contact with a free body, so the
+// exact solution is found by enumerating the cases (closed/open x stick/
+// slide+/slide-) and keeping the first whose inequalities hold.
+//
+// Bonds (MODEL.md §3): while a point is at its tensile limit its opening
+// accumulates, g_n += h u_n^theta; at its shear limit its slip accumulates,
+// g_t += h |u_t^theta|. The point breaks when g_n >= delta_c (traction) or
+// g_t >= delta_c (shear), whichever first, and then behaves as a frictional
+// contact. An interface whose two points are broken is retired and its cell
+// pair goes to the general polygon detection.
+//
+// Energies: with theta = 1/2, (v+ - v-).M.(v+ + v-)/2 is exactly the kinetic
+// energy change, so  dK = h f.v^theta + sum_c r_c.u_c^theta.  The contact
+// terms are split into bond opening (W_n), bond slip (W_t) and frictional
+// contacts (W_fric); the balance W_ext = K + W_n + W_t + W_fric closes to
+// round-off for theta = 1/2 and shows the scheme's dissipation otherwise.
+//
+// Convergence ("Quad" norm, in the spirit of LMGC90's QuadWR):
+//     err = sqrt( sum_c dr_c . W_cc dr_c / sum_c r_c . W_cc r_c ),
+// dr_c the change of contact c's impulse over one sweep: the RMS velocity
+// change a sweep makes, relative to the velocity scale of the impulses.
+#include "rockcd_solver.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "collide.h"
+
+namespace rcd {
+
+namespace {
+
+inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+inline Vec2 perp(const Vec2& a) { return Vec2(-a.y(), a.x()); }
+inline Vec2 rot(double c, double s, const Vec2& x) {
+    return Vec2(c * x.x() - s * x.y(), s * x.x() + c * x.y());
+}
+
+struct InvalidInput : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+// Hot per-body state the sweep touches: velocity and inverse mass.
+struct BodyState {
+    Vec2 v;
+    double w;
+    double axx, axy, ayy;  // translational inverse mass (2x2 symmetric)
+    double inv_i;          // rotational inverse inertia
+};
+
+// Cold per-body data.
+struct Body {
+    int kind;
+    double mass, inertia;
+    Vec2 x;
+    double phi;
+    int v0, nv;  // polygon in body frame: local_verts[v0 .. v0+nv)
+};
+
+// One bonded contact point (two per interface).
+struct BondPoint {
+    int a, b;
+    int iface;
+    Vec2 la, lb;    // material point in a's and b's frames
+    Vec2 na, nb;    // edge normal in a's frame (a->b) and in b's frame (b->a)
+    double share;   // s = l/2 [m]
+    double g_ref = 0.0, s_ref = 0.0;  // plastic reference of gap and slip
+    double g_n = 0.0, g_t = 0.0;      // accumulated opening and slip
+    int state = RCD_BOND_INTACT;
+    int break_step = -1;
+    double rn = 0.0, rt = 0.0;        // last impulses (warm start)
+};
+
+// Contact row the sweep works on. The first nb rows are bond points.
+struct Contact {
+    int a, b;
+    int bond;            // index of the bond point, -1 for a frictional contact
+    Vec2 n, t;
+    double cna, cta, cnb, ctb;  // r x n, r x t for a and b
+    // velocity change per unit impulse of a and b: (dvx, dvy, dw) for n and t
+    double ja_n[3], ja_t[3], jb_n[3], jb_t[3];
+    double wnn, wnt, wtt;       // local Delassus block
+    double A, T0, muT;          // law parameters (impulses)
+    double bn, bt;              // velocity targets
+    double rn, rt;              // impulse
+    double un0, ut0;            // u- (start of step), for u^theta
+    double gap;
+    Vec2 p;                     // contact point at the start of the step [m]
+    uint64_t key;               // warm-start key of a frictional contact
+    int status;                 // 1 open (at tensile limit), 2 sliding
+};
+
+struct StepContext {
+    double h, theta, t_mid;
+};
+
+// Exact 2x2 solve: see the law in the derivation. Returns the status bits.
+inline int solve_local(const Contact& c, double qn, double qt, double& rn, double& rt) {
+    const double wnn = c.wnn, wnt = c.wnt, wtt = c.wtt;
+    const double A = c.A, T0 = c.T0, mu = c.muT, bn = c.bn, bt = c.bt;
+    const double eps = 1e-12 * (std::fabs(A) + std::fabs(T0) + std::fabs(rn) + std::fabs(rt)) + 1e-300;
+    const double det = wnn * wtt - wnt * wnt;
+    // closed, stick: u = b
+    {
+        const double en = bn - qn, et = bt - qt;
+        const double xn = (wtt * en - wnt * et) / det;
+        const double xt = (wnn * et - wnt * en) / det;
+        if (xn >= -A - eps && std::fabs(xt) <= T0 + mu * std::max(xn, 0.0) + eps) {
+            rn = xn;
+            rt = xt;
+            return 0;
+        }
+    }
+    // closed, sliding with sign s: r_t = -s T(r_n), u_n = b_n
+    for (int k = 0; k < 2; ++k) {
+        const double s = k == 0 ? 1.0 : -1.0;
+        // branch r_n >= 0 (T = T0 + mu r_n)
+        if (mu > 0.0) {
+            const double den = wnn - s * mu * wnt;
+            if (den > 0.0) {
+                const double xn = (bn - qn + s * wnt * T0) / den;
+                const double xt = -s * (T0 + mu * xn);
+                const double ut = wnt * xn + wtt * xt + qt - bt;
+                if (xn >= -eps && s * ut >= -eps) {
+                    rn = xn;
+                    rt = xt;
+                    return 2;
+                }
+            }
+        }
+        // branch r_n < 0 (T = T0)
+        {
+            const double xt = -s * T0;
+            const double xn = (bn - qn - wnt * xt) / wnn;
+            const double ut = wnt * xn + wtt * xt + qt - bt;
+            if (xn >= -A - eps && (mu == 0.0 || xn <= eps) && s * ut >= -eps) {
+                rn = xn;
+                rt = xt;
+                return 2;
+            }
+        }
+    }
+    // open (r_n = -A), stick
+    {
+        const double xn = -A;
+        const double xt = (bt - qt - wnt * xn) / wtt;
+        const double un = wnn * xn + wnt * xt + qn - bn;
+        if (std::fabs(xt) <= T0 + eps && un >= -eps) {
+            rn = xn;
+            rt = xt;
+            return 1;
+        }
+    }
+    // open, sliding
+    for (int k = 0; k < 2; ++k) {
+        const double s = k == 0 ? 1.0 : -1.0;
+        const double xn = -A, xt = -s * T0;
+        const double un = wnn * xn + wnt * xt + qn - bn;
+        const double ut = wnt * xn + wtt * xt + qt - bt;
+        if (un >= -eps && s * ut >= -eps) {
+            rn = xn;
+            rt = xt;
+            return 3;
+        }
+    }
+    // no case fits (round-off at a case boundary): one projected step
+    double xn = std::max(-A, rn - (wnn * rn + wnt * rt + qn - bn) / wnn);
+    double T = T0 + mu * std::max(xn, 0.0);
+    double xt = std::clamp(rt - (wnt * xn + wtt * rt + qt - bt) / wtt, -T, T);
+    rn = xn;
+    rt = xt;
+    return (xn <= -A ? 1 : 0) | (std::fabs(xt) >= T ? 2 : 0);
+}
+
+}  // namespace
+
+struct World {
+    rcd_settings cfg;
+    std::vector<Body> bodies;
+    std::vector<BodyState> state;
+    std::vector<Vec2> local_verts, world_verts;
+    std::vector<Aabb> boxes;
+    std::vector<uint8_t> movable;
+    std::vector<BondPoint> bonds;
+    std::vector<int> iface_alive;          // per interface: intact points left
+    std::vector<std::pair<int, int>> iface_bodies;
+    std::vector<uint64_t> bonded_pairs;    // sorted keys of pairs with a live interface
+    std::vector<Contact> contacts;         // this step's rows
+    std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start
+    std::vector<std::pair<int, int>> pairs;
+    std::vector<int> order;
+    BroadPhase broad;
+    std::mt19937_64 rng;
+    int driven = -1;
+    Vec2 drive_dir{0.0, -1.0};
+    double driven_x0 = 0.0;  // initial position along drive_dir
+    int64_t step = 0;
+    double time = 0.0;
+    // energies and counters [J/m]
+    double E_n = 0.0, E_t = 0.0, W_n = 0.0, W_t = 0.0, W_fric = 0.0, W_ext = 0.0;
+    int n_intact_ifaces = 0, n_intact_points = 0;
+    // last step's results
+    double f_driven = 0.0, f_fixed = 0.0, f_applied = 0.0;
+    int last_sweeps = 0;
+    double last_error = 0.0;
+    int n_active = 0;
+
+    static uint64_t pair_key(int i, int j) {
+        if (i > j) std::swap(i, j);
+        return (static_cast<uint64_t>(i) << 32) | static_cast<uint32_t>(j);
+    }
+    bool is_bonded(int i, int j) const {
+        return std::binary_search(bonded_pairs.begin(), bonded_pairs.end(), pair_key(i, j));
+    }
+
+    void rebuild_bonded_pairs() {
+        bonded_pairs.clear();
+        for (size_t k = 0; k < iface_alive.size(); ++k)
+            if (iface_alive[k] > 0)
+                bonded_pairs.push_back(pair_key(iface_bodies[k].first, iface_bodies[k].second));
+        std::sort(bonded_pairs.begin(), bonded_pairs.end());
+        bonded_pairs.erase(std::unique(bonded_pairs.begin(), bonded_pairs.end()), bonded_pairs.end());
+    }
+
+    double applied_force(double t) const {
+        return cfg.drive_mode == RCD_DRIVE_FORCE ? cfg.drive_rate * t : 0.0;
+    }
+    double drive_speed(double t) const {
+        if (cfg.drive_mode != RCD_DRIVE_VELOCITY) return 0.0;
+        const double ramp = cfg.drive_ramp > 0.0 ? std::min(1.0, t / cfg.drive_ramp) : 1.0;
+        return cfg.drive_rate * ramp;
+    }
+
+    double kinetic() const {
+        double k = 0.0;
+        for (size_t i = 0; i < bodies.size(); ++i) {
+            const Body& b = bodies[i];
+            if (b.kind == RCD_BODY_FIXED) continue;
+            if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_VELOCITY) continue;
+            const BodyState& s = state[i];
+            k += 0.5 * b.mass * s.v.squaredNorm() + 0.5 * b.inertia * s.w * s.w;
+        }
+        return k;
+    }
+
+    // ---- phase 1: geometry at the start of the step -------------------------
+    void update_geometry() {
+        for (size_t i = 0; i < bodies.size(); ++i) {
+            const Body& b = bodies[i];
+            const double c = std::cos(b.phi), s = std::sin(b.phi);
+            Aabb box{Vec2(1e300, 1e300), Vec2(-1e300, -1e300)};
+            for (int k = 0; k < b.nv; ++k) {
+                const Vec2 p = b.x + rot(c, s, local_verts[b.v0 + k]);
+                world_verts[b.v0 + k] = p;
+                box.lo = box.lo.cwiseMin(p);
+                box.hi = box.hi.cwiseMax(p);
+            }
+            box.lo.array() -= cfg.alert;
+            box.hi.array() += cfg.alert;
+            boxes[i] = box;
+        }
+    }
+
+    // fill the kinematic rows of a contact from its point, normal and bodies
+    void fill_row(Contact& c, const Vec2& p) const {
+        const Body& A = bodies[c.a];
+        const Body& B = bodies[c.b];
+        const BodyState& sa = state[c.a];
+        const BodyState& sb = state[c.b];
+        const Vec2 ra = p - A.x, rb = p - B.x;
+        c.t = perp(c.n);
+        c.p = p;
+        c.cna = cross(ra, c.n);
+        c.cta = cross(ra, c.t);
+        c.cnb = cross(rb, c.n);
+        c.ctb = cross(rb, c.t);
+        auto fill = [](const BodyState& s, const Vec2& d, double cr, double* j) {
+            j[0] = s.axx * d.x() + s.axy * d.y();
+            j[1] = s.axy * d.x() + s.ayy * d.y();
+            j[2] = s.inv_i * cr;
+        };
+        fill(sa, c.n, c.cna, c.ja_n);
+        fill(sa, c.t, c.cta, c.ja_t);
+        fill(sb, c.n, c.cnb, c.jb_n);
+        fill(sb, c.t, c.ctb, c.jb_t);
+        // W = J_a M_a^-1 J_a^T + J_b M_b^-1 J_b^T
+        c.wnn = c.n.x() * (c.ja_n[0] + c.jb_n[0]) + c.n.y() * (c.ja_n[1] + c.jb_n[1]) +
+                c.cna * c.ja_n[2] + c.cnb * c.jb_n[2];
+        c.wnt = c.t.x() * (c.ja_n[0] + c.jb_n[0]) + c.t.y() * (c.ja_n[1] + c.jb_n[1]) +
+                c.cta * c.ja_n[2] + c.ctb * c.jb_n[2];
+        c.wtt = c.t.x() * (c.ja_t[0] + c.jb_t[0]) + c.t.y() * (c.ja_t[1] + c.jb_t[1]) +
+                c.cta * c.ja_t[2] + c.ctb * c.jb_t[2];
+        // a body that moves along one axis only (driven) makes W rank 1 with a
+        // fixed partner: a tiny diagonal shift keeps the 2x2 solve regular and
+        // picks the minimum-norm impulse in the blocked direction
+        const double reg = 1e-12 * (c.wnn + c.wtt);
+        c.wnn += reg;
+        c.wtt += reg;
+    }
+
+    // a row whose local Delassus block is singular (no free body) is dropped
+    static bool usable(const Contact& c) {
+        return c.wnn + c.wtt > 0.0;
+    }
+
+    inline void rel_vel(const Contact& c, double& un, double& ut) const {
+        const BodyState& sa = state[c.a];
+        const BodyState& sb = state[c.b];
+        const Vec2 dv = sb.v - sa.v;
+        un = c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w;
+        ut = c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
+    }
+
+    inline void apply(const Contact& c, double drn, double drt) {
+        BodyState& sa = state[c.a];
+        BodyState& sb = state[c.b];
+        sb.v.x() += c.jb_n[0] * drn + c.jb_t[0] * drt;
+        sb.v.y() += c.jb_n[1] * drn + c.jb_t[1] * drt;
+        sb.w += c.jb_n[2] * drn + c.jb_t[2] * drt;
+        sa.v.x() -= c.ja_n[0] * drn + c.ja_t[0] * drt;
+        sa.v.y() -= c.ja_n[1] * drn + c.ja_t[1] * drt;
+        sa.w -= c.ja_n[2] * drn + c.ja_t[2] * drt;
+    }
+
+    // ---- phase 2: prepare contacts (bond points, then detected contacts) -----
+    void prepare_contacts(const StepContext& ctx) {
+        contacts.clear();
+        const double h = ctx.h, beta = cfg.gap_correction;
+        for (size_t k = 0; k < bonds.size(); ++k) {
+            BondPoint& bp = bonds[k];
+            if (iface_alive[bp.iface] == 0) continue;  // retired interface
+            const Body& A = bodies[bp.a];
+            const Body& B = bodies[bp.b];
+            const double ca = std::cos(A.phi), sa = std::sin(A.phi);
+            const double cb = std::cos(B.phi), sb = std::sin(B.phi);
+            const Vec2 xa = A.x + rot(ca, sa, bp.la), xb = B.x + rot(cb, sb, bp.lb);
+            Vec2 n = rot(ca, sa, bp.na) - rot(cb, sb, bp.nb);
+            n.normalize();
+            Contact c{};
+            c.a = bp.a;
+            c.b = bp.b;
+            c.bond = static_cast<int>(k);
+            c.n = n;
+            fill_row(c, 0.5 * (xa + xb));
+            const Vec2 d = xb - xa;
+            const double g = d.dot(n), s = d.dot(perp(n));
+            c.gap = g;
+            if (bp.state == RCD_BOND_INTACT) {
+                c.A = cfg.cn * bp.share * h;
+                c.T0 = cfg.ct * bp.share * h;
+                c.muT = cfg.mohr_coulomb ? cfg.mu : 0.0;
+                c.bn = -beta * (g - bp.g_ref) / h;
+                c.bt = -beta * (s - bp.s_ref) / h;
+            } else {
+                set_unilateral(c, g, cfg.mu, ctx);
+            }
+            c.rn = cfg.warm_start ? bp.rn : 0.0;
+            c.rt = cfg.warm_start ? bp.rt : 0.0;
+            c.key = 0;
+            c.status = 0;
+            contacts.push_back(c);
+        }
+        // detected contacts between bodies without a live interface
+        broad.find_pairs(boxes, movable, [this](int i, int j) { return is_bonded(i, j); }, pairs);
+        Manifold m;
+        for (const auto& pr : pairs) {
+            const Body& A = bodies[pr.first];
+            const Body& B = bodies[pr.second];
+            collide_polygons(PolyView{&world_verts[A.v0], A.nv}, PolyView{&world_verts[B.v0], B.nv},
+                             cfg.alert, m);
+            const bool wall = A.kind != RCD_BODY_FREE || B.kind != RCD_BODY_FREE;
+            for (int k = 0; k < m.n; ++k) {
+                Contact c{};
+                c.a = pr.first;
+                c.b = pr.second;
+                c.bond = -1;
+                c.n = m.normal;
+                fill_row(c, m.point[k]);
+                c.gap = m.gap[k];
+                set_unilateral(c, m.gap[k], wall ? cfg.mu_wall : cfg.mu, ctx);
+                c.key = (pair_key(pr.first, pr.second) * 1000003ull) ^ m.id[k];
+                c.rn = c.rt = 0.0;
+                if (cfg.warm_start) {
+                    auto it = warm.find(c.key);
+                    if (it != warm.end()) {
+                        c.rn = it->second.first;
+                        c.rt = it->second.second;
+                    }
+                }
+                c.status = 0;
+                if (usable(c)) contacts.push_back(c);
+            }
+        }
+        for (Contact& c : contacts) rel_vel(c, c.un0, c.ut0);  // u- (before free velocities)
+    }
+
+    void set_unilateral(Contact& c, double g, double mu, const StepContext& ctx) const {
+        double un, ut;
+        rel_vel(c, un, ut);
+        const double g_pred = g + ctx.h * (1.0 - ctx.theta) * un;
+        c.A = 0.0;
+        c.T0 = 0.0;
+        c.muT = mu;
+        c.bn = g_pred > 0.0 ? -g_pred / (ctx.h * ctx.theta) : -cfg.gap_correction * std::min(g, 0.0) / ctx.h;
+        c.bt = 0.0;
+    }
+
+    // ---- phase 3: free velocities and warm start --------------------------
+    void free_velocities(const StepContext& ctx) {
+        const double h = ctx.h;
+        for (size_t i = 0; i < bodies.size(); ++i) {
+            const Body& b = bodies[i];
+            BodyState& s = state[i];
+            if (b.kind == RCD_BODY_FIXED) continue;
+            if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_VELOCITY) {
+                s.v = drive_dir * drive_speed(time + h);
+                s.w = 0.0;
+                continue;
+            }
+            Vec2 f = b.mass * Vec2(cfg.gravity[0], cfg.gravity[1]);
+            if (b.kind == RCD_BODY_DRIVEN) f += drive_dir * applied_force(ctx.t_mid);
+            s.v.x() += h * (s.axx * f.x() + s.axy * f.y());
+            s.v.y() += h * (s.axy * f.x() + s.ayy * f.y());
+        }
+        for (const Contact& c : contacts) apply(c, c.rn, c.rt);
+    }
+
+    // ---- phase 4: NSGS sweeps ------------------------------------------------
+    void solve(rcd_step_stats& st) {
+        const int nc = static_cast<int>(contacts.size());
+        order.resize(nc);
+        for (int k = 0; k < nc; ++k) order[k] = k;
+        if (cfg.shuffle) std::shuffle(order.begin(), order.end(), rng);
+        const double omega = cfg.omega;
+        std::vector<double> dr;  // Jacobi: impulse changes of the sweep
+        if (cfg.jacobi) dr.assign(2 * static_cast<size_t>(nc), 0.0);
+        int sweep = 0;
+        double err = 0.0;
+        bool conv = nc == 0;
+        while (!conv && sweep < cfg.max_sweeps) {
+            double num = 0.0, den = 0.0;
+            for (int k : order) {
+                Contact& c = contacts[k];
+                double un, ut;
+                rel_vel(c, un, ut);
+                // q = u - W r : the contact's velocity without its own impulse
+                const double qn = un - c.wnn * c.rn - c.wnt * c.rt;
+                const double qt = ut - c.wnt * c.rn - c.wtt * c.rt;
+                double rn = c.rn, rt = c.rt;
+                c.status = solve_local(c, qn, qt, rn, rt);
+                const double drn = omega * (rn - c.rn), drt = omega * (rt - c.rt);
+                if (cfg.jacobi) {
+                    dr[2 * k] = drn;
+                    dr[2 * k + 1] = drt;
+                } else {
+                    apply(c, drn, drt);
+                }
+                c.rn += drn;
+                c.rt += drt;
+                num += drn * (c.wnn * drn + c.wnt * drt) + drt * (c.wnt * drn + c.wtt * drt);
+                den += c.rn * (c.wnn * c.rn + c.wnt * c.rt) + c.rt * (c.wnt * c.rn + c.wtt * c.rt);
+            }
+            if (cfg.jacobi)
+                for (int k = 0; k < nc; ++k) apply(contacts[k], dr[2 * k], dr[2 * k + 1]);
+            ++sweep;
+            err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
+            conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
+        }
+        st.sweeps = sweep;
+        st.converged = conv ? 1 : 0;
+        st.error = err;
+        st.n_contacts = nc;
+        last_sweeps = sweep;
+        last_error = err;
+    }
+
+    // ---- phase 5: energies, bond states, stored impulses ------------------
+    int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before) {
+        const double h = ctx.h, th = ctx.theta;
+        int broken_now = 0;
+        warm.clear();
+        f_driven = f_fixed = 0.0;
+        n_active = 0;
+        for (Contact& c : contacts) {
+            double un1, ut1;
+            rel_vel(c, un1, ut1);
+            const double un = (1.0 - th) * c.un0 + th * un1;  // u^theta
+            const double ut = (1.0 - th) * c.ut0 + th * ut1;
+            // reactions on the platens (impulse on b is +r, on a is -r)
+            const Vec2 P = c.rn * c.n + c.rt * c.t;
+            const int kb = bodies[c.b].kind, ka = bodies[c.a].kind;
+            if (kb == RCD_BODY_DRIVEN) f_driven -= P.dot(drive_dir) / h;
+            if (ka == RCD_BODY_DRIVEN) f_driven += P.dot(drive_dir) / h;
+            if (kb == RCD_BODY_FIXED) f_fixed += P.dot(drive_dir) / h;
+            if (ka == RCD_BODY_FIXED) f_fixed -= P.dot(drive_dir) / h;
+            if (c.bond < 0) {
+                W_fric -= c.rn * un + c.rt * ut;
+                if (c.rn > 0.0) ++n_active;
+                warm[c.key] = {c.rn, c.rt};
+                continue;
+            }
+            BondPoint& bp = bonds[c.bond];
+            bp.rn = c.rn;
+            bp.rt = c.rt;
+            if (bp.state != RCD_BOND_INTACT) {
+                W_fric -= c.rn * un + c.rt * ut;
+                if (c.rn > 0.0) ++n_active;
+                continue;
+            }
+            W_n -= c.rn * un;
+            W_t -= c.rt * ut;
+            if (c.status & 1) {  // at the tensile limit: irreversible opening
+                const double dg = std::max(0.0, h * un);
+                bp.g_n += dg;
+                bp.g_ref += dg;
+            }
+            if (c.status & 2) {  // at the shear limit: irreversible slip
+                bp.g_t += h * std::fabs(ut);
+                bp.s_ref += h * ut;
+            }
+            const double fn = bp.g_n / cfg.delta_c, ft = bp.g_t / cfg.delta_c;
+            if (fn >= 1.0 || ft >= 1.0) {
+                bp.state = fn >= ft ? RCD_BOND_BROKEN_TRACTION : RCD_BOND_BROKEN_SHEAR;
+                bp.break_step = static_cast<int>(step);
+                if (bp.state == RCD_BOND_BROKEN_TRACTION)
+                    E_n += cfg.cn * cfg.delta_c * bp.share;
+                else
+                    E_t += cfg.ct * cfg.delta_c * bp.share;
+                ++broken_now;
+                --n_intact_points;
+                if (--iface_alive[bp.iface] == 0) --n_intact_ifaces;
+            }
+        }
+        // external work h f . v^theta
+        for (size_t i = 0; i < bodies.size(); ++i) {
+            const Body& b = bodies[i];
+            if (b.kind == RCD_BODY_FIXED) continue;
+            const Vec2 vth = (1.0 - th) * before[i].v + th * state[i].v;
+            if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_VELOCITY) {
+                W_ext += f_driven * h * vth.dot(drive_dir);  // the drive balances the contacts
+                continue;
+            }
+            Vec2 f = b.mass * Vec2(cfg.gravity[0], cfg.gravity[1]);
+            if (b.kind == RCD_BODY_DRIVEN) f += drive_dir * applied_force(ctx.t_mid);
+            W_ext += h * f.dot(vth);
+        }
+        if (broken_now) rebuild_bonded_pairs();
+        return broken_now;
+    }
+
+    // ---- phase 6: positions --------------------------------------------------
+    void integrate_positions(const StepContext& ctx, const std::vector<BodyState>& before) {
+        const double h = ctx.h, th = ctx.theta;
+        for (size_t i = 0; i < bodies.size(); ++i) {
+            Body& b = bodies[i];
+            if (b.kind == RCD_BODY_FIXED) continue;
+            b.x += h * ((1.0 - th) * before[i].v + th * state[i].v);
+            b.phi += h * ((1.0 - th) * before[i].w + th * state[i].w);
+        }
+    }
+
+    bool finite_state() const {
+        for (const BodyState& s : state)
+            if (!std::isfinite(s.v.x()) || !std::isfinite(s.v.y()) || !std::isfinite(s.w)) return false;
+        return true;
+    }
+
+    void record(double* row) const {
+        row[RCD_COL_TIME] = time;
+        row[RCD_COL_F_APPLIED] = applied_force(time);
+        row[RCD_COL_F_DRIVEN] = f_driven;
+        row[RCD_COL_F_FIXED] = f_fixed;
+        row[RCD_COL_DISP] = driven >= 0 ? bodies[driven].x.dot(drive_dir) - driven_x0 : 0.0;
+        row[RCD_COL_VEL] = driven >= 0 ? state[driven].v.dot(drive_dir) : 0.0;
+        row[RCD_COL_E_N] = E_n;
+        row[RCD_COL_E_T] = E_t;
+        row[RCD_COL_W_N] = W_n;
+        row[RCD_COL_W_T] = W_t;
+        row[RCD_COL_W_FRIC] = W_fric;
+        row[RCD_COL_KINETIC] = kinetic();
+        row[RCD_COL_W_EXT] = W_ext;
+        row[RCD_COL_N_INTACT_BONDS] = n_intact_ifaces;
+        row[RCD_COL_N_INTACT_POINTS] = n_intact_points;
+        row[RCD_COL_N_CONTACTS] = n_active;
+        row[RCD_COL_SWEEPS] = last_sweeps;
+        row[RCD_COL_ERROR] = last_error;
+    }
+
+    // one Moreau–Jean step; false on a numerical failure (state restored)
+    bool do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved) {
+        const StepContext ctx{cfg.h, cfg.theta, time + cfg.theta * cfg.h};
+        before = state;
+        saved = bodies;
+        update_geometry();
+        prepare_contacts(ctx);
+        free_velocities(ctx);
+        solve(st);
+        if (!finite_state()) {
+            state = before;
+            bodies = saved;
+            return false;
+        }
+        st.n_broken = update_bonds_and_store(ctx, before);
+        integrate_positions(ctx, before);
+        ++step;
+        time += cfg.h;
+        return true;
+    }
+};
+
+// ---------------------------------------------------------------------------
+// validation and construction
+
+namespace {
+
+void check(bool ok, const std::string& msg) {
+    if (!ok) throw InvalidInput(msg);
+}
+bool finite(double x) { return std::isfinite(x); }
+
+std::string at(const char* what, int i) { return std::string(what) + "[" + std::to_string(i) + "]"; }
+
+void validate_settings(const rcd_settings& s) {
+    check(finite(s.h) && s.h > 0.0, "settings.h must be a finite time step > 0 s");
+    check(finite(s.theta) && s.theta >= 0.5 && s.theta <= 1.0, "settings.theta must lie in [0.5, 1]");
+    check(finite(s.tol) && s.tol > 0.0, "settings.tol must be > 0");
+    check(s.max_sweeps >= 1, "settings.max_sweeps must be >= 1");
+    check(s.min_sweeps >= 1 && s.min_sweeps <= s.max_sweeps, "settings.min_sweeps must be in [1, max_sweeps]");
+    check(finite(s.omega) && s.omega > 0.0 && s.omega < 2.0, "settings.omega must lie in (0, 2)");
+    check(finite(s.gravity[0]) && finite(s.gravity[1]), "settings.gravity must be finite");
+    check(finite(s.mu) && s.mu >= 0.0, "settings.mu must be >= 0");
+    check(finite(s.mu_wall) && s.mu_wall >= 0.0, "settings.mu_wall must be >= 0");
+    check(finite(s.cn) && s.cn >= 0.0, "settings.cn (normal cohesion) must be >= 0 Pa");
+    check(finite(s.ct) && s.ct >= 0.0, "settings.ct (tangential cohesion) must be >= 0 Pa");
+    check(finite(s.delta_c) && s.delta_c > 0.0, "settings.delta_c must be > 0 m");
+    check(finite(s.alert) && s.alert >= 0.0, "settings.alert must be >= 0 m");
+    check(finite(s.gap_correction) && s.gap_correction >= 0.0 && s.gap_correction <= 1.0,
+          "settings.gap_correction must lie in [0, 1]");
+    check(s.drive_mode == RCD_DRIVE_FORCE || s.drive_mode == RCD_DRIVE_VELOCITY,
+          "settings.drive_mode must be 0 (force) or 1 (velocity)");
+    check(finite(s.drive_rate), "settings.drive_rate must be finite");
+    check(finite(s.drive_ramp) && s.drive_ramp >= 0.0, "settings.drive_ramp must be >= 0 s");
+    check(finite(s.drive_dir[0]) && finite(s.drive_dir[1]) &&
+              std::hypot(s.drive_dir[0], s.drive_dir[1]) > 0.0,
+          "settings.drive_dir must be a finite non-zero vector");
+    check(s.record_every >= 1, "settings.record_every must be >= 1");
+}
+
+}  // namespace
+
+static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
+    validate_settings(cfg);
+    check(sc.n_bodies >= 1, "scene.n_bodies must be >= 1");
+    check(sc.n_bonds >= 0, "scene.n_bonds must be >= 0");
+    check(sc.kind && sc.mass && sc.inertia && sc.pose && sc.vel && sc.vert_offset && sc.verts,
+          "scene body arrays must not be NULL");
+    check(sc.n_bonds == 0 || (sc.bond_bodies && sc.bond_ends), "scene bond arrays must not be NULL");
+    auto W = std::make_unique<World>();
+    World& w = *W;
+    w.cfg = cfg;
+    w.drive_dir = Vec2(cfg.drive_dir[0], cfg.drive_dir[1]).normalized();
+    w.rng.seed(cfg.seed);
+    const int n = sc.n_bodies;
+    check(sc.vert_offset[0] == 0, "scene.vert_offset[0] must be 0");
+    w.bodies.resize(n);
+    w.state.resize(n);
+    for (int i = 0; i < n; ++i) {
+        Body& b = w.bodies[i];
+        b.kind = sc.kind[i];
+        check(b.kind == RCD_BODY_FREE || b.kind == RCD_BODY_FIXED || b.kind == RCD_BODY_DRIVEN,
+              at("kind", i) + " must be 0 (free), 1 (fixed) or 2 (driven)");
+        b.mass = sc.mass[i];
+        b.inertia = sc.inertia[i];
+        check(finite(b.mass) && finite(b.inertia), at("mass/inertia", i) + " must be finite");
+        if (b.kind != RCD_BODY_FIXED) check(b.mass > 0.0, at("mass", i) + " must be > 0 for a free or driven body");
+        if (b.kind == RCD_BODY_FREE) check(b.inertia > 0.0, at("inertia", i) + " must be > 0 for a free body");
+        for (int k = 0; k < 3; ++k)
+            check(finite(sc.pose[3 * i + k]) && finite(sc.vel[3 * i + k]), at("pose/vel", i) + " must be finite");
+        b.x = Vec2(sc.pose[3 * i], sc.pose[3 * i + 1]);
+        b.phi = sc.pose[3 * i + 2];
+        BodyState& s = w.state[i];
+        s.v = Vec2(sc.vel[3 * i], sc.vel[3 * i + 1]);
+        s.w = sc.vel[3 * i + 2];
+        s.axx = s.axy = s.ayy = s.inv_i = 0.0;
+        if (b.kind == RCD_BODY_FREE) {
+            s.axx = s.ayy = 1.0 / b.mass;
+            s.inv_i = 1.0 / b.inertia;
+        } else if (b.kind == RCD_BODY_DRIVEN) {
+            if (w.driven < 0) w.driven = i;
+            if (cfg.drive_mode == RCD_DRIVE_FORCE) {
+                const Vec2& d = w.drive_dir;
+                s.axx = d.x() * d.x() / b.mass;
+                s.axy = d.x() * d.y() / b.mass;
+                s.ayy = d.y() * d.y() / b.mass;
+            }
+            s.v = w.drive_dir * s.v.dot(w.drive_dir);
+            s.w = 0.0;
+        } else {
+            s.v.setZero();
+            s.w = 0.0;
+        }
+        const int v0 = sc.vert_offset[i], v1 = sc.vert_offset[i + 1];
+        check(v1 - v0 >= 3, at("polygon", i) + " must have at least 3 vertices");
+        b.v0 = v0;
+        b.nv = v1 - v0;
+    }
+    const int nv = sc.vert_offset[n];
+    w.local_verts.resize(nv);
+    w.world_verts.resize(nv);
+    for (int i = 0; i < n; ++i) {
+        const Body& b = w.bodies[i];
+        double size = 0.0;
+        for (int k = 0; k < b.nv; ++k) {
+            const double x = sc.verts[2 * (b.v0 + k)], y = sc.verts[2 * (b.v0 + k) + 1];
+            check(finite(x) && finite(y), at("polygon", i) + " has a non-finite vertex");
+            w.local_verts[b.v0 + k] = Vec2(x, y);
+            size = std::max(size, std::hypot(x, y));
+        }
+        for (int k = 0; k < b.nv; ++k) {
+            const Vec2& p0 = w.local_verts[b.v0 + k];
+            const Vec2& p1 = w.local_verts[b.v0 + (k + 1) % b.nv];
+            const Vec2& p2 = w.local_verts[b.v0 + (k + 2) % b.nv];
+            check(cross(p1 - p0, p2 - p1) > -1e-12 * size * size,
+                  at("polygon", i) + " is not convex and counter-clockwise (vertex " +
+                      std::to_string((k + 1) % b.nv) + ")");
+            check((p1 - p0).norm() > 1e-12 * size, at("polygon", i) + " has a zero-length edge");
+        }
+    }
+    w.movable.resize(n);
+    for (int i = 0; i < n; ++i) w.movable[i] = w.bodies[i].kind != RCD_BODY_FIXED;
+    w.boxes.resize(n);
+    if (w.driven >= 0) w.driven_x0 = w.bodies[w.driven].x.dot(w.drive_dir);
+
+    // bonds: two points per interface, material points in both bodies' frames
+    w.iface_alive.assign(sc.n_bonds, 2);
+    w.iface_bodies.resize(sc.n_bonds);
+    for (int k = 0; k < sc.n_bonds; ++k) {
+        const int a = sc.bond_bodies[2 * k], b = sc.bond_bodies[2 * k + 1];
+        check(a >= 0 && a < n && b >= 0 && b < n && a != b,
+              at("bond_bodies", k) + " must name two different bodies in [0, n_bodies)");
+        check(w.bodies[a].kind != RCD_BODY_FIXED || w.bodies[b].kind != RCD_BODY_FIXED,
+              at("bond_bodies", k) + " must involve at least one free or driven body");
+        const double* e = sc.bond_ends + 4 * k;
+        for (int m = 0; m < 4; ++m) check(finite(e[m]), at("bond_ends", k) + " must be finite");
+        const Vec2 p0(e[0], e[1]), p1(e[2], e[3]);
+        const double len = (p1 - p0).norm();
+        check(len > 0.0, at("bond_ends", k) + " has zero length");
+        w.iface_bodies[k] = {a, b};
+        const Body& A = w.bodies[a];
+        const Body& B = w.bodies[b];
+        // normal pointing from a to b
+        Vec2 nrm = perp(p1 - p0).normalized();
+        Vec2 ca = Vec2::Zero();
+        for (int m = 0; m < A.nv; ++m) ca += w.local_verts[A.v0 + m];
+        ca = A.x + rot(std::cos(A.phi), std::sin(A.phi), ca / A.nv);
+        if (nrm.dot(0.5 * (p0 + p1) - ca) < 0.0) nrm = -nrm;
+        auto to_local = [](const Body& B_, const Vec2& p) {
+            const double c = std::cos(B_.phi), s = std::sin(B_.phi);
+            return rot(c, -s, p - B_.x);
+        };
+        auto dir_local = [](const Body& B_, const Vec2& d) {
+            return rot(std::cos(B_.phi), -std::sin(B_.phi), d);
+        };
+        for (int m = 0; m < 2; ++m) {
+            BondPoint bp;
+            bp.a = a;
+            bp.b = b;
+            bp.iface = k;
+            const Vec2& p = m == 0 ? p0 : p1;
+            bp.la = to_local(A, p);
+            bp.lb = to_local(B, p);
+            bp.na = dir_local(A, nrm);
+            bp.nb = dir_local(B, -nrm);
+            bp.share = 0.5 * len;
+            w.bonds.push_back(bp);
+        }
+    }
+    w.n_intact_ifaces = sc.n_bonds;
+    w.n_intact_points = 2 * sc.n_bonds;
+    w.rebuild_bonded_pairs();
+    return W.release();
+}
+
+}  // namespace rcd
+
+// ---------------------------------------------------------------------------
+// the C edge: nothing unwinds past these functions
+
+struct rcd_world {
+    rcd::World impl;
+};
+
+namespace {
+
+void write_err(char* err, size_t len, const char* msg) {
+    if (err && len > 0) {
+        std::snprintf(err, len, "%s", msg);
+    }
+}
+
+template <class F>
+rcd_status guarded(char* err, size_t len, F&& f) {
+    try {
+        write_err(err, len, "");
+        return f();
+    } catch (const rcd::InvalidInput& e) {
+        write_err(err, len, e.what());
+        return RCD_INVALID_ARGUMENT;
+    } catch (const std::bad_alloc&) {
+        write_err(err, len, "out of memory");
+        return RCD_INTERNAL_ERROR;
+    } catch (const std::exception& e) {
+        write_err(err, len, (std::string("internal error: ") + e.what()).c_str());
+        return RCD_INTERNAL_ERROR;
+    } catch (...) {
+        write_err(err, len, "internal error: unknown exception");
+        return RCD_INTERNAL_ERROR;
+    }
+}
+
+const char* kColumnNames =
+    "time,F_applied,F_driven,F_fixed,disp,vel,E_n,E_t,W_n,W_t,W_fric,kinetic,W_ext,"
+    "n_intact_bonds,n_intact_points,n_contacts,sweeps,error";
+
+}  // namespace
+
+extern "C" {
+
+RCD_API int32_t rcd_abi_version(void) { return RCD_ABI_VERSION; }
+
+RCD_API rcd_settings rcd_default_settings(void) {
+    rcd_settings s;
+    std::memset(&s, 0, sizeof s);
+    s.h = 1e-3;
+    s.theta = 0.5;
+    s.tol = 1e-4;
+    s.max_sweeps = 2000;
+    s.min_sweeps = 1;
+    s.omega = 1.0;
+    s.warm_start = 1;
+    s.jacobi = 0;
+    s.shuffle = 0;
+    s.seed = 0;
+    s.gravity[0] = 0.0;
+    s.gravity[1] = 0.0;
+    s.mu = 0.5;
+    s.mu_wall = 0.5;
+    s.cn = 1e4;
+    s.ct = 1e4;
+    s.delta_c = 0.01;
+    s.mohr_coulomb = 0;
+    s.alert = 1e-3;
+    s.gap_correction = 0.2;
+    s.drive_mode = RCD_DRIVE_FORCE;
+    s.drive_rate = 0.0;
+    s.drive_ramp = 0.0;
+    s.drive_dir[0] = 0.0;
+    s.drive_dir[1] = -1.0;
+    s.record_every = 1;
+    return s;
+}
+
+RCD_API rcd_status rcd_series_names(char* buf, size_t buf_len) {
+    if (!buf || buf_len <= std::strlen(kColumnNames)) return RCD_INVALID_ARGUMENT;
+    std::snprintf(buf, buf_len, "%s", kColumnNames);
+    return RCD_OK;
+}
+
+RCD_API rcd_world* rcd_world_create(const rcd_settings* settings, const rcd_scene* scene, char* err,
+                                    size_t err_len) {
+    rcd_world* out = nullptr;
+    guarded(err, err_len, [&]() {
+        rcd::check(settings != nullptr && scene != nullptr, "settings and scene must not be NULL");
+        rcd::World* w = rcd::build_world(*settings, *scene);
+        out = new rcd_world{std::move(*w)};
+        delete w;
+        return RCD_OK;
+    });
+    return out;
+}
+
+RCD_API void rcd_world_destroy(rcd_world* world) { delete world; }
+
+RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double stop_speed,
+                                     rcd_step_stats* stats, double* series, int32_t series_cap,
+                                     int32_t* n_rows, int32_t* n_done, char* err, size_t err_len) {
+    return guarded(err, err_len, [&]() {
+        rcd::check(world != nullptr, "world is NULL");
+        rcd::check(n_steps >= 0, "n_steps must be >= 0");
+        rcd::check(series_cap >= 0 && (series_cap == 0 || series != nullptr), "series buffer is NULL");
+        rcd::World& w = world->impl;
+        std::vector<rcd::BodyState> before;
+        std::vector<rcd::Body> saved;
+        int rows = 0, done = 0;
+        rcd_status st = RCD_OK;
+        for (int k = 0; k < n_steps; ++k) {
+            rcd_step_stats s{};
+            if (!w.do_step(s, before, saved)) {
+                write_err(err, err_len,
+                          ("non-finite velocity at step " + std::to_string(w.step) +
+                           ": the time step or loading rate is too large for this scene")
+                              .c_str());
+                st = RCD_NUMERICAL_ERROR;
+                break;
+            }
+            if (stats) stats[k] = s;
+            ++done;
+            if (w.step % w.cfg.record_every == 0 && rows < series_cap)
+                w.record(series + static_cast<size_t>(rows++) * RCD_N_COLUMNS);
+            if (stop_speed > 0.0 && w.driven >= 0 &&
+                w.state[w.driven].v.dot(w.drive_dir) > stop_speed)
+                break;
+        }
+        if (n_rows) *n_rows = rows;
+        if (n_done) *n_done = done;
+        return st;
+    });
+}
+
+RCD_API rcd_status rcd_world_get_bodies(const rcd_world* world, double* pose, double* vel, char* err,
+                                        size_t err_len) {
+    return guarded(err, err_len, [&]() {
+        rcd::check(world != nullptr, "world is NULL");
+        const rcd::World& w = world->impl;
+        for (size_t i = 0; i < w.bodies.size(); ++i) {
+            if (pose) {
+                pose[3 * i] = w.bodies[i].x.x();
+                pose[3 * i + 1] = w.bodies[i].x.y();
+                pose[3 * i + 2] = w.bodies[i].phi;
+            }
+            if (vel) {
+                vel[3 * i] = w.state[i].v.x();
+                vel[3 * i + 1] = w.state[i].v.y();
+                vel[3 * i + 2] = w.state[i].w;
+            }
+        }
+        return RCD_OK;
+    });
+}
+
+RCD_API rcd_status rcd_world_get_bonds(const rcd_world* world, const rcd_bond_view* out, char* err,
+                                       size_t err_len) {
+    return guarded(err, err_len, [&]() {
+        rcd::check(world != nullptr && out != nullptr, "world and out must not be NULL");
+        const rcd::World& w = world->impl;
+        const double h = w.cfg.h;
+        for (size_t k = 0; k < w.bonds.size(); ++k) {
+            const rcd::BondPoint& b = w.bonds[k];
+            if (out->state) out->state[k] = b.state;
+            if (out->break_step) out->break_step[k] = b.break_step;
+            if (out->g_n) out->g_n[k] = b.g_n;
+            if (out->g_t) out->g_t[k] = b.g_t;
+            if (out->force) {
+                const bool live = w.iface_alive[b.iface] > 0;
+                out->force[2 * k] = live ? b.rn / h : 0.0;
+                out->force[2 * k + 1] = live ? b.rt / h : 0.0;
+            }
+        }
+        return RCD_OK;
+    });
+}
+
+RCD_API rcd_status rcd_world_get_contacts(const rcd_world* world, int32_t cap, int32_t* bodies,
+                                          double* point, double* normal, double* force, double* gap,
+                                          int32_t* n, char* err, size_t err_len) {
+    return guarded(err, err_len, [&]() {
+        rcd::check(world != nullptr, "world is NULL");
+        const rcd::World& w = world->impl;
+        int m = 0;
+        for (const rcd::Contact& c : w.contacts) {
+            if (c.bond >= 0 && w.bonds[c.bond].state == RCD_BOND_INTACT) continue;
+            if (m < cap) {
+                if (bodies) {
+                    bodies[2 * m] = c.a;
+                    bodies[2 * m + 1] = c.b;
+                }
+                if (point) {
+                    point[2 * m] = c.p.x();
+                    point[2 * m + 1] = c.p.y();
+                }
+                if (normal) {
+                    normal[2 * m] = c.n.x();
+                    normal[2 * m + 1] = c.n.y();
+                }
+                if (force) {
+                    force[2 * m] = c.rn / w.cfg.h;
+                    force[2 * m + 1] = c.rt / w.cfg.h;
+                }
+                if (gap) gap[m] = c.gap;
+            }
+            ++m;
+        }
+        if (n) *n = m;
+        return RCD_OK;
+    });
+}
+
+RCD_API int64_t rcd_world_step_count(const rcd_world* world) { return world ? world->impl.step : -1; }
+RCD_API double rcd_world_time(const rcd_world* world) { return world ? world->impl.time : 0.0; }
+
+}  // extern "C"
