@@ -679,7 +679,9 @@ def _set_dotted(raw: dict[str, Any], key: str, value: Any, sweep: bool) -> None:
     for i, part in enumerate(parts[:-1]):
         spec = (_SWEEP_FIELDS if sweep else {}).get(".".join(parts[: i + 1]))
         if spec is not None and spec.kind == "gridmap":
-            sub = node.setdefault(part, {})
+            sub = node.get(part)
+            if sub is None:
+                sub = node[part] = {}
             if not isinstance(sub, dict):
                 raise ConfigError(Issue(".".join(parts[: i + 1]), "wrong type", "is not a mapping"))
             sub[".".join(parts[i + 1:])] = value
@@ -899,10 +901,10 @@ class SweepConfig:
         return Path(self.execution.out_dir)
 
     def _build_cases(self) -> list[tuple[str, CaseConfig, dict[str, Any]]]:
-        keys = self.grid.keys
-        leaves = [k.rsplit(".", 1)[-1] for k in keys + ["sample.seed"]]
+        keys = list(dict.fromkeys(self.grid.keys + ["sample.seed"]))
+        leaves = [k.rsplit(".", 1)[-1] for k in keys]
         labels = {}
-        for k in keys + ["sample.seed"]:
+        for k in keys:
             leaf = k.rsplit(".", 1)[-1]
             labels[k] = leaf if leaves.count(leaf) == 1 else k.replace(".", "-")
         out = []
@@ -920,8 +922,8 @@ class SweepConfig:
                     issues += [Issue(i.key, i.kind, f"{i.message} (in the grid case {where})") for i in err.issues]
                     continue
                 prefix = "_".join(f"{labels[k]}{_short_value(v)}" for k, v in values.items())
-                cid = f"{prefix}-{case.hash()}"
                 h = case.hash()
+                cid = f"{prefix}-{h}"
                 if h in seen:
                     issues.append(Issue("grid", "invalid", f"cases {seen[h]} and {cid} are the same case"))
                     continue
@@ -1031,7 +1033,7 @@ def load_case(path: str | Path | None = None, overrides: Sequence[str] | Mapping
     try:
         return CaseConfig.from_dict(raw)
     except ConfigError as err:
-        raise err.with_source(str(path) if path is not None else "config") from None
+        raise err.with_source(str(path) if path is not None else ("--set" if overrides else "config")) from None
 
 
 def load_sweep(path: str | Path, overrides: Sequence[str] | Mapping[str, Any] = ()) -> SweepConfig:
