@@ -130,7 +130,7 @@ typedef struct rcd_step_stats {
 /* Columns of one time-series row (rcd_world_advance, series[]). */
 enum rcd_series_column {
     RCD_COL_TIME = 0,       /* t [s] */
-    RCD_COL_F_APPLIED,      /* applied drive force along drive_dir [N/m]
+    RCD_COL_F_APPLIED,      /* drive force along drive_dir over the step (at t - (1-theta) h) [N/m]
                                (force mode), 0 in velocity mode */
     RCD_COL_F_DRIVEN,       /* contact force on the driven body, against
                                drive_dir (reaction) [N/m] */

@@ -607,7 +607,7 @@ struct World {
 
     void record(double* row) const {
         row[RCD_COL_TIME] = time;
-        row[RCD_COL_F_APPLIED] = applied_force(time);
+        row[RCD_COL_F_APPLIED] = f_applied;
         row[RCD_COL_F_DRIVEN] = f_driven;
         row[RCD_COL_F_FIXED] = f_fixed;
         row[RCD_COL_DISP] = driven >= 0 ? bodies[driven].x.dot(drive_dir) - driven_x0 : 0.0;
@@ -629,6 +629,7 @@ struct World {
     // one Moreau–Jean step; false on a numerical failure (state restored)
     bool do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved) {
         const StepContext ctx{cfg.h, cfg.theta, time + cfg.theta * cfg.h};
+        f_applied = applied_force(ctx.t_mid);
         before = state;
         saved = bodies;
         update_geometry();

@@ -1,0 +1,271 @@
+"""The C++ solver against the physics: break loads, dissipated energy,
+friction, static equilibrium, impacts, momentum, determinism, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rockcd.core.scene import SceneBuilder
+from rockcd.solver_ext import (
+    BOND_BROKEN_SHEAR,
+    BOND_BROKEN_TRACTION,
+    DRIVE_FORCE,
+    DRIVE_VELOCITY,
+    SolverInputError,
+    World,
+    make_settings,
+    series_columns,
+)
+
+COL = {name: k for k, name in enumerate(series_columns())}
+CN, CT, DC = 1.0e4, 2.0e4, 0.01  # cohesions [Pa] and debonding distance [m]
+
+
+def _bonded_pair(drive_dir, l=0.1, mode=DRIVE_VELOCITY, rate=0.05, h=1e-3, **kw):
+    """A fixed base and a driven block bonded along a horizontal edge of length l."""
+    b = SceneBuilder()
+    base = b.add_box((0.0, -0.05), l, 0.1, kind="fixed")
+    top = b.add_box((0.0, 0.05), l, 0.1, kind="driven", mass=1.0)
+    b.add_bond(base, top, (-l / 2, 0.0), (l / 2, 0.0))
+    s = make_settings(h=h, drive_mode=mode, drive_rate=rate, drive_ramp=0.0, drive_dir=drive_dir,
+                      cn=CN, ct=CT, delta_c=DC, tol=1e-10, **kw)
+    return World(s, b.arrays())
+
+
+@pytest.mark.parametrize("l", [0.1, 0.37])
+def test_bond_in_pure_tension_breaks_at_cn_l_and_dissipates_cn_dc_l(l):
+    w = _bonded_pair((0.0, 1.0), l=l)
+    series, _ = w.advance(400)
+    f = series[:, COL["F_driven"]]
+    # F_driven is the contact force resisting the drive: here the bond's tension
+    assert f.max() == pytest.approx(CN * l, rel=1e-9)
+    bonds = w.bonds()
+    assert np.all(bonds["state"] == BOND_BROKEN_TRACTION)
+    assert series[-1, COL["E_n"]] == pytest.approx(CN * DC * l, rel=1e-12)
+    assert series[-1, COL["E_t"]] == 0.0
+    # opening while at the limit: the continuous work equals C_n l * g_n
+    assert series[-1, COL["W_n"]] == pytest.approx(CN * l * bonds["g_n"][0, 0], rel=1e-9)
+    # broke once the opening reached delta_c: within one step's travel (v h)
+    assert DC <= bonds["g_n"][0, 0] <= DC + 0.05 * 1e-3 + 1e-12
+
+
+def test_bond_in_pure_shear_breaks_at_ct_l_and_dissipates_ct_dc_l():
+    l = 0.2
+    w = _bonded_pair((1.0, 0.0), l=l)
+    series, _ = w.advance(400)
+    assert np.abs(series[:, COL["F_driven"]]).max() == pytest.approx(CT * l, rel=1e-9)
+    assert np.all(w.bonds()["state"] == BOND_BROKEN_SHEAR)
+    assert series[-1, COL["E_t"]] == pytest.approx(CT * DC * l, rel=1e-12)
+    assert series[-1, COL["E_n"]] == 0.0
+
+
+def test_bond_below_its_limit_holds_without_motion():
+    l = 0.1
+    # force ramp up to 90 % of C_n l: no opening at all
+    w = _bonded_pair((0.0, 1.0), l=l, mode=DRIVE_FORCE, rate=0.9 * CN * l / 0.2)
+    series, _ = w.advance(200)
+    assert np.all(w.bonds()["state"] == 0)
+    assert np.abs(series[:, COL["disp"]]).max() < 1e-12
+    np.testing.assert_allclose(series[:, COL["F_driven"]], series[:, COL["F_applied"]], rtol=1e-9, atol=1e-9)
+
+
+def _block_on_floor(alpha_deg, mu, h=1e-3):
+    """A block on a horizontal floor under gravity tilted by alpha: an incline."""
+    a = math.radians(alpha_deg)
+    b = SceneBuilder()
+    b.add_box((0.0, -0.5), 20.0, 1.0, kind="fixed")
+    b.add_box((0.0, 0.1), 0.4, 0.2, density=1000.0)
+    g = 9.81
+    s = make_settings(h=h, gravity=(g * math.sin(a), -g * math.cos(a)), mu=mu, mu_wall=mu, tol=1e-12,
+                      max_sweeps=500, alert=0.01)
+    return World(s, b.arrays()), g * (math.sin(a) - mu * math.cos(a))
+
+
+def test_block_on_incline_sticks_below_friction_angle():
+    w, _ = _block_on_floor(20.0, 0.5)  # tan 20 deg = 0.36 < 0.5
+    w.advance(500)
+    _, vel = w.bodies()
+    assert np.abs(vel[1]).max() < 1e-9
+
+
+@pytest.mark.parametrize("alpha", [35.0, 50.0])
+def test_block_on_incline_slides_with_coulomb_acceleration(alpha):
+    w, a_expected = _block_on_floor(alpha, 0.5)
+    w.advance(10)
+    pose0, vel0 = w.bodies()
+    w.advance(500)
+    pose1, vel1 = w.bodies()
+    a = (vel1[1, 0] - vel0[1, 0]) / (500 * 1e-3)
+    assert a == pytest.approx(a_expected, rel=1e-6)
+    assert abs(vel1[1, 2]) < 1e-9  # no tipping of a flat block
+    assert abs(vel1[1, 1]) < 1e-9  # stays on the floor
+
+
+def _column(n_blocks=4, rate=1e5, shuffle=0):
+    b = SceneBuilder()
+    size = 0.1
+    b.add_box((0.0, -0.05), 1.0, 0.1, kind="fixed")
+    ids = [b.add_box((0.0, size * (k + 0.5)), size, size) for k in range(n_blocks)]
+    b.add_box((0.0, n_blocks * size + 0.05), 1.0, 0.1, kind="driven", mass=10.0)
+    for k in range(n_blocks - 1):
+        y = size * (k + 1)
+        b.add_bond(ids[k], ids[k + 1], (-size / 2, y), (size / 2, y))
+    s = make_settings(h=1e-3, drive_mode=DRIVE_FORCE, drive_rate=rate, cn=CN, ct=CN, delta_c=DC,
+                      tol=1e-10, max_sweeps=2000, alert=1e-3, shuffle=shuffle, seed=7)
+    return World(s, b.arrays())
+
+
+def test_bonded_column_carries_the_load_without_motion_and_reactions_balance():
+    w = _column()
+    series, stats = w.advance(300)
+    assert stats["converged"].all()
+    applied = series[:, COL["F_applied"]]
+    np.testing.assert_allclose(series[:, COL["F_fixed"]], applied, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(series[:, COL["F_driven"]], applied, rtol=1e-6, atol=1e-6)
+    _, vel = w.bodies()
+    assert np.abs(vel).max() < 1e-6
+    assert np.all(w.bonds()["state"] == 0)  # compression never breaks a bond
+
+
+def test_impact_on_floor_leaves_no_penetration_beyond_tolerance():
+    b = SceneBuilder()
+    b.add_box((0.0, -0.5), 4.0, 1.0, kind="fixed")
+    b.add_box((0.0, 0.3), 0.2, 0.2, velocity=(0.0, -2.0, 0.0))
+    h = 1e-3
+    s = make_settings(h=h, gravity=(0.0, -9.81), tol=1e-10, alert=0.01)
+    w = World(s, b.arrays())
+    lowest = []
+    for _ in range(40):
+        w.advance(10)
+        pose, vel = w.bodies()
+        lowest.append(pose[1, 1] - 0.1)
+    # the block comes to rest on the floor: bottom at y = 0 within the
+    # theta-scheme's one-step travel (h v (1 - theta)) plus round-off
+    assert min(lowest) > -h * 2.0 * 0.5 - 1e-9
+    assert abs(lowest[-1]) < 1e-6
+    assert abs(vel[1, 1]) < 1e-9
+
+
+def test_momentum_of_a_free_system_is_conserved_in_collisions():
+    b = SceneBuilder()
+    b.add_box((-0.3, 0.0), 0.2, 0.2, velocity=(1.0, 0.1, 0.0))
+    b.add_polygon([(0.1, -0.1), (0.3, -0.12), (0.35, 0.1), (0.12, 0.15)], velocity=(-0.5, 0.0, 1.0))
+    s = make_settings(h=1e-3, tol=1e-12, alert=0.02, mu=0.5)
+    w = World(s, b.arrays())
+    m = np.array([b.masses()]).T
+    _, v0 = w.bodies()
+    p0 = (m * v0[:, :2]).sum(axis=0)
+    series, _ = w.advance(600)
+    _, v1 = w.bodies()
+    assert series[:, COL["n_contacts"]].max() > 0  # they did collide
+    np.testing.assert_allclose((m * v1[:, :2]).sum(axis=0), p0, rtol=0, atol=1e-12 * np.abs(p0).max())
+
+
+def _residual(row):
+    return row[COL["W_ext"]] - row[COL["kinetic"]] - row[COL["W_n"]] - row[COL["W_t"]] - row[COL["W_fric"]]
+
+
+@pytest.mark.parametrize("case", ["bond", "friction"])
+def test_energy_balance_closes_for_theta_one_half(case):
+    if case == "bond":  # drive work goes into opening a bond, then into nothing
+        w = _bonded_pair((0.0, 1.0), l=0.1)
+        series, _ = w.advance(400)
+        assert series[-1, COL["W_n"]] > 0.9 * CN * DC * 0.1
+    else:  # gravity work goes into kinetic energy and Coulomb friction
+        w, _ = _block_on_floor(40.0, 0.5)
+        series, _ = w.advance(400)
+        assert series[-1, COL["W_fric"]] > 0.1 * series[-1, COL["W_ext"]] > 0
+    scale = np.abs(series[:, COL["W_ext"]]).max()
+    assert np.abs([_residual(r) for r in series]).max() <= 1e-9 * scale
+
+
+def _run_twice(shuffle):
+    out = []
+    for _ in range(2):
+        w = _column(rate=5e6, shuffle=shuffle)
+        series, stats = w.advance(50)
+        out.append((series.tobytes(), stats.tobytes(), w.bodies()[0].tobytes()))
+    return out
+
+
+@pytest.mark.parametrize("shuffle", [0, 1])
+def test_same_scene_gives_bit_identical_results(shuffle):
+    a, b = _run_twice(shuffle=shuffle)
+    assert a == b
+
+
+# ---- the boundary ------------------------------------------------------------
+
+def _good_arrays():
+    b = SceneBuilder()
+    b.add_box((0.0, 0.0), 1.0, 1.0)
+    b.add_box((1.0, 0.0), 1.0, 1.0)
+    b.add_bond(0, 1, (0.5, -0.5), (0.5, 0.5))
+    return b.arrays()
+
+
+def test_nan_in_arrays_raises_naming_the_array():
+    arr = _good_arrays()
+    arr.pose[1, 0] = np.nan
+    with pytest.raises(ValueError, match="pose"):
+        World(make_settings(), arr)
+
+
+def test_wrong_shape_raises():
+    arr = _good_arrays()
+    arr.vel = np.zeros((2, 2))
+    with pytest.raises(ValueError, match="vel: expected shape"):
+        World(make_settings(), arr)
+
+
+def test_wrong_dtype_raises():
+    arr = _good_arrays()
+    arr.mass = np.array(["a", "b"])
+    with pytest.raises(ValueError, match="mass"):
+        World(make_settings(), arr)
+    arr = _good_arrays()
+    arr.kind = np.array([0.5, 0.0])
+    with pytest.raises(ValueError, match="kind"):
+        World(make_settings(), arr)
+
+
+def test_clockwise_polygon_rejected_by_the_solver():
+    arr = _good_arrays()
+    arr.verts[:4] = arr.verts[:4][::-1].copy()
+    with pytest.raises(SolverInputError, match=r"polygon\[0\] is not convex and counter-clockwise"):
+        World(make_settings(), arr)
+
+
+def test_non_convex_polygon_rejected_by_the_solver():
+    arr = _good_arrays()
+    arr.verts[1] = (-0.3, 0.2)
+    with pytest.raises(SolverInputError, match="not convex"):
+        World(make_settings(), arr)
+
+
+def test_zero_mass_and_negative_cohesion_rejected():
+    arr = _good_arrays()
+    arr.mass[0] = 0.0
+    with pytest.raises(SolverInputError, match=r"mass\[0\]"):
+        World(make_settings(), arr)
+    with pytest.raises(SolverInputError, match="cn"):
+        World(make_settings(cn=-1.0), _good_arrays())
+
+
+def test_bad_bond_index_and_bad_settings_rejected():
+    arr = _good_arrays()
+    arr.bond_bodies[0] = (0, 7)
+    with pytest.raises(SolverInputError, match=r"bond_bodies\[0\]"):
+        World(make_settings(), arr)
+    with pytest.raises(SolverInputError, match="settings.h"):
+        World(make_settings(h=0.0), _good_arrays())
+    with pytest.raises(ValueError, match="unknown solver setting"):
+        make_settings(hh=1.0)
+
+
+def test_closed_world_raises_instead_of_crashing():
+    w = World(make_settings(), _good_arrays())
+    w.close()
+    with pytest.raises(ValueError, match="closed"):
+        w.advance(1)
