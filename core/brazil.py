@@ -1,0 +1,47 @@
+"""The Brazilian test scene: a sample between two rigid platens.
+
+The sample (already rotated by theta) sits between two horizontal rigid
+boxes wider than its diameter: the bottom one fixed, its top face touching
+the sample's lowest vertex; the top one driven downwards, its bottom face
+touching the highest vertex (diametral point load).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rockcd.core.scene import SceneBuilder
+from rockcd.solver_ext.binding import SceneArrays
+
+PLATEN_WIDTH = 1.6     # platen width / sample diameter
+PLATEN_THICKNESS = 0.1  # platen thickness / sample diameter
+
+
+@dataclass(frozen=True)
+class BrazilianScene:
+    arrays: SceneArrays
+    n_cells: int          # bodies 0 .. n_cells-1 are the cells
+    bottom: int           # index of the fixed platen
+    top: int              # index of the driven platen
+    sample_mass: float    # [kg/m]
+    cell_size: float      # sqrt(mean cell area) [m]
+
+
+def brazilian_scene(sample, density: float, platen_mass: float | None = None) -> BrazilianScene:
+    """Cells (free), bonds, bottom platen (fixed) and top platen (driven)."""
+    b = SceneBuilder()
+    for k in range(sample.n_cells):
+        b.add_polygon(sample.cell(k), kind="free", density=density)
+    b.add_bonds(sample.bonds, sample.bond_ends)
+    d = sample.diameter
+    y = sample.vertices[:, 1]
+    cx = float(sample.center[0])
+    w, t = PLATEN_WIDTH * d, PLATEN_THICKNESS * d
+    mass = float(b.masses().sum())
+    bottom = b.add_box((cx, float(y.min()) - t / 2), w, t, kind="fixed", density=density)
+    top = b.add_box((cx, float(y.max()) + t / 2), w, t, kind="driven",
+                    mass=mass if platen_mass is None else float(platen_mass))
+    cell = float(np.sqrt(sample.area_total / sample.n_cells))
+    return BrazilianScene(b.arrays(), sample.n_cells, bottom, top, mass, cell)

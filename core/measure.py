@@ -1,0 +1,127 @@
+"""Measurements of one Brazilian test (MODEL.md §5) and the flags that say
+when a result should not be trusted (docs/run.md, "Flags")."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rockcd.solver_ext import binding as B
+
+# Flag thresholds (documented in docs/run.md)
+MAX_NONCONVERGED = 0.05   # share of steps up to t_c allowed to hit the sweep cap
+MAX_KINETIC_RATIO = 0.05  # kinetic energy / external work at t_c
+MAX_BALANCE_RATIO = 0.01  # energy-balance residual / external work at the end
+
+
+def energy_residual(row: np.ndarray, col: dict) -> float:
+    """W_ext - (K + W_n + W_t + W_fric): what the integrator dissipated."""
+    return float(row[col["W_ext"]] - row[col["kinetic"]] - row[col["W_n"]] - row[col["W_t"]] - row[col["W_fric"]])
+
+
+def broken_points(bonds: dict) -> tuple[int, int]:
+    s = bonds["state"]
+    return int((s == B.BOND_BROKEN_TRACTION).sum()), int((s == B.BOND_BROKEN_SHEAR).sum())
+
+
+def summarize(cfg, sample, scene, columns, series, stats, bonds_fail, bonds_end, *, t_fail,
+              v_fail, wall_s: float) -> dict:
+    """The case summary: strength, energies, coordination, cost, flags."""
+    col = {c: k for k, c in enumerate(columns)}
+    d = sample.diameter
+    cn, gamma = cfg.material.cn, cfg.material.gamma
+    flags = []
+    if len(series) == 0:
+        raise ValueError("the run recorded no time series (record_every larger than the run?)")
+    failed = t_fail is not None
+    reaction = series[:, col["F_fixed"]]
+    # F_c: the largest load carried up to failure (over the whole run if none)
+    upto = series[:, col["time"]] <= (t_fail if failed else np.inf)
+    k_c = int(np.argmax(np.where(upto, reaction, -np.inf)))
+    F_c = float(reaction[k_c])
+    t_c = float(series[k_c, col["time"]])
+    row_c, last = series[k_c], series[-1]
+    n_cells = scene.n_cells
+    steps = int(len(stats))
+    steps_to_c = max(1, int(round(t_c / cfg.solver.h)))
+    nonconv = float(np.mean(stats["converged"][:steps_to_c] == 0)) if steps else 0.0
+    w_ext_c = row_c[col["W_ext"]]
+    kin_ratio = float(row_c[col["kinetic"]] / w_ext_c) if w_ext_c > 0 else 0.0
+    resid = energy_residual(last, col)
+    w_scale = max(abs(last[col["W_ext"]]), 1e-300)
+    if not failed:
+        flags.append("no_failure")
+    if nonconv > MAX_NONCONVERGED:
+        flags.append("not_converged")
+    if kin_ratio > MAX_KINETIC_RATIO:
+        flags.append("inertial")
+    if abs(resid) > MAX_BALANCE_RATIO * w_scale:
+        flags.append("energy_balance")
+    bt, bs = broken_points(bonds_end)
+    E_n, E_t = float(last[col["E_n"]]), float(last[col["E_t"]])
+    return {
+        "F_c": F_c,
+        "sigma_c": 2.0 * F_c / (math.pi * d),
+        "sigma_c_over_Cn": 2.0 * F_c / (math.pi * d) / cn,
+        "t_c": t_c,
+        "E_n": E_n,
+        "E_t": E_t,
+        "Ec_over_2gamma_d": (E_n + E_t) / (2.0 * gamma * d),
+        "E_n_at_Fc": float(row_c[col["E_n"]]),
+        "E_t_at_Fc": float(row_c[col["E_t"]]),
+        "W_n": float(last[col["W_n"]]),
+        "W_t": float(last[col["W_t"]]),
+        "Z0": 2.0 * sample.n_bonds / n_cells,
+        "Z_star": 2.0 * float(row_c[col["n_intact_bonds"]]) / n_cells,
+        "broken_traction": bt,
+        "broken_shear": bs,
+        "n_cells": n_cells,
+        "n_bonds": int(sample.n_bonds),
+        "eta": float(cfg.sample.eta),
+        "eta_measured": float(sample.eta_mean),
+        "theta": float(cfg.loading.theta),
+        "seed": int(cfg.sample.seed),
+        "steps": steps,
+        "sweeps": int(stats["sweeps"].sum()) if steps else 0,
+        "contact_updates": int((stats["sweeps"].astype(np.int64) * stats["n_contacts"]).sum()) if steps else 0,
+        "nonconverged_fraction": nonconv,
+        "kinetic_ratio_at_Fc": kin_ratio,
+        "energy_residual": resid,
+        "energy_residual_ratio": resid / w_scale,
+        "failure_speed": v_fail,
+        "t_fail": t_fail,
+        "t_end": float(last[col["time"]]),
+        "wall_s": float(wall_s),
+        "flags": flags,
+    }
+
+
+FLAG_TEXT = {
+    "no_failure": "the sample did not fail before the run's time limit",
+    "not_converged": f"more than {MAX_NONCONVERGED:.0%} of the steps up to F_c hit the sweep cap",
+    "inertial": f"kinetic energy above {MAX_KINETIC_RATIO:.0%} of the external work at F_c (not quasi-static)",
+    "energy_balance": f"energy balance residual above {MAX_BALANCE_RATIO:.0%} of the external work",
+}
+
+
+def format_summary(s: dict, out=None) -> str:
+    """The summary as a few aligned lines for the terminal."""
+    lines = [
+        f"sample    eta={s['eta']:g} (measured {s['eta_measured']:.2f})  theta={s['theta']:g} deg  "
+        f"seed={s['seed']}  {s['n_cells']} cells, {s['n_bonds']} bonds",
+        f"strength  F_c = {s['F_c']:.5g} N/m   sigma_c = {s['sigma_c']:.5g} Pa   "
+        f"sigma_c/C_n = {s['sigma_c_over_Cn']:.4f}   (t_c = {s['t_c']:.4g} s)",
+        f"energy    E_n = {s['E_n']:.4g} J/m   E_t = {s['E_t']:.4g} J/m   "
+        f"E_c/(2 gamma d) = {s['Ec_over_2gamma_d']:.3f}   broken points: {s['broken_traction']} traction, "
+        f"{s['broken_shear']} shear",
+        f"coord.    Z0 = {s['Z0']:.3f}   Z* = {s['Z_star']:.3f}",
+        f"cost      {s['steps']} steps, {s['sweeps']} sweeps, {s['wall_s']:.2f} s wall",
+    ]
+    if s["flags"]:
+        lines.append("FLAGS     " + "; ".join(f"{f}: {FLAG_TEXT.get(f, f)}" for f in s["flags"]))
+    else:
+        lines.append("flags     none")
+    if out:
+        lines.append(f"written   {out}")
+    return "\n".join(lines)
