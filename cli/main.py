@@ -21,6 +21,7 @@ _COMMANDS = {
     "sweep": ("rockcd.cli.sweep", "sweep"),
     "report": ("rockcd.cli.sweep", "report"),
     "demo": ("rockcd.cli.demo", "demo"),
+    "limit": ("rockcd.cli.limit", "limit"),
 }
 
 

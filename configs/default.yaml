@@ -48,13 +48,13 @@ loading:
   # angle between the loading axis (vertical) and the layering [deg]. Allowed: float in [0.0, 90.0]
   theta: 0.0
   # 'force': force ramp F = rate t on the top platen; 'velocity': constant top-platen velocity. Allowed: one of 'force', 'velocity'
-  mode: force
+  mode: velocity
   # force ramp rate (mode 'force') [N/m/s]. Allowed: float > 0.0 (provisional)
   force_rate: 20000.0
   # top-platen speed (mode 'velocity') [m/s]. Allowed: float > 0.0 (provisional)
-  velocity: 0.01
+  velocity: 0.04
   # time to ramp the platen speed up from 0 (mode 'velocity') [s]. Allowed: float >= 0.0 (provisional)
-  velocity_ramp: 0.01
+  velocity_ramp: 0.1
   # mass of the driven top platen [kg/m]. Allowed: float > 0.0, or null; null: the sample's mass (provisional)
   platen_mass: null
   # apply gravity (9.81 m/s^2, downwards) to the cells and platen. Allowed: true or false
@@ -63,13 +63,13 @@ loading:
   post_failure: 0.05
   # stop the run at this simulated time [s]. Allowed: float > 0.0, or null; null: no limit
   max_time: null
-  # top-platen speed that counts as run-away (failure, mode 'force') [m/s]. Allowed: float > 0.0, or null; null: chosen automatically
+  # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: the reaction-drop rule only
   failure_speed: null
 
 # Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2).
 solver:
   # time step [s]. Allowed: float > 0.0 (provisional)
-  h: 0.001
+  h: 0.008
   # Moreau-Jean theta: positions advance with (1-theta) v- + theta v+. Allowed: float in [0.5, 1.0]
   theta: 0.5
   # NSGS convergence tolerance (Quad norm). Allowed: float > 0.0
@@ -82,9 +82,13 @@ solver:
   omega: 1.0
   # start each step from the previous step's impulses. Allowed: true or false
   warm_start: true
+  # warm start bond points from a linear extrapolation of the last two steps' impulses (needs warm_start). Allowed: true or false
+  extrapolate: true
   # Jacobi (parallel) updates instead of Gauss-Seidel. Allowed: true or false
   jacobi: false
-  # sweep the contacts in a random order each sweep. Allowed: true or false
+  # symmetric Gauss-Seidel: alternate forward and backward sweeps. Allowed: true or false
+  symmetric: false
+  # visit the contacts in a seeded random order, drawn anew each step. Allowed: true or false
   shuffle: false
   # seed of the contact order when shuffle is on. Allowed: int in [0, 4294967295]
   order_seed: 0

@@ -74,10 +74,10 @@ __all__ = [
 # ---------------------------------------------------------------------------
 PROVISIONAL_DEFAULTS: dict[str, Any] = {
     "loading.force_rate": 2e4,  # N/m/s
-    "loading.velocity": 0.01,  # m/s
-    "loading.velocity_ramp": 0.01,  # s
+    "loading.velocity": 0.04,  # m/s
+    "loading.velocity_ramp": 0.1,  # s
     "loading.platen_mass": None,  # kg/m; None = the sample's mass
-    "solver.h": 1e-3,  # s
+    "solver.h": 8e-3,  # s
 }
 
 
@@ -426,7 +426,7 @@ class LoadingConfig(_Section):
 
     theta: float = _spec("float", 0.0, "angle between the loading axis (vertical) and the layering", unit="deg",
                          lo=0.0, hi=90.0)
-    mode: str = _spec("choice", "force", "'force': force ramp F = rate t on the top platen; "
+    mode: str = _spec("choice", "velocity", "'force': force ramp F = rate t on the top platen; "
                       "'velocity': constant top-platen velocity", choices=("force", "velocity"))
     force_rate: float = _spec("float", _prov("loading.force_rate"), "force ramp rate (mode 'force')",
                               unit="N/m/s", lo=0.0, lo_open=True)
@@ -443,8 +443,8 @@ class LoadingConfig(_Section):
     max_time: float | None = _spec("float", None, "stop the run at this simulated time", unit="s",
                                    lo=0.0, lo_open=True, nullable=True, null_doc="no limit")
     failure_speed: float | None = _spec(
-        "float", None, "top-platen speed that counts as run-away (failure, mode 'force')", unit="m/s",
-        lo=0.0, lo_open=True, nullable=True, null_doc="chosen automatically")
+        "float", None, "top-platen speed that also counts as collapse (besides the reaction drop)", unit="m/s",
+        lo=0.0, lo_open=True, nullable=True, null_doc="the reaction-drop rule only")
 
 
 @_register("solver", _CASE_FIELDS)
@@ -460,8 +460,11 @@ class SolverConfig(_Section):
     omega: float = _spec("float", 1.0, "relaxation of the local solutions", lo=0.0, hi=2.0,
                          lo_open=True, hi_open=True)
     warm_start: bool = _spec("bool", True, "start each step from the previous step's impulses")
+    extrapolate: bool = _spec("bool", True, "warm start bond points from a linear extrapolation of the last two "
+                              "steps' impulses (needs warm_start)")
     jacobi: bool = _spec("bool", False, "Jacobi (parallel) updates instead of Gauss-Seidel")
-    shuffle: bool = _spec("bool", False, "sweep the contacts in a random order each sweep")
+    symmetric: bool = _spec("bool", False, "symmetric Gauss-Seidel: alternate forward and backward sweeps")
+    shuffle: bool = _spec("bool", False, "visit the contacts in a seeded random order, drawn anew each step")
     order_seed: int = _spec("int", 0, "seed of the contact order when shuffle is on", lo=0, hi=_SEED_MAX)
     alert: float | None = _spec(
         "float", None, "contact detection distance: gaps below it become contacts", unit="m", lo=0.0,

@@ -25,7 +25,7 @@ def broken_points(bonds: dict) -> tuple[int, int]:
     return int((s == B.BOND_BROKEN_TRACTION).sum()), int((s == B.BOND_BROKEN_SHEAR).sum())
 
 
-def summarize(cfg, sample, scene, columns, series, stats, bonds_fail, bonds_end, *, t_fail,
+def summarize(cfg, sample, scene, columns, series, stats, bonds_collapse, *, t_fail,
               v_fail, wall_s: float) -> dict:
     """The case summary: strength, energies, coordination, cost, flags."""
     col = {c: k for k, c in enumerate(columns)}
@@ -42,6 +42,9 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_fail, bonds_end,
     F_c = float(reaction[k_c])
     t_c = float(series[k_c, col["time"]])
     row_c, last = series[k_c], series[-1]
+    # energies of the failure: at the collapse (the last row up to t_fail)
+    k_f = int(np.nonzero(upto)[0][-1])
+    row_f = series[k_f]
     n_cells = scene.n_cells
     steps = int(len(stats))
     steps_to_c = max(1, int(round(t_c / cfg.solver.h)))
@@ -58,8 +61,8 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_fail, bonds_end,
         flags.append("inertial")
     if abs(resid) > MAX_BALANCE_RATIO * w_scale:
         flags.append("energy_balance")
-    bt, bs = broken_points(bonds_end)
-    E_n, E_t = float(last[col["E_n"]]), float(last[col["E_t"]])
+    bt, bs = broken_points(bonds_collapse)
+    E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])
     return {
         "F_c": F_c,
         "sigma_c": 2.0 * F_c / (math.pi * d),
@@ -70,8 +73,10 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_fail, bonds_end,
         "Ec_over_2gamma_d": (E_n + E_t) / (2.0 * gamma * d),
         "E_n_at_Fc": float(row_c[col["E_n"]]),
         "E_t_at_Fc": float(row_c[col["E_t"]]),
-        "W_n": float(last[col["W_n"]]),
-        "W_t": float(last[col["W_t"]]),
+        "E_n_end": float(last[col["E_n"]]),
+        "E_t_end": float(last[col["E_t"]]),
+        "W_n": float(row_f[col["W_n"]]),
+        "W_t": float(row_f[col["W_t"]]),
         "Z0": 2.0 * sample.n_bonds / n_cells,
         "Z_star": 2.0 * float(row_c[col["n_intact_bonds"]]) / n_cells,
         "broken_traction": bt,

@@ -6,17 +6,13 @@ chunk), detects failure, keeps running a little past it, and returns a
 :class:`CaseResult` holding the time series, the solver statistics, the
 snapshots and the summary of MODEL.md §5.
 
-Failure (documented in docs/run.md):
-- force ramp: the top platen "runs away" when its speed exceeds
-  ``failure_speed`` (auto: delta_c per ramp time scale, see
-  :func:`auto_failure_speed`); F_c is the largest load the sample carried
-  (bottom-platen reaction) up to that instant, t_c the time it was reached.
-- velocity: F_c is the peak bottom-platen reaction; failure is declared when
-  the reaction has dropped below half the peak.
-After failure the run goes on until the sample has split (the largest group
-of cells still bonded together holds less than 90 % of the cells) or the
-platen has moved 5 % of d past its position at failure, then for a further
-``post_failure`` * t_c, and stops.
+Failure (documented in docs/run.md), one rule for both loading modes: F_c
+is the largest load the sample carries, the peak of the bottom-platen
+reaction; the sample has collapsed once the reaction has fallen below
+(1 - FAILURE_DROP) of that peak (or, if ``loading.failure_speed`` is set,
+once the top platen moves faster than it). t_c is the time of the peak. The
+energies of the failure are read at the collapse; the run then goes on for
+``post_failure`` * t_c (for the pictures) and stops.
 """
 
 from __future__ import annotations
@@ -27,15 +23,13 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from rockcd.core.brazil import brazilian_scene
 from rockcd.core.config import CaseConfig
 from rockcd.solver_ext import binding as B
 
-SPLIT_FRACTION = 0.9     # the sample has split when its largest bonded group < this share of cells
-POST_TRAVEL = 0.05       # or when the platen moved this fraction of d past failure
+FAILURE_DROP = 0.3       # collapse: the reaction fell by this share of its peak
+MAX_TRAVEL = 0.1         # safety stop: platen travel / d
 ALERT_FRACTION = 0.02    # auto alert distance / cell size
 N_SNAPSHOTS = 50         # auto snapshot count
 
@@ -71,24 +65,12 @@ def load_or_generate_sample(cfg: CaseConfig):
     return mesh.generate_sample(n_ref_cells=s.n_cells, **kw)
 
 
-def auto_failure_speed(cfg: CaseConfig) -> float:
-    """Platen speed that counts as run-away under a force ramp [m/s].
-
-    The ramp needs t_ref = C_n d / Fdot to load the sample to the order of
-    its strength; a platen that would cover delta_c in that time is moving
-    much faster than the quasi-static creep of a rigid sample, and slower
-    than a collapsing one.
-    """
-    t_ref = cfg.material.cn * cfg.sample.diameter / cfg.loading.force_rate
-    return cfg.delta_c / t_ref
-
-
 def solver_settings(cfg: CaseConfig, cell_size: float) -> B.Settings:
     m, L, S = cfg.material, cfg.loading, cfg.solver
     force = L.mode == "force"
     return B.make_settings(
         h=S.h, theta=S.theta, tol=S.tol, max_sweeps=S.max_sweeps, min_sweeps=S.min_sweeps,
-        omega=S.omega, warm_start=int(S.warm_start), jacobi=int(S.jacobi), shuffle=int(S.shuffle),
+        omega=S.omega, warm_start=(2 if S.extrapolate else 1) if S.warm_start else 0, jacobi=int(S.jacobi), symmetric=int(S.symmetric), shuffle=int(S.shuffle),
         seed=S.order_seed, gravity=(0.0, -9.81 if L.gravity else 0.0), mu=m.mu, mu_wall=m.mu_wall,
         cn=m.cn, ct=m.ct, delta_c=cfg.delta_c, mohr_coulomb=int(m.mohr_coulomb),
         alert=S.alert if S.alert is not None else ALERT_FRACTION * cell_size,
@@ -98,15 +80,6 @@ def solver_settings(cfg: CaseConfig, cell_size: float) -> B.Settings:
         drive_ramp=0.0 if force else L.velocity_ramp, drive_dir=(0.0, -1.0),
         record_every=cfg.output.record_every,
     )
-
-
-def largest_bonded_fraction(n_cells: int, pairs: np.ndarray, state: np.ndarray) -> float:
-    """Share of cells in the largest group still held together by intact bonds."""
-    alive = (state == B.BOND_INTACT).any(axis=1)
-    p = pairs[alive]
-    g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n_cells, n_cells))
-    _, labels = connected_components(g, directed=False)
-    return float(np.bincount(labels).max()) / n_cells
 
 
 class _Progress:
@@ -163,7 +136,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     rec = cfg.output.record_every
     snap_every = cfg.output.snapshot_every or max(rec, (steps_guess // N_SNAPSHOTS) // rec * rec)
     chunk = max(rec, (snap_every // rec) * rec)
-    v_fail = L.failure_speed if L.failure_speed is not None else auto_failure_speed(cfg)
+    v_fail = L.failure_speed
     max_time = L.max_time if L.max_time is not None else 20.0 * t_guess
     show = cfg.output.progress if progress is None else progress
     bar = _Progress(show, f"theta={L.theta:g} eta={cfg.sample.eta:g}", t_guess)
@@ -171,12 +144,11 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     world = B.World(settings, scene.arrays)
     col = {c: k for k, c in enumerate(world.columns)}
     series, stats, snaps = [], [], []
-    pairs = np.asarray(sample.bonds)
-    failed_at = None          # time failure was declared
-    disp_at_fail = 0.0
+    failed_at = None          # time the collapse was detected
     end_at = None             # time to stop
-    bonds_fail = pose_fail = None
+    bonds_fail = pose_fail = bonds_collapse = None
     peak = 0.0
+    f_floor = 1e-3 * cfg.material.cn * d  # reactions below this are noise, not a peak
     try:
         while world.time < max_time:
             ser, st = world.advance(chunk)
@@ -186,28 +158,22 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
             bonds = world.bonds()
             snaps.append((world.step_count, world.time, pose[: scene.n_cells].astype(np.float32),
                           bonds["state"].astype(np.int8)))
-            if len(ser):
+            if failed_at is None and len(ser):
                 reaction = ser[:, col["F_fixed"]]
-                if failed_at is None:
-                    if reaction.max() > peak:
-                        peak = float(reaction.max())
-                        bonds_fail, pose_fail = bonds, pose  # state at the chunk holding the peak
-                    if force:
-                        failed = ser[-1, col["vel"]] > v_fail
-                    else:
-                        failed = peak > 0 and ser[-1, col["F_fixed"]] < 0.5 * peak
-                    if failed:
-                        failed_at = world.time
-                        disp_at_fail = float(ser[-1, col["disp"]])
-                else:
-                    split = largest_bonded_fraction(scene.n_cells, pairs, bonds["state"]) < SPLIT_FRACTION
-                    travelled = ser[-1, col["disp"]] - disp_at_fail > POST_TRAVEL * d
-                    if end_at is None and (split or travelled):
-                        end_at = world.time + L.post_failure * failed_at
-                    if end_at is not None and world.time >= end_at:
-                        break
-            frac = world.time / t_guess if failed_at is None else 0.9 + 0.1 * min(1.0, world.time / (end_at or max_time))
-            bar.update(0.9 * frac if failed_at is None else frac, f"t={world.time:.3g}s")
+                if reaction.max() > peak:
+                    peak = float(reaction.max())
+                    bonds_fail, pose_fail = bonds, pose  # state at the end of the chunk holding the peak
+                dropped = peak > f_floor and reaction[-1] < (1.0 - FAILURE_DROP) * peak
+                fast = v_fail is not None and ser[-1, col["vel"]] > v_fail
+                far = ser[-1, col["disp"]] > MAX_TRAVEL * d
+                if dropped or fast or far:
+                    failed_at = world.time
+                    bonds_collapse = bonds
+                    end_at = world.time + L.post_failure * failed_at
+            if end_at is not None and world.time >= end_at:
+                break
+            frac = world.time / t_guess if failed_at is None else 1.0
+            bar.update(0.95 * frac, f"t={world.time:.3g}s")
         bonds_end = world.bonds()
         pose_end, _ = world.bodies()
         contacts_end = world.contacts()
@@ -218,8 +184,9 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     stats = np.concatenate(stats) if stats else np.zeros(0, B.STEP_STATS_DTYPE)
     if bonds_fail is None:
         bonds_fail, pose_fail = bonds_end, pose_end
-    summary = summarize(cfg, sample, scene, world.columns, series, stats, bonds_fail, bonds_end,
-                        t_fail=failed_at, v_fail=v_fail if force else None,
+    summary = summarize(cfg, sample, scene, world.columns, series, stats,
+                        bonds_collapse if bonds_collapse is not None else bonds_end,
+                        t_fail=failed_at, v_fail=v_fail,
                         wall_s=time.perf_counter() - wall0)
     return CaseResult(cfg, sample, tuple(world.columns), series, stats, summary, bonds_fail, bonds_end,
                       pose_fail, pose_end, snaps, contacts_end)

@@ -76,6 +76,7 @@ class Settings(C.Structure):
         ("drive_ramp", C.c_double),
         ("drive_dir", C.c_double * 2),
         ("record_every", C.c_int32),
+        ("symmetric", C.c_int32),
     ]
 
 

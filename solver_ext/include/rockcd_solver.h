@@ -78,7 +78,8 @@ typedef struct rcd_settings {
     int32_t max_sweeps;  /* cap on NSGS sweeps per step */
     int32_t min_sweeps;  /* sweeps always done before testing convergence */
     double omega;        /* relaxation, in (0, 2); 1 = plain Gauss–Seidel */
-    int32_t warm_start;  /* 1: start each step from the previous impulses */
+    int32_t warm_start;  /* 1: start each step from the previous impulses;
+                            2: from their linear extrapolation (bond points) */
     int32_t jacobi;      /* 1: Jacobi sweep (all local solves from the same
                             velocities) instead of Gauss–Seidel; for studies */
     int32_t shuffle;     /* 1: visit contacts in a seeded random order each step */
@@ -97,6 +98,7 @@ typedef struct rcd_settings {
     double drive_ramp;   /* velocity mode: time to reach full speed [s] */
     double drive_dir[2]; /* unit vector of the driven body's motion (0,-1) */
     int32_t record_every;/* a series row every this many steps (>= 1) */
+    int32_t symmetric;   /* 1: alternate forward and backward sweeps */
 } rcd_settings;
 
 /* Scene description. All arrays are read during rcd_world_create only.

@@ -109,6 +109,7 @@ struct BondPoint {
     int state = RCD_BOND_INTACT;
     int break_step = -1;
     double rn = 0.0, rt = 0.0;        // last impulses (warm start)
+    double rn_prev = 0.0, rt_prev = 0.0;  // the step before
 };
 
 // Contact row the sweep works on. The first nb rows are bond points.
@@ -120,6 +121,7 @@ struct Contact {
     // velocity change per unit impulse of a and b: (dvx, dvy, dw) for n and t
     double ja_n[3], ja_t[3], jb_n[3], jb_t[3];
     double wnn, wnt, wtt;       // local Delassus block
+    double idet;                // 1 / det W
     double A, T0, muT;          // law parameters (impulses)
     double bn, bt;              // velocity targets
     double rn, rt;              // impulse
@@ -139,12 +141,11 @@ inline int solve_local(const Contact& c, double qn, double qt, double& rn, doubl
     const double wnn = c.wnn, wnt = c.wnt, wtt = c.wtt;
     const double A = c.A, T0 = c.T0, mu = c.muT, bn = c.bn, bt = c.bt;
     const double eps = 1e-12 * (std::fabs(A) + std::fabs(T0) + std::fabs(rn) + std::fabs(rt)) + 1e-300;
-    const double det = wnn * wtt - wnt * wnt;
     // closed, stick: u = b
     {
         const double en = bn - qn, et = bt - qt;
-        const double xn = (wtt * en - wnt * et) / det;
-        const double xt = (wnn * et - wnt * en) / det;
+        const double xn = (wtt * en - wnt * et) * c.idet;
+        const double xt = (wnn * et - wnt * en) * c.idet;
         if (xn >= -A - eps && std::fabs(xt) <= T0 + mu * std::max(xn, 0.0) + eps) {
             rn = xn;
             rt = xt;
@@ -228,7 +229,6 @@ struct World {
     std::vector<Contact> contacts;         // this step's rows
     std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start
     std::vector<std::pair<int, int>> pairs;
-    std::vector<int> order;
     BroadPhase broad;
     std::mt19937_64 rng;
     int driven = -1;
@@ -336,6 +336,7 @@ struct World {
         const double reg = 1e-12 * (c.wnn + c.wtt);
         c.wnn += reg;
         c.wtt += reg;
+        c.idet = 1.0 / (c.wnn * c.wtt - c.wnt * c.wnt);
     }
 
     // a row whose local Delassus block is singular (no free body) is dropped
@@ -394,8 +395,9 @@ struct World {
             } else {
                 set_unilateral(c, g, cfg.mu, ctx);
             }
-            c.rn = cfg.warm_start ? bp.rn : 0.0;
-            c.rt = cfg.warm_start ? bp.rt : 0.0;
+            // warm start; 2 = linear extrapolation of the last two steps' impulses
+            c.rn = cfg.warm_start ? bp.rn + (cfg.warm_start == 2 ? bp.rn - bp.rn_prev : 0.0) : 0.0;
+            c.rt = cfg.warm_start ? bp.rt + (cfg.warm_start == 2 ? bp.rt - bp.rt_prev : 0.0) : 0.0;
             c.key = 0;
             c.status = 0;
             contacts.push_back(c);
@@ -468,9 +470,8 @@ struct World {
     // ---- phase 4: NSGS sweeps ------------------------------------------------
     void solve(rcd_step_stats& st) {
         const int nc = static_cast<int>(contacts.size());
-        order.resize(nc);
-        for (int k = 0; k < nc; ++k) order[k] = k;
-        if (cfg.shuffle) std::shuffle(order.begin(), order.end(), rng);
+        // a seeded shuffle reorders the rows themselves: the sweep stays a linear walk
+        if (cfg.shuffle) std::shuffle(contacts.begin(), contacts.end(), rng);
         const double omega = cfg.omega;
         std::vector<double> dr;  // Jacobi: impulse changes of the sweep
         if (cfg.jacobi) dr.assign(2 * static_cast<size_t>(nc), 0.0);
@@ -479,7 +480,10 @@ struct World {
         bool conv = nc == 0;
         while (!conv && sweep < cfg.max_sweeps) {
             double num = 0.0, den = 0.0;
-            for (int k : order) {
+            // symmetric Gauss–Seidel: every other sweep walks the rows backwards
+            const bool back = cfg.symmetric && (sweep & 1);
+            for (int i = 0; i < nc; ++i) {
+                const int k = back ? nc - 1 - i : i;
                 Contact& c = contacts[k];
                 double un, ut;
                 rel_vel(c, un, ut);
@@ -540,6 +544,8 @@ struct World {
                 continue;
             }
             BondPoint& bp = bonds[c.bond];
+            bp.rn_prev = bp.rn;
+            bp.rt_prev = bp.rt;
             bp.rn = c.rn;
             bp.rt = c.rt;
             if (bp.state != RCD_BOND_INTACT) {
@@ -898,6 +904,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.drive_dir[0] = 0.0;
     s.drive_dir[1] = -1.0;
     s.record_every = 1;
+    s.symmetric = 0;
     return s;
 }
 
