@@ -100,7 +100,7 @@ solver:
 # What is recorded and shown.
 output:
   # record the time series every k steps. Allowed: int >= 1
-  record_every: 10
+  record_every: 1
   # store cell poses and bond states every k steps (0 = auto, about 50 snapshots per run). Allowed: int >= 0
   snapshot_every: 0
   # show a progress bar (does not change the result: not hashed). Allowed: true or false

@@ -476,7 +476,7 @@ class SolverConfig(_Section):
 class OutputConfig(_Section):
     """What is recorded and shown."""
 
-    record_every: int = _spec("int", 10, "record the time series every k steps", lo=1)
+    record_every: int = _spec("int", 1, "record the time series every k steps", lo=1)
     snapshot_every: int = _spec("int", 0, "store cell poses and bond states every k steps (0 = auto, about 50 "
                                 "snapshots per run)", lo=0)
     progress: bool = _spec("bool", True, "show a progress bar (does not change the result: not hashed)",

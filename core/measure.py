@@ -25,8 +25,8 @@ def broken_points(bonds: dict) -> tuple[int, int]:
     return int((s == B.BOND_BROKEN_TRACTION).sum()), int((s == B.BOND_BROKEN_SHEAR).sum())
 
 
-def summarize(cfg, sample, scene, columns, series, stats, bonds_collapse, *, t_fail,
-              v_fail, wall_s: float) -> dict:
+def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail, t_split,
+              v_fail, wall_s: float, plateau_tol: float) -> dict:
     """The case summary: strength, energies, coordination, cost, flags."""
     col = {c: k for k, c in enumerate(columns)}
     d = sample.diameter
@@ -37,13 +37,15 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_collapse, *, t_f
     failed = t_fail is not None
     reaction = series[:, col["F_fixed"]]
     # F_c: the largest load carried up to failure (over the whole run if none)
-    upto = series[:, col["time"]] <= (t_fail if failed else np.inf)
-    k_c = int(np.argmax(np.where(upto, reaction, -np.inf)))
-    F_c = float(reaction[k_c])
-    t_c = float(series[k_c, col["time"]])
+    time_ = series[:, col["time"]]
+    upto = time_ <= (t_fail if failed else np.inf)
+    F_c = float(np.max(np.where(upto, reaction, -np.inf)))
+    # t_c: the end of the plateau that carries F_c (last row within plateau_tol of it)
+    k_c = int(np.nonzero(upto & (reaction >= (1.0 - plateau_tol) * F_c))[0][-1])
+    t_c = float(time_[k_c])
     row_c, last = series[k_c], series[-1]
-    # energies of the failure: at the collapse (the last row up to t_fail)
-    k_f = int(np.nonzero(upto)[0][-1])
+    # energies of the failure: when the crack split the sample (else the end)
+    k_f = int(np.nonzero(time_ <= t_split)[0][-1]) if t_split is not None else len(series) - 1
     row_f = series[k_f]
     n_cells = scene.n_cells
     steps = int(len(stats))
@@ -61,7 +63,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_collapse, *, t_f
         flags.append("inertial")
     if abs(resid) > MAX_BALANCE_RATIO * w_scale:
         flags.append("energy_balance")
-    bt, bs = broken_points(bonds_collapse)
+    bt, bs = broken_points(bonds_split)
     E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])
     return {
         "F_c": F_c,
@@ -96,6 +98,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_collapse, *, t_f
         "energy_residual_ratio": resid / w_scale,
         "failure_speed": v_fail,
         "t_fail": t_fail,
+        "t_split": t_split,
         "t_end": float(last[col["time"]]),
         "wall_s": float(wall_s),
         "flags": flags,

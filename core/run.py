@@ -6,13 +6,23 @@ chunk), detects failure, keeps running a little past it, and returns a
 :class:`CaseResult` holding the time series, the solver statistics, the
 snapshots and the summary of MODEL.md §5.
 
-Failure (documented in docs/run.md), one rule for both loading modes: F_c
-is the largest load the sample carries, the peak of the bottom-platen
-reaction; the sample has collapsed once the reaction has fallen below
-(1 - FAILURE_DROP) of that peak (or, if ``loading.failure_speed`` is set,
-once the top platen moves faster than it). t_c is the time of the peak. The
-energies of the failure are read at the collapse; the run then goes on for
-``post_failure`` * t_c (for the pictures) and stops.
+Failure (documented in docs/run.md), one rule for both loading modes:
+
+- F_c is the largest load the sample carries: the peak of the bottom-platen
+  reaction before the collapse.
+- The collapse is declared once the reaction has fallen below
+  (1 - FAILURE_DROP) of that peak (or, if ``loading.failure_speed`` is set,
+  once the top platen moves faster than it; or after a platen travel of
+  MAX_TRAVEL d as a safety stop).
+- t_c, "the onset of failure as the state bearing sigma_c", is the last
+  instant before the collapse at which the reaction was still within
+  PLATEAU_TOL of F_c (a rigid-plastic sample often carries F_c on a plateau;
+  the end of the plateau is when it stops carrying it). Z* is read there.
+- The run goes on until the crack has split the sample (its largest group
+  of cells still bonded together holds less than SPLIT_FRACTION of the
+  cells) or the platen has moved a further SPLIT_TRAVEL d; the energies of
+  the failure (E_n, E_t) are read at that instant. It then runs for
+  ``post_failure`` * t_fail more (for the pictures) and stops.
 """
 
 from __future__ import annotations
@@ -24,12 +34,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
 from rockcd.core.brazil import brazilian_scene
 from rockcd.core.config import CaseConfig
 from rockcd.solver_ext import binding as B
 
 FAILURE_DROP = 0.3       # collapse: the reaction fell by this share of its peak
-MAX_TRAVEL = 0.1         # safety stop: platen travel / d
+PLATEAU_TOL = 0.03       # t_c: last instant with reaction >= (1 - PLATEAU_TOL) F_c
+MAX_TRAVEL = 0.1         # safety stop before collapse: platen travel / d
+SPLIT_FRACTION = 0.9     # split: largest bonded group below this share of the cells
+SPLIT_TRAVEL = 0.05      # or a further platen travel / d after the collapse
 ALERT_FRACTION = 0.02    # auto alert distance / cell size
 N_SNAPSHOTS = 50         # auto snapshot count
 
@@ -80,6 +96,15 @@ def solver_settings(cfg: CaseConfig, cell_size: float) -> B.Settings:
         drive_ramp=0.0 if force else L.velocity_ramp, drive_dir=(0.0, -1.0),
         record_every=cfg.output.record_every,
     )
+
+
+def largest_bonded_fraction(n_cells: int, pairs: np.ndarray, state: np.ndarray) -> float:
+    """Share of cells in the largest group still held together by intact bonds."""
+    alive = (state == B.BOND_INTACT).any(axis=1)
+    p = pairs[alive]
+    g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n_cells, n_cells))
+    _, labels = connected_components(g, directed=False)
+    return float(np.bincount(labels).max()) / n_cells
 
 
 class _Progress:
@@ -145,7 +170,10 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     col = {c: k for k, c in enumerate(world.columns)}
     series, stats, snaps = [], [], []
     failed_at = None          # time the collapse was detected
+    split_at = None           # time the crack split the sample
     end_at = None             # time to stop
+    pairs = np.asarray(sample.bonds)
+    disp_fail = 0.0
     bonds_fail = pose_fail = bonds_collapse = None
     peak = 0.0
     f_floor = 1e-3 * cfg.material.cn * d  # reactions below this are noise, not a peak
@@ -168,6 +196,11 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
                 far = ser[-1, col["disp"]] > MAX_TRAVEL * d
                 if dropped or fast or far:
                     failed_at = world.time
+                    disp_fail = float(ser[-1, col["disp"]])
+            elif failed_at is not None and split_at is None and len(ser):
+                split = largest_bonded_fraction(scene.n_cells, pairs, bonds["state"]) < SPLIT_FRACTION
+                if split or ser[-1, col["disp"]] - disp_fail > SPLIT_TRAVEL * d:
+                    split_at = world.time
                     bonds_collapse = bonds
                     end_at = world.time + L.post_failure * failed_at
             if end_at is not None and world.time >= end_at:
@@ -186,7 +219,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
         bonds_fail, pose_fail = bonds_end, pose_end
     summary = summarize(cfg, sample, scene, world.columns, series, stats,
                         bonds_collapse if bonds_collapse is not None else bonds_end,
-                        t_fail=failed_at, v_fail=v_fail,
+                        t_fail=failed_at, t_split=split_at, v_fail=v_fail, plateau_tol=PLATEAU_TOL,
                         wall_s=time.perf_counter() - wall0)
     return CaseResult(cfg, sample, tuple(world.columns), series, stats, summary, bonds_fail, bonds_end,
                       pose_fail, pose_end, snaps, contacts_end)
