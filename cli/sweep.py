@@ -1,0 +1,54 @@
+"""``rockcd sweep`` (a study from one YAML file) and ``rockcd report`` (its tables, figures, findings)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from rockcd.cli.common import fail_cleanly
+
+
+@click.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="override any key, e.g. --set grid.replicates=3 or --set grid.product.sample.eta=[1,2] "
+                   "(repeatable)")
+@click.option("--force", is_flag=True, help="recompute finished cases too")
+@click.option("--dry-run", is_flag=True, help="list the cases (id and grid values) without running anything")
+@click.option("--json", "as_json", is_flag=True, help="print a machine-readable summary (JSON) on stdout")
+@click.option("--n-jobs", type=int, help="parallel workers (overrides execution.n_jobs; -1 = all cores)")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+              help="results directory (overrides execution.out_dir)")
+@click.option("--progress/--no-progress", default=True,
+              help="progress bar on a terminal, log lines otherwise (default: on)")
+def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress):
+    """Run every case of the study CONFIG (see docs/sweeps.md); finished cases are skipped.
+
+    Exit status: the number of failed cases (capped at 100); 130 after Ctrl-C,
+    101 when the run stopped early (a worker died); flagged cases count as done.
+    """
+    from rockcd.core.config import load_sweep
+    from rockcd.core.sweep import run_sweep, with_execution
+
+    with fail_cleanly():
+        cfg = load_sweep(config, list(overrides))
+        cfg = with_execution(cfg, n_jobs=n_jobs, out_dir=out_dir)
+        report = run_sweep(cfg, force=force, progress=progress and not dry_run, dry_run=dry_run)
+    if as_json:
+        click.echo(json.dumps(report.to_dict(), sort_keys=True))
+    else:
+        click.echo(report.text())
+    sys.exit(report.exit_code)
+
+
+@click.command()
+@click.argument("results_dir", type=click.Path(file_okay=False, exists=True))
+def report(results_dir):
+    """Write RESULTS_DIR/report/: tables (CSV), figures (PNG, PDF), index.html with the findings."""
+    from rockcd.core.report import make_report
+
+    with fail_cleanly():
+        index = make_report(results_dir)
+    click.echo(f"report written: {index}")

@@ -1,0 +1,195 @@
+"""The report: each finding rule on synthetic tables with known answers; missing / corrupt case files."""
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from rockcd.cli.sweep import report as report_cmd
+from rockcd.core import report as R
+from rockcd.core.config import load_sweep
+from rockcd.core.sweep import case_path, run_sweep, with_execution
+
+ROOT = Path(__file__).resolve().parents[1]
+CI = ROOT / "configs" / "ci.yaml"
+ETAS = [1.0, 2.0, 3.0, 4.0]
+THETAS = [0.0, 15.0, 30.0, 45.0, 60.0, 70.0, 75.0, 80.0, 85.0, 90.0]
+
+
+def paper_like(eta, theta):
+    """sigma_c/C_n shaped like the paper: ~1 for eta = 1; weaker at diagonal theta, stronger at 90 for eta > 1."""
+    if eta == 1.0:
+        return 1.0 + 0.02 * np.sin(np.radians(4 * theta))
+    if theta <= 70:
+        return 0.7 - 0.2 * np.exp(-(((theta - 30.0) / 12.0) ** 2))  # weakest at 30 deg
+    return 0.7 + (theta - 70) / 20 * 0.4 * eta
+
+
+def table(sigma=paper_like, **cols):
+    rows = []
+    for e in ETAS:
+        for t in THETAS:
+            r = {"case_id": f"e{e}t{t}", "eta": e, "theta": t, "seed": 1, "sigma_c_over_Cn": sigma(e, t),
+                 "E_n": 40 + 0.1 * t, "E_t": 60 + 0.15 * t, "Ec_over_2gamma_d": 1.0 + 0.001 * t,
+                 "E_n_at_Fc": 30.0, "E_t_at_Fc": 45.0, "Z0": 5.8 if e == 1 else 5.5,
+                 "Z_star": 5.5 - 0.005 * t - 0.1 * e}
+            for k, f in cols.items():
+                r[k] = f(e, t)
+            rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def verdict(n, df):
+    f = R.FINDINGS[n](df)
+    assert f.rule and f.value and f.claim
+    return f.verdict
+
+
+def test_finding1_sigma_near_cn_for_eta1():
+    assert verdict(1, table()) == R.SUPPORTED
+    bad = table(sigma=lambda e, t: 1.5 if (e == 1 and t == 90) else paper_like(e, t))
+    f = R.finding1(bad)
+    assert f.verdict == R.NOT_SUPPORTED and "0.500" in f.value and "90" in f.value
+    assert verdict(1, table()[lambda d: d["theta"] == 0]) == R.NOT_ENOUGH
+
+
+def test_finding1_uses_the_mean_over_replicates():
+    df = table()
+    two = pd.concat([df.assign(seed=1, sigma_c_over_Cn=df["sigma_c_over_Cn"] + 0.3),
+                     df.assign(seed=2, sigma_c_over_Cn=df["sigma_c_over_Cn"] - 0.3)])
+    assert verdict(1, two) == R.SUPPORTED
+
+
+def test_finding2_below_cn_and_similar_for_all_eta():
+    assert verdict(2, table()) == R.SUPPORTED
+    assert verdict(2, table(sigma=lambda e, t: 1.2 if e > 1 else 1.0)) == R.NOT_SUPPORTED
+    # below C_n but very different across eta
+    assert verdict(2, table(sigma=lambda e, t: 0.2 * e if e > 1 else 1.0)) == R.NOT_SUPPORTED
+    assert verdict(2, table()[lambda d: d["eta"] <= 2]) == R.NOT_ENOUGH  # one eta > 1: similarity undecided
+
+
+def test_finding3_rise_beyond_75_and_higher_for_larger_eta():
+    assert verdict(3, table()) == R.SUPPORTED
+    flat = table(sigma=lambda e, t: 0.7 if e > 1 else 1.0)
+    assert verdict(3, flat) == R.NOT_SUPPORTED
+    reversed_eta = table(sigma=lambda e, t: paper_like(e, t) if t <= 70 else 0.7 + (t - 70) / 20 * 2.0 / e)
+    f = R.finding3(reversed_eta)
+    assert f.verdict == R.NOT_SUPPORTED and f.parts[1][1] is False
+    assert verdict(3, table()[lambda d: d["theta"] <= 70]) == R.NOT_ENOUGH
+
+
+def test_finding4_minimum_at_diagonal_theta():
+    f = R.finding4(table())
+    assert f.verdict == R.SUPPORTED and "η=2: 30°" in f.value
+    at_zero = table(sigma=lambda e, t: 0.5 + t / 100 if e > 1 else 1.0)
+    assert verdict(4, at_zero) == R.NOT_SUPPORTED
+    assert verdict(4, table()[lambda d: d["theta"].isin([0.0, 90.0])]) == R.NOT_ENOUGH
+
+
+def _cracks(angle, central, platen, shear):
+    return dict(crack_angle=lambda e, t: angle(t), central_share=lambda e, t: central(t),
+                platen_share=lambda e, t: platen(t), shear_share=lambda e, t: shear(t))
+
+
+def test_finding5_failure_modes_of_eta2():
+    good = _cracks(angle=lambda t: {30.0: 40.0, 60.0: 45.0}.get(t, 5.0), central=lambda t: 0.7,
+                   platen=lambda t: 0.4 if t == 90 else 0.1, shear=lambda t: 0.7)
+    assert verdict(5, table(**good)) == R.SUPPORTED
+    horizontal = _cracks(angle=lambda t: 85.0, central=lambda t: 0.1, platen=lambda t: 0.1, shear=lambda t: 0.2)
+    assert verdict(5, table(**horizontal)) == R.NOT_SUPPORTED
+    only_ends = table(**good)[lambda d: d["theta"].isin([0.0, 90.0])]
+    f = R.finding5(only_ends)
+    assert f.verdict == R.NOT_ENOUGH and [p[1] for p in f.parts] == [True, None, None, True]
+    assert verdict(5, table()) == R.NOT_ENOUGH  # no crack measures at all
+
+
+def test_finding6_energies():
+    assert verdict(6, table()) == R.SUPPORTED
+    f = R.finding6(table(E_t=lambda e, t: 10.0 + 0.01 * t))  # traction dominates
+    assert f.verdict == R.NOT_SUPPORTED
+    assert [p[1] for p in f.parts][1] is False
+    f = R.finding6(table(Ec_over_2gamma_d=lambda e, t: float(e)))  # E_c grows with eta
+    assert f.verdict == R.NOT_SUPPORTED and f.parts[0][1] is False
+    assert verdict(6, table()[lambda d: d["eta"] == 1]) == R.NOT_ENOUGH
+
+
+def test_finding7_progressive_consumption():
+    assert verdict(7, table()) == R.SUPPORTED  # 75 of 100+ J consumed before t_c
+    burst = table(E_n_at_Fc=lambda e, t: 0.0, E_t_at_Fc=lambda e, t: 1.0)
+    f = R.finding7(burst)
+    assert f.verdict == R.NOT_SUPPORTED and "median 1%" in f.value
+    # E_n_end / E_t_end (the end of the run), when present, are the denominator
+    late = table(E_n_end=lambda e, t: 1000.0, E_t_end=lambda e, t: 1000.0)
+    assert verdict(7, late) == R.NOT_SUPPORTED
+
+
+def test_finding8_coordination():
+    assert verdict(8, table()) == R.SUPPORTED
+    f = R.finding8(table(Z0=lambda e, t: 4.9))
+    assert f.verdict == R.NOT_SUPPORTED and "4.90" in f.value
+    rising = table(Z_star=lambda e, t: 4.0 + 0.01 * t)
+    assert verdict(8, rising) == R.NOT_SUPPORTED
+
+
+def test_combine_rule():
+    assert R._combine([("a", True, ""), ("b", True, "")]) == R.SUPPORTED
+    assert R._combine([("a", True, ""), ("b", None, "")]) == R.NOT_ENOUGH
+    assert R._combine([("a", None, ""), ("b", False, "")]) == R.NOT_SUPPORTED
+    assert R._combine([]) == R.NOT_ENOUGH
+
+
+def test_crack_measures_of_a_vertical_crack():
+    # 10 bonds along the vertical diameter, all broken in traction; 10 intact ones off to the side
+    ys = np.linspace(-0.45, 0.45, 10)
+    ends = [[[0.0, y - 0.04], [0.0, y + 0.04]] for y in ys] + [[[0.4, y], [0.45, y]] for y in ys]
+    sample = SimpleNamespace(bond_ends=np.array(ends), bond_length=np.full(20, 0.08), diameter=1.0,
+                             center=np.zeros(2))
+    state = np.zeros((20, 2), np.int8)
+    state[:10] = 1  # BOND_BROKEN_TRACTION
+    m = R.crack_measures(sample, state)
+    assert m["crack_angle"] == pytest.approx(0.0, abs=1e-6)
+    assert m["central_share"] == pytest.approx(1.0)
+    assert m["shear_share"] == 0.0
+    assert 0.0 < m["platen_share"] < 0.5
+    assert m["broken_length"] == pytest.approx(0.8)
+
+
+@pytest.fixture(scope="module")
+def two_cases(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "results"
+    cfg = with_execution(load_sweep(CI, ["grid.product.sample.eta=[2]"]), out_dir=str(out))
+    rep = run_sweep(cfg, n_jobs=2, progress=False)
+    assert rep.counts["done"] == 2, rep.text()
+    return cfg, out
+
+
+def test_a_corrupt_or_missing_case_file_is_reported_not_a_crash(two_cases, monkeypatch):
+    cfg, out = two_cases
+    (a, _, _), (b, _, _) = cfg.cases()
+    case_path(out, a).write_bytes(b"\x89HDF\r\n this is not a case file any more")
+    res = CliRunner().invoke(report_cmd, [str(out)])
+    assert res.exit_code == 0, res.output
+    page = (out / "report" / "index.html").read_text(encoding="utf-8")
+    assert a in page and "unreadable" in page
+    assert "1 of 2 cases readable" in page
+    summary = json.loads((out / "report" / "findings.json").read_text())
+    assert summary["n_read"] == 1 and summary["problems"][0]["case_id"] == a
+    # no readable case at all: still a report (figures say "no data"); skip generating the 6 samples
+    case_path(out, b).unlink()
+    monkeypatch.setattr(R, "_generate_samples", lambda base, etas: [(None, "skipped in the test")] * len(etas))
+    index = R.make_report(out)
+    page = index.read_text(encoding="utf-8")
+    assert "0 of 2 cases readable" in page and "missing" in page
+    for name in R.FIGURES:
+        assert (out / "report" / f"{name}.png").exists()
+    assert all(f["verdict"] == R.NOT_ENOUGH for f in json.loads((out / "report" / "findings.json").read_text())
+               ["findings"])
+
+
+def test_report_of_a_directory_that_is_not_a_results_dir(tmp_path):
+    res = CliRunner().invoke(report_cmd, [str(tmp_path)])
+    assert res.exit_code != 0 and "not a results directory" in res.output
