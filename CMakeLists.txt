@@ -31,6 +31,7 @@ endif()
 
 if(SKBUILD)
   install(TARGETS rockcd_solver LIBRARY DESTINATION rockcd/solver_ext RUNTIME DESTINATION rockcd/solver_ext)
+  install(FILES package/__init__.py package/__main__.py DESTINATION rockcd)
 else()
   install(TARGETS rockcd_solver LIBRARY DESTINATION ${CMAKE_INSTALL_PREFIX})
 endif()
