@@ -713,32 +713,10 @@ def fig_strength(df: pd.DataFrame, sm: pd.DataFrame):
 
 
 def _draw_failure(cf, ax):
-    """The failure pattern of a case: rockcd.core.viz.draw_failure, or a plain crack map without it."""
-    try:
-        from rockcd.core.viz import draw_failure
-    except ImportError:
-        draw_failure = None
-    if draw_failure is not None:
-        try:
-            draw_failure(cf, ax, which="end", legend=False)
-        except TypeError:  # an older draw_failure without the legend switch
-            draw_failure(cf, ax, which="end")
-        return
-    # fallback: the broken half-edges on the undeformed (rotated) sample
-    from matplotlib.collections import LineCollection
+    """The failure pattern of a case (rockcd.core.viz.draw_failure), without its per-panel legend."""
+    from rockcd.core.viz import draw_failure
 
-    from rockcd.core.mesh import plot_sample
-    from rockcd.solver_ext.binding import BOND_BROKEN_SHEAR, BOND_BROKEN_TRACTION
-
-    sample = cf.sample()
-    state = cf.state("end")["bond_state"]
-    plot_sample(sample, ax=ax, color_by=None, linewidth=0.2)
-    ends = np.asarray(sample.bond_ends)
-    mid = ends.mean(axis=1)
-    for p, color in ((BOND_BROKEN_TRACTION, "tab:red"), (BOND_BROKEN_SHEAR, "tab:blue")):
-        segs = [np.array([ends[b, k], mid[b]]) for b, k in zip(*np.nonzero(state == p))]
-        if segs:
-            ax.add_collection(LineCollection(segs, colors=color, linewidths=1.5))
+    draw_failure(cf, ax, which="end", legend=False)
 
 
 def fig_failure_patterns(res: Results):
@@ -762,14 +740,10 @@ def fig_failure_patterns(res: Results):
         ax.set_title(shown if exact else f"{shown}\n(nearest to η = {eta:g}, θ = {theta:g}°)", fontsize=9)
     from matplotlib.lines import Line2D
 
-    try:
-        from rockcd.core import viz
+    from rockcd.core.viz import SHEAR_COLOR, TRACTION_COLOR
 
-        colors = (viz.TRACTION_COLOR, viz.SHEAR_COLOR)
-    except (ImportError, AttributeError):
-        colors = ("tab:red", "tab:blue")
-    fig.legend(handles=[Line2D([], [], color=colors[0], lw=2, label="broken in traction"),
-                        Line2D([], [], color=colors[1], lw=2, label="broken in shear")],
+    fig.legend(handles=[Line2D([], [], color=TRACTION_COLOR, lw=2, label="broken in traction"),
+                        Line2D([], [], color=SHEAR_COLOR, lw=2, label="broken in shear")],
                loc="outside lower center", ncols=2, fontsize=8, frameon=False)
     notes.append("each broken bond point draws its half of the shared edge, at the end of the run")
     return fig, notes
