@@ -12,7 +12,7 @@ test: install
 	cd tests && $(PYTEST) -q -p no:cacheprovider
 
 demo: install
-	rockcd demo --out results/demo
+	rockcd sweep configs/demo.yaml && rockcd report results/demo
 
 # The solver built with AddressSanitizer + UBSan, the solver tests run against it.
 sanitize: install

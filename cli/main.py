@@ -20,7 +20,6 @@ _COMMANDS = {
     "export": ("rockcd.cli.show", "export"),
     "sweep": ("rockcd.cli.sweep", "sweep"),
     "report": ("rockcd.cli.sweep", "report"),
-    "demo": ("rockcd.cli.demo", "demo"),
     "limit": ("rockcd.cli.limit", "limit"),
 }
 
