@@ -11,7 +11,7 @@ option(ROCKCD_SANITIZE "Build the solver with AddressSanitizer and UBSan" OFF)
 find_package(Python COMPONENTS Interpreter)
 if(Python_Interpreter_FOUND)
   execute_process(
-    COMMAND "${Python_EXECUTABLE}" -c "import sysconfig,os;print(os.path.join(sysconfig.get_paths()['purelib'],'cmeel.prefix'))"
+    COMMAND "${Python_EXECUTABLE}" -c "import os,sys;print(';'.join(os.path.join(p,'cmeel.prefix') for p in sys.path if os.path.isdir(os.path.join(p,'cmeel.prefix'))))"
     OUTPUT_VARIABLE ROCKCD_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
   list(APPEND CMAKE_PREFIX_PATH "${ROCKCD_CMEEL_PREFIX}")
 endif()
