@@ -11,16 +11,18 @@ Failure (documented in docs/run.md), one rule for both loading modes:
 - F_c is the largest load the sample carries: the peak of the bottom-platen
   reaction before the collapse.
 - The collapse is declared once the reaction has fallen below
-  (1 - FAILURE_DROP) of that peak (or, if ``loading.failure_speed`` is set,
-  once the top platen moves faster than it; or after a platen travel of
-  MAX_TRAVEL d as a safety stop).
+  (1 - FAILURE_DROP) of that peak, or once the sample has split (its
+  largest group of cells still bonded together holds less than
+  SPLIT_FRACTION of the cells: a sample crushed into a granular bed can
+  carry ever more load without being a sample any more), or, if
+  ``loading.failure_speed`` is set, once the top platen moves faster than
+  it; after a platen travel of MAX_TRAVEL d as a safety stop.
 - t_c, "the onset of failure as the state bearing sigma_c", is the last
   instant before the collapse at which the reaction was still within
   PLATEAU_TOL of F_c (a rigid-plastic sample often carries F_c on a plateau;
   the end of the plateau is when it stops carrying it). Z* is read there.
-- The run goes on until the crack has split the sample (its largest group
-  of cells still bonded together holds less than SPLIT_FRACTION of the
-  cells) or the platen has moved a further SPLIT_TRAVEL d; the energies of
+- The run goes on until the sample has split or the platen has moved a
+  further SPLIT_TRAVEL d past the collapse; the energies of
   the failure (E_n, E_t) are read at that instant. It then runs for
   ``post_failure`` * t_fail more (for the pictures) and stops.
 """
@@ -176,6 +178,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     disp_fail = 0.0
     bonds_fail = pose_fail = bonds_collapse = None
     peak = 0.0
+    split = False
     f_floor = 1e-3 * cfg.material.cn * d  # reactions below this are noise, not a peak
     try:
         while world.time < max_time:
@@ -186,19 +189,22 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
             bonds = world.bonds()
             snaps.append((world.step_count, world.time, pose[: scene.n_cells].astype(np.float32),
                           bonds["state"].astype(np.int8)))
-            if failed_at is None and len(ser):
-                reaction = ser[:, col["F_fixed"]]
-                if reaction.max() > peak:
-                    peak = float(reaction.max())
-                    bonds_fail, pose_fail = bonds, pose  # state at the end of the chunk holding the peak
+            if not len(ser):
+                continue
+            reaction = ser[:, col["F_fixed"]]
+            if split_at is None:
+                split = largest_bonded_fraction(scene.n_cells, pairs, bonds["state"]) < SPLIT_FRACTION
+            if failed_at is None:
+                peak = max(peak, float(reaction.max()))
+                if reaction[-1] >= (1.0 - PLATEAU_TOL) * peak:
+                    bonds_fail, pose_fail = bonds, pose  # last chunk end on the plateau carrying F_c
                 dropped = peak > f_floor and reaction[-1] < (1.0 - FAILURE_DROP) * peak
                 fast = v_fail is not None and ser[-1, col["vel"]] > v_fail
                 far = ser[-1, col["disp"]] > MAX_TRAVEL * d
-                if dropped or fast or far:
+                if dropped or fast or far or split:
                     failed_at = world.time
                     disp_fail = float(ser[-1, col["disp"]])
-            elif failed_at is not None and split_at is None and len(ser):
-                split = largest_bonded_fraction(scene.n_cells, pairs, bonds["state"]) < SPLIT_FRACTION
+            if failed_at is not None and split_at is None:
                 if split or ser[-1, col["disp"]] - disp_fail > SPLIT_TRAVEL * d:
                     split_at = world.time
                     bonds_collapse = bonds
