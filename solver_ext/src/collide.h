@@ -85,7 +85,9 @@ void BroadPhase::find_pairs(const std::vector<Aabb>& boxes, const std::vector<ui
     if (cell <= 0.0) cell = 1.0;
     // grid of small bodies keyed by the cell of their box's lower corner
     keyed_.clear();
-    auto key = [](int64_t ix, int64_t iy) { return (ix << 32) ^ (iy & 0xffffffff); };
+    auto key = [](int64_t ix, int64_t iy) {
+        return static_cast<int64_t>((static_cast<uint64_t>(ix) << 32) ^ (static_cast<uint64_t>(iy) & 0xffffffffu));
+    };
     for (int i : small_) {
         const int64_t ix = static_cast<int64_t>(std::floor(boxes[i].lo.x() / cell));
         const int64_t iy = static_cast<int64_t>(std::floor(boxes[i].lo.y() / cell));
