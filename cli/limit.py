@@ -1,0 +1,73 @@
+"""``rockcd limit``: the rigid-plastic collapse load by limit analysis (docs/limit.md)."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from rockcd.cli.common import fail_cleanly
+
+_SHORTCUTS = {
+    "eta": "sample.eta",
+    "theta": "loading.theta",
+    "seed": "sample.seed",
+    "cells": "sample.n_cells",
+    "sample": "sample.file",
+}
+
+
+@click.command()
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), help="case YAML (docs/config.md)")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="override any config value, e.g. --set material.mu_wall=0.3 (repeatable)")
+@click.option("--sample", type=click.Path(dir_okay=False), help="a given sample (.h5 or .json)")
+@click.option("--eta", type=float, help="cell aspect ratio of a generated sample (sample.eta)")
+@click.option("--seed", type=int, help="sample seed (sample.seed)")
+@click.option("--cells", type=int, help="cells of the eta = 1 reference sample (sample.n_cells)")
+@click.option("--theta", type=float, help="layering angle to the load, degrees (loading.theta)")
+@click.option("--platen-tol", type=click.FloatRange(min=0.0), default=None,
+              help="vertices this close to the extreme lines touch the platens, as a fraction of d "
+                   "[default: 1e-6]")
+@click.option("--png", type=click.Path(dir_okay=False), help="draw the collapse mechanism into this PNG")
+@click.option("--json", "as_json", is_flag=True, help="print the result as one JSON line")
+def limit(config_path, overrides, platen_tol, png, as_json, **shortcuts):
+    """Collapse load of the bonded sample between the platens by limit analysis (LP, HiGHS).
+
+    Static (lower-bound) formulation: bond point forces with the tension
+    cut-off C_n s and the shear bound C_t s, unilateral Coulomb platen
+    contacts (material.mu_wall), equilibrium of every rigid cell; the
+    largest platen load F_LA, sigma_LA / C_n and the mechanism (LP duals).
+    """
+    import time
+
+    from rockcd.core.config import load_case
+    from rockcd.core.limit import limit_load, save_mechanism_png
+    from rockcd.core.run import load_or_generate_sample
+
+    sets = list(overrides) + [f"{_SHORTCUTS[k]}={v}" for k, v in shortcuts.items() if v is not None]
+    t0 = time.perf_counter()
+    with fail_cleanly():
+        cfg = load_case(config_path, sets)
+        sample = load_or_generate_sample(cfg)
+        m = cfg.material
+        tol = None if platen_tol is None else platen_tol * sample.diameter
+        res = limit_load(sample, m.cn, m.ct, m.mu_wall, theta_deg=cfg.loading.theta, platen_tol=tol)
+        if png:
+            save_mechanism_png(res, png)
+    total = time.perf_counter() - t0
+    s = res.summary()
+    if as_json:
+        out = {k: s[k] for k in ("F_LA", "sigma_LA_over_Cn", "n_cells", "n_bonds", "time_s", "status")}
+        out.update(theta=s["theta"], D_tension=s["D_tension"], D_shear=s["D_shear"], total_s=total)
+        click.echo(json.dumps(out, sort_keys=True))
+        return
+    click.echo(f"limit analysis: {s['n_cells']} cells, {s['n_bonds']} bonds, theta = {s['theta']:g} deg, "
+               f"{s['n_top_contacts']} top / {s['n_bottom_contacts']} bottom platen contacts")
+    click.echo(f"  F_LA            {s['F_LA']:.6g} N/m")
+    click.echo(f"  sigma_LA / C_n  {s['sigma_LA_over_Cn']:.4f}")
+    click.echo(f"  dissipation     tension {s['D_tension']:.4g}, shear {s['D_shear']:.4g} "
+               f"(shear share {s['shear_share']:.2f})")
+    click.echo(f"  LP              {s['status']}, {s['time_s']:.2f} s (total {total:.2f} s)")
+    if png:
+        click.echo(f"  mechanism       {png}")
