@@ -69,7 +69,7 @@ loading:
 # Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2).
 solver:
   # time step [s]. Allowed: float > 0.0 (provisional)
-  h: 0.008
+  h: 0.004
   # Moreau-Jean theta: positions advance with (1-theta) v- + theta v+. Allowed: float in [0.5, 1.0]
   theta: 0.5
   # NSGS convergence tolerance (Quad norm). Allowed: float > 0.0

@@ -77,7 +77,7 @@ PROVISIONAL_DEFAULTS: dict[str, Any] = {
     "loading.velocity": 0.04,  # m/s
     "loading.velocity_ramp": 0.1,  # s
     "loading.platen_mass": None,  # kg/m; None = the sample's mass
-    "solver.h": 8e-3,  # s
+    "solver.h": 4e-3,  # s
 }
 
 

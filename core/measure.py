@@ -13,6 +13,22 @@ from rockcd.solver_ext import binding as B
 MAX_NONCONVERGED = 0.05   # share of steps up to t_c allowed to hit the sweep cap
 MAX_KINETIC_RATIO = 0.05  # kinetic energy / external work at t_c
 MAX_BALANCE_RATIO = 0.01  # energy-balance residual / external work at the end
+SMOOTH_TRAVEL = 0.2       # F_c window, velocity mode: platen travel / delta_c
+SMOOTH_TIME = 0.02        # F_c window, force mode: share of the time to failure
+
+
+def window_mean(p: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
+    """Mean of f over the rows whose p lies in (p_i - width/2, p_i + width/2].
+
+    p is a progress coordinate (platen travel or time), made non-decreasing.
+    """
+    p = np.maximum.accumulate(np.asarray(p, dtype=np.float64))
+    if width <= 0 or len(p) == 0:
+        return np.asarray(f, dtype=np.float64).copy()
+    c = np.concatenate([[0.0], np.cumsum(f)])
+    lo = np.searchsorted(p, p - width / 2, side="right")
+    hi = np.searchsorted(p, p + width / 2, side="right")
+    return (c[hi] - c[lo]) / np.maximum(hi - lo, 1)
 
 
 def energy_residual(row: np.ndarray, col: dict) -> float:
@@ -35,7 +51,15 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     if len(series) == 0:
         raise ValueError("the run recorded no time series (record_every larger than the run?)")
     failed = t_fail is not None
-    reaction = series[:, col["F_fixed"]]
+    # the reaction of a rigid-plastic assembly jitters from step to step (each
+    # step finds another admissible force field): F_c is read on its mean
+    # over a window tied to the material (delta_c / 5 of platen travel), so
+    # that it does not depend on how densely the curve is sampled (docs/run.md)
+    raw = series[:, col["F_fixed"]]
+    if cfg.loading.mode == "velocity":
+        reaction = window_mean(series[:, col["disp"]], raw, SMOOTH_TRAVEL * cfg.delta_c)
+    else:
+        reaction = window_mean(series[:, col["time"]], raw, SMOOTH_TIME * (t_fail or series[-1, col["time"]]))
     # F_c: the largest load carried up to failure (over the whole run if none)
     time_ = series[:, col["time"]]
     upto = time_ <= (t_fail if failed else np.inf)
@@ -67,6 +91,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])
     return {
         "F_c": F_c,
+        "F_peak_raw": float(np.max(np.where(upto, raw, -np.inf))),
         "sigma_c": 2.0 * F_c / (math.pi * d),
         "sigma_c_over_Cn": 2.0 * F_c / (math.pi * d) / cn,
         "t_c": t_c,
