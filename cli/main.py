@@ -21,6 +21,7 @@ _COMMANDS = {
     "sweep": ("rockcd.cli.sweep", "sweep"),
     "report": ("rockcd.cli.sweep", "report"),
     "limit": ("rockcd.cli.limit", "limit"),
+    "bench": ("rockcd.cli.bench", "bench"),
 }
 
 
