@@ -14,10 +14,12 @@
  *   (err, err_len). C++ exceptions are caught at this edge.
  * - Diagnostics are data: per-step sweeps, residual and convergence go into
  *   rcd_step_stats arrays; nothing is printed.
- * - Deterministic: contacts are visited in a fixed order (bonds in input
- *   order, then new contacts sorted by body pair and feature), or in an order
- *   shuffled by a seeded generator when settings.shuffle is set. Same inputs,
- *   same outputs, bit for bit.
+ * - Deterministic: contacts are visited in a fixed order (bond points in
+ *   input order, then new contacts sorted by body pair and feature, the list
+ *   then interleaved as 0, m, 1, m+1, ... with m its half, so that
+ *   consecutive local solves rarely share a body), or in an order shuffled by
+ *   a seeded generator when settings.shuffle is set. Same inputs, same
+ *   outputs, bit for bit.
  *
  * Physics (see the derivation at the top of solver.cpp and docs/solver.md):
  * Moreau–Jean theta-method, nonsmooth Gauss–Seidel with exact 2x2 local
