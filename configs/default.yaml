@@ -78,6 +78,8 @@ solver:
   max_sweeps: 2000
   # NSGS sweeps done before convergence is tested. Allowed: int >= 1
   min_sweeps: 1
+  # cap on NSGS sweeps per step once the collapse is detected (F_c is known by then). Allowed: int >= 1, or null; null: max_sweeps
+  post_failure_sweeps: 300
   # relaxation of the local solutions. Allowed: float in (0.0, 2.0)
   omega: 1.0
   # start each step from the previous step's impulses. Allowed: true or false

@@ -457,6 +457,9 @@ class SolverConfig(_Section):
     tol: float = _spec("float", 1e-4, "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
     max_sweeps: int = _spec("int", 2000, "cap on NSGS sweeps per step", lo=1)
     min_sweeps: int = _spec("int", 1, "NSGS sweeps done before convergence is tested", lo=1)
+    post_failure_sweeps: int | None = _spec(
+        "int", 300, "cap on NSGS sweeps per step once the collapse is detected (F_c is known by then)",
+        lo=1, nullable=True, null_doc="max_sweeps")
     omega: float = _spec("float", 1.0, "relaxation of the local solutions", lo=0.0, hi=2.0,
                          lo_open=True, hi_open=True)
     warm_start: bool = _spec("bool", True, "start each step from the previous step's impulses")

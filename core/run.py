@@ -204,6 +204,8 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
                 if dropped or fast or far or split:
                     failed_at = world.time
                     disp_fail = float(ser[-1, col["disp"]])
+                    if cfg.solver.post_failure_sweeps is not None:
+                        world.set_solver(cfg.solver.tol, cfg.solver.post_failure_sweeps)
             if failed_at is not None and split_at is None:
                 if split or ser[-1, col["disp"]] - disp_fail > SPLIT_TRAVEL * d:
                     split_at = world.time

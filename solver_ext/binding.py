@@ -183,6 +183,8 @@ def lib():
         C.c_void_p, C.c_int32, C.c_double, _stats, _f64, C.c_int32,
         C.POINTER(C.c_int32), C.POINTER(C.c_int32), _err_t, C.c_size_t,
     ]
+    L.rcd_world_set_solver.restype = C.c_int
+    L.rcd_world_set_solver.argtypes = [C.c_void_p, C.c_double, C.c_int32, _err_t, C.c_size_t]
     L.rcd_world_get_bodies.restype = C.c_int
     L.rcd_world_get_bodies.argtypes = [C.c_void_p, _f64, _f64, _err_t, C.c_size_t]
     L.rcd_world_get_bonds.restype = C.c_int
@@ -390,6 +392,13 @@ class World:
         self.last_done = done.value
         _check(status, err)
         return series[: rows.value], stats[: done.value]
+
+    def set_solver(self, tol: float, max_sweeps: int) -> None:
+        """Change the NSGS tolerance and sweep cap from the next step on."""
+        err = C.create_string_buffer(_ERR_LEN)
+        _check(self._lib.rcd_world_set_solver(self._handle(), float(tol), int(max_sweeps), err, _ERR_LEN), err)
+        self.settings.tol = float(tol)
+        self.settings.max_sweeps = int(max_sweeps)
 
     # -- reading ----------------------------------------------------------------
     @property

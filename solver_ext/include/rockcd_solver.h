@@ -192,6 +192,11 @@ RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double s
                                      rcd_step_stats* stats, double* series, int32_t series_cap,
                                      int32_t* n_rows, int32_t* n_done, char* err, size_t err_len);
 
+/* Change the NSGS tolerance and sweep cap from the next step on (e.g. after
+ * failure, where less accuracy is needed). Validated like rcd_settings. */
+RCD_API rcd_status rcd_world_set_solver(rcd_world* world, double tol, int32_t max_sweeps,
+                                        char* err, size_t err_len);
+
 /* pose, vel: [n_bodies x 3] (may be NULL). */
 RCD_API rcd_status rcd_world_get_bodies(const rcd_world* world, double* pose, double* vel,
                                         char* err, size_t err_len);

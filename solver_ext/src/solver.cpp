@@ -680,6 +680,8 @@ bool finite(double x) { return std::isfinite(x); }
 
 std::string at(const char* what, int i) { return std::string(what) + "[" + std::to_string(i) + "]"; }
 
+}  // namespace
+
 void validate_settings(const rcd_settings& s) {
     check(finite(s.h) && s.h > 0.0, "settings.h must be a finite time step > 0 s");
     check(finite(s.theta) && s.theta >= 0.5 && s.theta <= 1.0, "settings.theta must lie in [0.5, 1]");
@@ -705,8 +707,6 @@ void validate_settings(const rcd_settings& s) {
           "settings.drive_dir must be a finite non-zero vector");
     check(s.record_every >= 1, "settings.record_every must be >= 1");
 }
-
-}  // namespace
 
 static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
     validate_settings(cfg);
@@ -941,6 +941,19 @@ RCD_API rcd_world* rcd_world_create(const rcd_settings* settings, const rcd_scen
 }
 
 RCD_API void rcd_world_destroy(rcd_world* world) { delete world; }
+
+RCD_API rcd_status rcd_world_set_solver(rcd_world* world, double tol, int32_t max_sweeps, char* err,
+                                        size_t err_len) {
+    return guarded(err, err_len, [&]() {
+        rcd::check(world != nullptr, "world is NULL");
+        rcd_settings s = world->impl.cfg;
+        s.tol = tol;
+        s.max_sweeps = max_sweeps;
+        rcd::validate_settings(s);
+        world->impl.cfg = s;
+        return RCD_OK;
+    });
+}
 
 RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double stop_speed,
                                      rcd_step_stats* stats, double* series, int32_t series_cap,
