@@ -42,7 +42,7 @@ def broken_points(bonds: dict) -> tuple[int, int]:
 
 
 def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail, t_split,
-              v_fail, wall_s: float, plateau_tol: float) -> dict:
+              v_fail, wall_s: float, plateau_tol: float, failure_rule: str | None = None) -> dict:
     """The case summary: strength, energies, coordination, cost, flags."""
     col = {c: k for k, c in enumerate(columns)}
     d = sample.diameter
@@ -74,13 +74,26 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     n_cells = scene.n_cells
     steps = int(len(stats))
     steps_to_c = max(1, int(round(t_c / cfg.solver.h)))
-    nonconv = float(np.mean(stats["converged"][:steps_to_c] == 0)) if steps else 0.0
+    # the steps that matter for F_c: up to t_c, while the sample carries at
+    # least half of it (a cold start's first sweeps do not count)
+    if steps:
+        t_step = (np.arange(steps) + 1) * cfg.solver.h
+        loaded = np.interp(t_step, time_, reaction) >= 0.5 * F_c
+        window = loaded[:steps_to_c]
+        # a step counts as unconverged if it hit the cap with its error still
+        # above 3 tol (a tenfold tighter tol moved F_c by 0.35 %: docs/run.md)
+        bad = (stats["converged"][:steps_to_c] == 0) & (stats["error"][:steps_to_c] > 3.0 * cfg.solver.tol)
+        nonconv = float(bad[window].mean()) if window.any() else 0.0
+    else:
+        nonconv = 0.0
     w_ext_c = row_c[col["W_ext"]]
     kin_ratio = float(row_c[col["kinetic"]] / w_ext_c) if w_ext_c > 0 else 0.0
     resid = energy_residual(last, col)
     w_scale = max(abs(last[col["W_ext"]]), 1e-300)
     if not failed:
         flags.append("no_failure")
+    if failure_rule == "travel":
+        flags.append("travel_limit")
     if nonconv > MAX_NONCONVERGED:
         flags.append("not_converged")
     if kin_ratio > MAX_KINETIC_RATIO:
@@ -123,6 +136,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         "energy_residual_ratio": resid / w_scale,
         "failure_speed": v_fail,
         "t_fail": t_fail,
+        "failure_rule": failure_rule,
         "t_split": t_split,
         "t_end": float(last[col["time"]]),
         "wall_s": float(wall_s),
@@ -132,9 +146,12 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
 
 FLAG_TEXT = {
     "no_failure": "the sample did not fail before the run's time limit",
-    "not_converged": f"more than {MAX_NONCONVERGED:.0%} of the steps up to F_c hit the sweep cap",
+    "not_converged": f"more than {MAX_NONCONVERGED:.0%} of the loaded steps up to t_c (reaction above F_c/2) "
+                     "hit the sweep cap with an error above 3 tol",
     "inertial": f"kinetic energy above {MAX_KINETIC_RATIO:.0%} of the external work at F_c (not quasi-static)",
     "energy_balance": f"energy balance residual above {MAX_BALANCE_RATIO:.0%} of the external work",
+    "travel_limit": "no collapse or split within 3 delta_c of platen travel: F_c is the largest load carried "
+                    "over that travel (the disc is sliding or jamming, not splitting)",
 }
 
 

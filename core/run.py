@@ -16,7 +16,10 @@ Failure (documented in docs/run.md), one rule for both loading modes:
   SPLIT_FRACTION of the cells: a sample crushed into a granular bed can
   carry ever more load without being a sample any more), or, if
   ``loading.failure_speed`` is set, once the top platen moves faster than
-  it; after a platen travel of MAX_TRAVEL d as a safety stop.
+  it; at the latest once the platen has travelled MAX_TRAVEL delta_c: by
+  then every bond on a mechanism has had room to open or slip by delta_c,
+  and what the disc carries afterwards is the friction and jamming of its
+  fragments, not the bonded rock's strength (flag ``travel_limit``).
 - t_c, "the onset of failure as the state bearing sigma_c", is the last
   instant before the collapse at which the reaction was still within
   PLATEAU_TOL of F_c (a rigid-plastic sample often carries F_c on a plateau;
@@ -45,7 +48,7 @@ from rockcd.solver_ext import binding as B
 
 FAILURE_DROP = 0.3       # collapse: the reaction fell by this share of its peak
 PLATEAU_TOL = 0.03       # t_c: last instant with reaction >= (1 - PLATEAU_TOL) F_c
-MAX_TRAVEL = 0.1         # safety stop before collapse: platen travel / d
+MAX_TRAVEL = 3.0         # failure at the latest after this platen travel / delta_c
 SPLIT_FRACTION = 0.9     # split: largest bonded group below this share of the cells
 SPLIT_TRAVEL = 0.05      # or a further platen travel / d after the collapse
 ALERT_FRACTION = 0.02    # auto alert distance / cell size
@@ -179,6 +182,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     bonds_fail = pose_fail = bonds_collapse = None
     peak = 0.0
     split = False
+    rule = None
     f_floor = 1e-3 * cfg.material.cn * d  # reactions below this are noise, not a peak
     try:
         while world.time < max_time:
@@ -200,9 +204,10 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
                     bonds_fail, pose_fail = bonds, pose  # last chunk end on the plateau carrying F_c
                 dropped = peak > f_floor and reaction[-1] < (1.0 - FAILURE_DROP) * peak
                 fast = v_fail is not None and ser[-1, col["vel"]] > v_fail
-                far = ser[-1, col["disp"]] > MAX_TRAVEL * d
+                far = ser[-1, col["disp"]] > MAX_TRAVEL * cfg.delta_c
                 if dropped or fast or far or split:
                     failed_at = world.time
+                    rule = "drop" if dropped else "split" if split else "speed" if fast else "travel"
                     disp_fail = float(ser[-1, col["disp"]])
                     if cfg.solver.post_failure_sweeps is not None:
                         world.set_solver(cfg.solver.tol, cfg.solver.post_failure_sweeps)
@@ -228,6 +233,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     summary = summarize(cfg, sample, scene, world.columns, series, stats,
                         bonds_collapse if bonds_collapse is not None else bonds_end,
                         t_fail=failed_at, t_split=split_at, v_fail=v_fail, plateau_tol=PLATEAU_TOL,
+                        failure_rule=rule,
                         wall_s=time.perf_counter() - wall0)
     return CaseResult(cfg, sample, tuple(world.columns), series, stats, summary, bonds_fail, bonds_end,
                       pose_fail, pose_end, snaps, contacts_end)
