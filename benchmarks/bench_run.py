@@ -11,7 +11,6 @@ appended to benchmarks/results/run.csv with the machine named.
 from __future__ import annotations
 
 import argparse
-import csv
 import statistics
 import time
 from pathlib import Path
@@ -19,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from bench_solver import machine
+from _results import append_rows
 from rockcd.core.config import load_case
 from rockcd.core.run import load_or_generate_sample, run_case
 
@@ -55,13 +55,7 @@ def main():
         n = np.array([r["cells"] for r in rows], float)
         t = np.array([r["run_s_median"] for r in rows], float)
         print(f"wall time grows as N^{np.polyfit(np.log(n), np.log(t), 1)[0]:.2f}")
-    out = Path(args.out)
-    new = not out.exists()
-    with out.open("a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        if new:
-            w.writeheader()
-        w.writerows(rows)
+    append_rows(args.out, rows)
 
 
 if __name__ == "__main__":

@@ -11,12 +11,12 @@ and a markdown table (docs/run.md quotes it).
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
 from joblib import Parallel, delayed
 
+from _results import append_rows
 from rockcd.core.config import load_case
 from rockcd.core.run import run_case
 
@@ -56,13 +56,7 @@ def main():
     for r in rows:
         r["dF_c_percent"] = 100 * (r["F_c"] / ref - 1)
         r["case"] = " ".join(sets[:-1]) or "default"
-    out = Path(args.out)
-    new = not out.exists()
-    with out.open("a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        if new:
-            w.writeheader()
-        w.writerows(rows)
+    append_rows(args.out, rows)
     print("| variant | F_c [N/m] | dF_c | sigma_c/C_n | E_c/2gd | Z* | steps | sweeps | wall [s] | flags |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:

@@ -6,26 +6,10 @@ import json
 
 import click
 
-from rockcd.cli.common import fail_cleanly
-
-_SHORTCUTS = {
-    "eta": "sample.eta",
-    "theta": "loading.theta",
-    "seed": "sample.seed",
-    "cells": "sample.n_cells",
-    "sample": "sample.file",
-}
-
+from rockcd.cli.common import case_options, case_overrides, fail_cleanly
 
 @click.command()
-@click.option("--config", "config_path", type=click.Path(dir_okay=False), help="case YAML (docs/config.md)")
-@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
-              help="override any config value, e.g. --set material.mu_wall=0.3 (repeatable)")
-@click.option("--sample", type=click.Path(dir_okay=False), help="a given sample (.h5 or .json)")
-@click.option("--eta", type=float, help="cell aspect ratio of a generated sample (sample.eta)")
-@click.option("--seed", type=int, help="sample seed (sample.seed)")
-@click.option("--cells", type=int, help="cells of the eta = 1 reference sample (sample.n_cells)")
-@click.option("--theta", type=float, help="layering angle to the load, degrees (loading.theta)")
+@case_options("sample", "eta", "seed", "cells", "theta")
 @click.option("--platen-tol", type=click.FloatRange(min=0.0), default=None,
               help="vertices this close to the extreme lines touch the platens, as a fraction of d "
                    "[default: 1e-6]")
@@ -45,7 +29,7 @@ def limit(config_path, overrides, platen_tol, png, as_json, **shortcuts):
     from rockcd.core.limit import limit_load, save_mechanism_png
     from rockcd.core.run import load_or_generate_sample
 
-    sets = list(overrides) + [f"{_SHORTCUTS[k]}={v}" for k, v in shortcuts.items() if v is not None]
+    sets = case_overrides(overrides, shortcuts)
     t0 = time.perf_counter()
     with fail_cleanly():
         cfg = load_case(config_path, sets)
