@@ -22,6 +22,8 @@ _COMMANDS = {
     "report": ("rockcd.cli.sweep", "report"),
     "limit": ("rockcd.cli.limit", "limit"),
     "bench": ("rockcd.cli.bench", "bench"),
+    "export-fclib": ("rockcd.cli.fclib", "export_fclib"),
+    "solve-fclib": ("rockcd.cli.fclib", "solve_fclib"),
 }
 
 
