@@ -269,3 +269,28 @@ def test_closed_world_raises_instead_of_crashing():
     w.close()
     with pytest.raises(ValueError, match="closed"):
         w.advance(1)
+
+
+@pytest.mark.parametrize("mohr_coulomb", [0, 1])
+def test_bond_shear_limit_is_tresca_or_mohr_coulomb_under_compression(mohr_coulomb):
+    """A block bonded to a fixed base, pressed by its weight N = m g, pushed
+    sideways by a driven pusher near its foot: the largest push it resists is
+    C_t l (Tresca) or C_t l + mu N (the Mohr-Coulomb option)."""
+    l, g, mu = 0.1, 10.0, 0.5
+    b = SceneBuilder()
+    base = b.add_box((0.0, -0.05), 1.0, 0.1, kind="fixed")
+    block = b.add_box((0.0, 0.05), l, 0.1, density=20000.0)  # m g = 2000 N/m = C_t l
+    b.add_box((-0.15, 0.015), 0.2, 0.02, kind="driven", mass=1.0)
+    b.add_bond(base, block, (-l / 2, 0.0), (l / 2, 0.0))
+    # the pusher speeds up over 0.5 s, then slides the block at 0.01 m/s
+    s = make_settings(h=2e-3, drive_mode=DRIVE_VELOCITY, drive_rate=0.01, drive_ramp=0.5, drive_dir=(1.0, 0.0),
+                      gravity=(0.0, -g), cn=CN, ct=CT, delta_c=DC, mu=mu, mu_wall=0.0,
+                      mohr_coulomb=mohr_coulomb, tol=1e-12, max_sweeps=2000, alert=0.01)
+    w = World(s, b.arrays())
+    series, _ = w.advance(800)
+    weight = b.masses()[block] * g
+    expected = CT * l + (mu * weight if mohr_coulomb else 0.0)
+    t = series[:, COL["time"]]
+    steady = (t > 0.55) & (t < 1.0)  # after the ramp, before the slip reaches delta_c
+    np.testing.assert_allclose(series[steady, COL["F_driven"]], expected, rtol=1e-6)
+    assert np.all(w.bonds()["state"] == BOND_BROKEN_SHEAR)
