@@ -44,6 +44,7 @@ from scipy.sparse.csgraph import connected_components
 
 from rockcd.core.brazil import brazilian_scene
 from rockcd.core.config import CaseConfig
+from rockcd.core.measure import SMOOTH_TRAVEL
 from rockcd.solver_ext import binding as B
 
 FAILURE_DROP = 0.3       # collapse: the reaction fell by this share of its peak
@@ -181,6 +182,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     disp_fail = 0.0
     bonds_fail = pose_fail = bonds_collapse = None
     peak = 0.0
+    velocity = L.mode == "velocity"
     split = False
     rule = None
     f_floor = 1e-3 * cfg.material.cn * d  # reactions below this are noise, not a peak
@@ -202,7 +204,11 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
                 peak = max(peak, float(reaction.max()))
                 if reaction[-1] >= (1.0 - PLATEAU_TOL) * peak:
                     bonds_fail, pose_fail = bonds, pose  # last chunk end on the plateau carrying F_c
-                dropped = peak > f_floor and reaction[-1] < (1.0 - FAILURE_DROP) * peak
+                # velocity mode: the drop rule is armed once the platen is at speed and has
+                # moved one F_c window (a start-up transient is not a collapse)
+                armed = not velocity or (world.time >= L.velocity_ramp
+                                         and ser[-1, col["disp"]] >= SMOOTH_TRAVEL * cfg.delta_c)
+                dropped = armed and peak > f_floor and reaction[-1] < (1.0 - FAILURE_DROP) * peak
                 fast = v_fail is not None and ser[-1, col["vel"]] > v_fail
                 far = ser[-1, col["disp"]] > MAX_TRAVEL * cfg.delta_c
                 if dropped or fast or far or split:
