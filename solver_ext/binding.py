@@ -197,6 +197,20 @@ def lib():
     L.rcd_world_step_count.argtypes = [C.c_void_p]
     L.rcd_world_time.restype = C.c_double
     L.rcd_world_time.argtypes = [C.c_void_p]
+    # the local problem of a step and NSGS on an assembled W (docs/fclib.md);
+    # declared only if present, so a library built before them still loads
+    if hasattr(L, "rcd_world_get_problem"):
+        L.rcd_world_get_problem.restype = C.c_int
+        L.rcd_world_get_problem.argtypes = [
+            C.c_void_p, C.c_int32, C.POINTER(ProblemRows), _f64, _f64, C.POINTER(C.c_int32), _err_t, C.c_size_t,
+        ]
+    if hasattr(L, "rcd_solve_local_problem"):
+        _opt_f64 = C.POINTER(C.c_double)
+        L.rcd_solve_local_problem.restype = C.c_int
+        L.rcd_solve_local_problem.argtypes = [
+            C.c_int32, _i32, _i32, _f64, _f64, _opt_f64, _opt_f64, _opt_f64, C.POINTER(LocalSettings),
+            _f64, _f64, C.POINTER(LocalStats), _err_t, C.c_size_t,
+        ]
     _LIB = L
     return L
 
@@ -450,3 +464,123 @@ class World:
                                                 out["normal"], out["force"], out["gap"], C.byref(n),
                                                 err, _ERR_LEN), err)
         return {k: v[:m] for k, v in out.items()}
+
+    # -- the last step's local problem (FCLIB export, docs/fclib.md) ---------------
+    def problem(self) -> dict:
+        """The last step's local problem: every contact row, in the sweep's order.
+
+        Rows (m of them): bodies (m, 2) int32; kind (m,) int32 (ROW_BOND: intact
+        bond point during the step, ROW_FRICTIONAL: Signorini-Coulomb); bond (m,)
+        bond point index or -1; jac (m, 8) n_x, n_y, t_x, t_y, cna, cta, cnb, ctb;
+        law (m, 3) A, T0, mu_T; target (m, 2) b_n, b_t [m/s]; impulse (m, 2)
+        r_n, r_t [N s/m]; start (m, 2) the warm start; wdiag (m, 3) w_nn, w_nt,
+        w_tt as the local solve used them. Bodies: inv_mass (n_bodies, 4) axx,
+        axy, ayy, inv_i; v_free (n_bodies, 3). See rcd_world_get_problem.
+        """
+        L = self._lib
+        if not hasattr(L, "rcd_world_get_problem"):
+            raise OSError("this build of rockcd's solver library has no rcd_world_get_problem: rebuild it")
+        err = C.create_string_buffer(_ERR_LEN)
+        n = C.c_int32(0)
+        inv_mass = np.zeros((self.n_bodies, 4))
+        v_free = np.zeros((self.n_bodies, 3))
+        empty = ProblemRows()
+        _check(L.rcd_world_get_problem(self._handle(), 0, C.byref(empty), inv_mass, v_free, C.byref(n),
+                                       err, _ERR_LEN), err)
+        m = n.value
+        k = max(m, 1)
+        out = {
+            "bodies": np.zeros((k, 2), np.int32), "kind": np.zeros(k, np.int32), "bond": np.zeros(k, np.int32),
+            "jac": np.zeros((k, 8)), "law": np.zeros((k, 3)), "target": np.zeros((k, 2)),
+            "impulse": np.zeros((k, 2)), "start": np.zeros((k, 2)), "wdiag": np.zeros((k, 3)),
+        }
+        rows = ProblemRows(
+            _ptr(out["bodies"], C.c_int32), _ptr(out["kind"], C.c_int32), _ptr(out["bond"], C.c_int32),
+            _ptr(out["jac"], C.c_double), _ptr(out["law"], C.c_double), _ptr(out["target"], C.c_double),
+            _ptr(out["impulse"], C.c_double), _ptr(out["start"], C.c_double), _ptr(out["wdiag"], C.c_double),
+        )
+        _check(L.rcd_world_get_problem(self._handle(), m, C.byref(rows), inv_mass, v_free, C.byref(n),
+                                       err, _ERR_LEN), err)
+        out = {key: v[:m] for key, v in out.items()}
+        out["inv_mass"] = inv_mass
+        out["v_free"] = v_free
+        return out
+
+
+ROW_BOND, ROW_FRICTIONAL = 0, 1
+
+
+class ProblemRows(C.Structure):
+    _fields_ = [
+        ("bodies", C.POINTER(C.c_int32)),
+        ("kind", C.POINTER(C.c_int32)),
+        ("bond", C.POINTER(C.c_int32)),
+        ("jac", C.POINTER(C.c_double)),
+        ("law", C.POINTER(C.c_double)),
+        ("target", C.POINTER(C.c_double)),
+        ("impulse", C.POINTER(C.c_double)),
+        ("start", C.POINTER(C.c_double)),
+        ("wdiag", C.POINTER(C.c_double)),
+    ]
+
+
+class LocalSettings(C.Structure):
+    _fields_ = [
+        ("tol", C.c_double),
+        ("max_sweeps", C.c_int32),
+        ("min_sweeps", C.c_int32),
+        ("omega", C.c_double),
+    ]
+
+
+class LocalStats(C.Structure):
+    _fields_ = [
+        ("sweeps", C.c_int32),
+        ("converged", C.c_int32),
+        ("error", C.c_double),
+    ]
+
+
+def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: float = 1e-8,
+                        max_sweeps: int = 10000, min_sweeps: int = 1, omega: float = 1.0):
+    """NSGS on an assembled local problem u = W r + q (rcd_solve_local_problem).
+
+    W: a (2n, 2n) scipy sparse matrix (or anything scipy.sparse.csr_matrix
+    takes); q (2n,); law (n, 3) A, T0, mu_T and target (n, 2) b_n, b_t: rockcd's
+    law per contact, or mu (n,) for Signorini-Coulomb with the targets folded
+    into q; r0 (2n,) the starting impulses (default 0). Contacts are visited in
+    order 0 .. n-1. Returns (r, u, stats) with stats a dict: sweeps, converged,
+    error (the Quad norm sqrt(sum dr.W_cc dr / sum r.W_cc r) of the last sweep).
+    """
+    from scipy.sparse import csr_matrix
+
+    L = lib()
+    if not hasattr(L, "rcd_solve_local_problem"):
+        raise OSError("this build of rockcd's solver library has no rcd_solve_local_problem: rebuild it")
+    Wc = csr_matrix(W)
+    m = Wc.shape[0]
+    if Wc.shape != (m, m) or m % 2:
+        raise ValueError(f"W: expected a square matrix of even size (2 x contacts), got {Wc.shape}")
+    n = m // 2
+    indptr = _array("W.indptr", Wc.indptr, np.int32, (m + 1,))
+    indices = _array("W.indices", Wc.indices, np.int32, (Wc.nnz,))
+    values = _array("W.data", Wc.data, np.float64, (Wc.nnz,))
+    q = _array("q", q, np.float64, (m,))
+    if law is None and mu is None:
+        raise ValueError("give either law (n, 3) or mu (n,)")
+    law_a = None if law is None else _array("law", law, np.float64, (n, 3))
+    tgt_a = None if target is None else _array("target", target, np.float64, (n, 2))
+    mu_a = None if mu is None else _array("mu", mu, np.float64, (n,))
+    r = np.zeros(m) if r0 is None else _array("r0", r0, np.float64, (m,)).copy()
+    u = np.zeros(m)
+    cfg = LocalSettings(float(tol), int(max_sweeps), int(min_sweeps), float(omega))
+    st = LocalStats()
+    err = C.create_string_buffer(_ERR_LEN)
+
+    def opt(a):
+        return None if a is None else _ptr(a, C.c_double)
+
+    status = L.rcd_solve_local_problem(n, indptr, indices, values, q, opt(law_a), opt(tgt_a), opt(mu_a),
+                                       C.byref(cfg), r, u, C.byref(st), err, _ERR_LEN)
+    _check(status, err)
+    return r, u, {"sweeps": int(st.sweeps), "converged": bool(st.converged), "error": float(st.error)}

@@ -217,6 +217,101 @@ RCD_API rcd_status rcd_world_get_contacts(const rcd_world* world, int32_t cap, i
 RCD_API int64_t rcd_world_step_count(const rcd_world* world);
 RCD_API double rcd_world_time(const rcd_world* world);
 
+/* ---------------------------------------------------------------------------
+ * One step's local problem, and NSGS on an assembled Delassus matrix
+ * (FCLIB export and `rockcd solve-fclib`; docs/fclib.md).
+ *
+ * The local problem of a step, in rockcd's variables: for every contact row c
+ * (bond points and frictional contacts) the relative velocity at the end of
+ * the step is
+ *     u_c = (u_n, u_t) = H_c^T v+,    v+ = v_free + M^-1 sum_c H_c r_c,
+ * with H_c^T v = (n.(v_b - v_a) + cnb w_b - cna w_a,  t.(v_b - v_a) + ctb w_b - cta w_a),
+ * hence u = W r + H^T v_free with the Delassus operator W = H^T M^-1 H; the
+ * impulse r_c acts +r on body b and -r on body a. Every row obeys the law of
+ * the derivation in solver.cpp with its parameters (A, T0, mu_T) and targets
+ * (b_n, b_t): Signorini-Coulomb for frictional rows (A = T0 = 0), tension
+ * cut-off and Tresca for intact bond points.
+ * Units: impulses per metre of thickness [N s/m]; velocities [m/s];
+ * W [(m/s) / (N s/m)].
+ * ------------------------------------------------------------------------- */
+
+typedef enum rcd_row_kind {
+    RCD_ROW_BOND = 0,       /* intact bond point during the step (cohesive law) */
+    RCD_ROW_FRICTIONAL = 1  /* Signorini-Coulomb: broken bond point, wall, new contact */
+} rcd_row_kind;
+
+/* Output arrays of rcd_world_get_problem; any pointer may be NULL. Rows are in
+ * the order the last step's sweep visited them (after the interleave or the
+ * seeded shuffle), so an NSGS over the rows in this order, started from
+ * start[], repeats the step's iterations. */
+typedef struct rcd_problem_rows {
+    int32_t* bodies;  /* [cap x 2] a, b */
+    int32_t* kind;    /* [cap] rcd_row_kind (the law used in that step: a bond
+                         point that broke at the end of the step is a bond row) */
+    int32_t* bond;    /* [cap] bond point index (2 k + end, as rcd_world_get_bonds),
+                         -1 for a detected contact */
+    double* jac;      /* [cap x 8] n_x, n_y, t_x, t_y [-] (n from a to b, t = perp(n)),
+                         cna, cta, cnb, ctb [m] (r x n, r x t, r from each body's
+                         centre of mass to the contact point) */
+    double* law;      /* [cap x 3] A [N s/m] (tension cut-off: r_n >= -A),
+                         T0 [N s/m] (Tresca part), mu_T [-]: |r_t| <= T0 + mu_T max(r_n, 0) */
+    double* target;   /* [cap x 2] b_n, b_t [m/s]: velocity targets of the law */
+    double* impulse;  /* [cap x 2] r_n, r_t found by the step [N s/m] */
+    double* start;    /* [cap x 2] r_n, r_t the sweep started from (warm start) [N s/m] */
+    double* wdiag;    /* [cap x 3] w_nn, w_nt, w_tt: the row's diagonal block of W
+                         as the local solve used it (with its 1e-12 relative
+                         diagonal shift) [(m/s)/(N s/m)] */
+} rcd_problem_rows;
+
+/* The last step's local problem.
+ * rows: filled for the first min(cap, n) rows; *n receives the row count
+ *       (bond points and frictional contacts), even if it exceeds cap.
+ * inv_mass: [n_bodies x 4] axx, axy, ayy [m/kg per m of thickness: 1/(kg/m)],
+ *       inv_i [1/(kg m^2/m)]: each body's M^-1 (zero for fixed bodies and a
+ *       velocity-driven platen; d d^T / m for a force-driven one). May be NULL.
+ * v_free: [n_bodies x 3] vx, vy [m/s], omega [rad/s]: v- + h M^-1 f of the
+ *       last step (a velocity-driven platen at its prescribed speed). May be NULL.
+ * RCD_INVALID_ARGUMENT before the first step. After RCD_NUMERICAL_ERROR the
+ * rows are those of the failed step. */
+RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, const rcd_problem_rows* rows,
+                                         double* inv_mass, double* v_free, int32_t* n, char* err,
+                                         size_t err_len);
+
+typedef struct rcd_local_settings {
+    double tol;          /* tolerance on the Quad norm [-], > 0 */
+    int32_t max_sweeps;  /* >= 1 */
+    int32_t min_sweeps;  /* in [1, max_sweeps] */
+    double omega;        /* relaxation, in (0, 2) */
+} rcd_local_settings;
+
+typedef struct rcd_local_stats {
+    int32_t sweeps;     /* sweeps done */
+    int32_t converged;  /* 1 if error <= tol */
+    double error;       /* final Quad norm sqrt(sum dr.W_cc dr / sum r.W_cc r) [-] */
+} rcd_local_stats;
+
+/* NSGS on an assembled problem  u = W r + q,  contacts visited in order
+ * 0 .. n_contacts-1, each solved exactly by the same 2x2 local solve as the
+ * body-based sweep (with the same 1e-12 relative diagonal shift of W_cc,
+ * which acts as a proximal term and leaves the solution unchanged), the same
+ * relaxation and the same Quad norm.
+ * n_contacts: nc >= 0; W is 2nc x 2nc, rows 2c (normal) and 2c+1 (tangent).
+ * row_ptr [2nc + 1], col_idx [row_ptr[2nc]], values [row_ptr[2nc]]: W in CSR
+ *   (duplicates are summed; W_cc must be symmetric positive definite).
+ * q [2nc]: [m/s].
+ * law [nc x 3] A, T0, mu_T and target [nc x 2] b_n, b_t: the rockcd law of
+ *   each contact (see rcd_problem_rows); if law is NULL every contact is
+ *   Signorini-Coulomb (A = T0 = 0) with mu_T = mu[c] (mu [nc], then required);
+ *   if target is NULL, b = 0 (FCLIB: targets folded into q).
+ * r [2nc]: in: the starting impulses; out: the result [N s/m].
+ * u [2nc]: out, W r + q at the result (may be NULL).
+ * stats: out (may be NULL). Not converging is not an error (see stats). */
+RCD_API rcd_status rcd_solve_local_problem(int32_t n_contacts, const int32_t* row_ptr, const int32_t* col_idx,
+                                           const double* values, const double* q, const double* law,
+                                           const double* target, const double* mu,
+                                           const rcd_local_settings* settings, double* r, double* u,
+                                           rcd_local_stats* stats, char* err, size_t err_len);
+
 #ifdef __cplusplus
 }
 #endif

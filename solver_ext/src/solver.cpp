@@ -65,6 +65,7 @@
 #include <vector>
 
 #include "collide.h"
+#include "local_law.h"  // solve_local: the exact 2x2 solve, shared with local_nsgs.cpp
 
 namespace rcd {
 
@@ -130,88 +131,14 @@ struct Contact {
     Vec2 p;                     // contact point at the start of the step [m]
     uint64_t key;               // warm-start key of a frictional contact
     int status;                 // 1 open (at tensile limit), 2 sliding
+    double rn0, rt0;            // impulse the sweep started from (warm start), for rcd_world_get_problem
 };
 
 struct StepContext {
     double h, theta, t_mid;
 };
 
-// Exact 2x2 solve: see the law in the derivation. Returns the status bits.
-inline int solve_local(const Contact& c, double qn, double qt, double& rn, double& rt) {
-    const double wnn = c.wnn, wnt = c.wnt, wtt = c.wtt;
-    const double A = c.A, T0 = c.T0, mu = c.muT, bn = c.bn, bt = c.bt;
-    const double eps = 1e-12 * (std::fabs(A) + std::fabs(T0) + std::fabs(rn) + std::fabs(rt)) + 1e-300;
-    // closed, stick: u = b
-    {
-        const double en = bn - qn, et = bt - qt;
-        const double xn = (wtt * en - wnt * et) * c.idet;
-        const double xt = (wnn * et - wnt * en) * c.idet;
-        if (xn >= -A - eps && std::fabs(xt) <= T0 + mu * std::max(xn, 0.0) + eps) {
-            rn = xn;
-            rt = xt;
-            return 0;
-        }
-    }
-    // closed, sliding with sign s: r_t = -s T(r_n), u_n = b_n
-    for (int k = 0; k < 2; ++k) {
-        const double s = k == 0 ? 1.0 : -1.0;
-        // branch r_n >= 0 (T = T0 + mu r_n)
-        if (mu > 0.0) {
-            const double den = wnn - s * mu * wnt;
-            if (den > 0.0) {
-                const double xn = (bn - qn + s * wnt * T0) / den;
-                const double xt = -s * (T0 + mu * xn);
-                const double ut = wnt * xn + wtt * xt + qt - bt;
-                if (xn >= -eps && s * ut >= -eps) {
-                    rn = xn;
-                    rt = xt;
-                    return 2;
-                }
-            }
-        }
-        // branch r_n < 0 (T = T0)
-        {
-            const double xt = -s * T0;
-            const double xn = (bn - qn - wnt * xt) / wnn;
-            const double ut = wnt * xn + wtt * xt + qt - bt;
-            if (xn >= -A - eps && (mu == 0.0 || xn <= eps) && s * ut >= -eps) {
-                rn = xn;
-                rt = xt;
-                return 2;
-            }
-        }
-    }
-    // open (r_n = -A), stick
-    {
-        const double xn = -A;
-        const double xt = (bt - qt - wnt * xn) / wtt;
-        const double un = wnn * xn + wnt * xt + qn - bn;
-        if (std::fabs(xt) <= T0 + eps && un >= -eps) {
-            rn = xn;
-            rt = xt;
-            return 1;
-        }
-    }
-    // open, sliding
-    for (int k = 0; k < 2; ++k) {
-        const double s = k == 0 ? 1.0 : -1.0;
-        const double xn = -A, xt = -s * T0;
-        const double un = wnn * xn + wnt * xt + qn - bn;
-        const double ut = wnt * xn + wtt * xt + qt - bt;
-        if (un >= -eps && s * ut >= -eps) {
-            rn = xn;
-            rt = xt;
-            return 3;
-        }
-    }
-    // no case fits (round-off at a case boundary): one projected step
-    double xn = std::max(-A, rn - (wnn * rn + wnt * rt + qn - bn) / wnn);
-    double T = T0 + mu * std::max(xn, 0.0);
-    double xt = std::clamp(rt - (wnt * xn + wtt * rt + qt - bt) / wtt, -T, T);
-    rn = xn;
-    rt = xt;
-    return (xn <= -A ? 1 : 0) | (std::fabs(xt) >= T ? 2 : 0);
-}
+// The exact 2x2 solve of every law, solve_local, lives in local_law.h.
 
 }  // namespace
 
@@ -219,6 +146,9 @@ struct World {
     rcd_settings cfg;
     std::vector<Body> bodies;
     std::vector<BodyState> state;
+    // free velocities of the last step, v- + h M^-1 f, before the warm start
+    // is applied (filled in free_velocities; read by rcd_world_get_problem)
+    std::vector<BodyState> free_state;
     std::vector<Vec2> local_verts, world_verts;
     std::vector<Aabb> boxes;
     std::vector<uint8_t> movable;
@@ -465,7 +395,12 @@ struct World {
             s.v.x() += h * (s.axx * f.x() + s.axy * f.y());
             s.v.y() += h * (s.axy * f.x() + s.ayy * f.y());
         }
-        for (const Contact& c : contacts) apply(c, c.rn, c.rt);
+        free_state = state;  // v_free, for rcd_world_get_problem
+        for (Contact& c : contacts) {
+            c.rn0 = c.rn;  // the warm start, for rcd_world_get_problem
+            c.rt0 = c.rt;
+            apply(c, c.rn, c.rt);
+        }
     }
 
     // ---- phase 4: NSGS sweeps ------------------------------------------------
@@ -1071,5 +1006,90 @@ RCD_API rcd_status rcd_world_get_contacts(const rcd_world* world, int32_t cap, i
 
 RCD_API int64_t rcd_world_step_count(const rcd_world* world) { return world ? world->impl.step : -1; }
 RCD_API double rcd_world_time(const rcd_world* world) { return world ? world->impl.time : 0.0; }
+
+// ---- FCLIB export: the last step's local problem (docs/fclib.md) ---------
+// Reads only; the rows are this step's Contact records in visiting order.
+RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, const rcd_problem_rows* rows,
+                                         double* inv_mass, double* v_free, int32_t* n, char* err,
+                                         size_t err_len) {
+    return guarded(err, err_len, [&]() {
+        rcd::check(world != nullptr, "world is NULL");
+        rcd::check(cap >= 0, "cap must be >= 0");
+        const rcd::World& w = world->impl;
+        rcd::check(w.step > 0 && w.free_state.size() == w.state.size(),
+                   "no step has been done yet: the world has no local problem");
+        const int m = static_cast<int>(w.contacts.size());
+        const int nw = std::min(m, static_cast<int>(cap));
+        for (int k = 0; rows && k < nw; ++k) {
+            const rcd::Contact& c = w.contacts[k];
+            if (rows->bodies) {
+                rows->bodies[2 * k] = c.a;
+                rows->bodies[2 * k + 1] = c.b;
+            }
+            if (rows->kind) {
+                // the law of that step: a point that broke at its end (break_step
+                // = the step's index, w.step - 1) was still solved as a bond
+                bool intact = false;
+                if (c.bond >= 0) {
+                    const rcd::BondPoint& bp = w.bonds[c.bond];
+                    intact = bp.state == RCD_BOND_INTACT || bp.break_step == w.step - 1;
+                }
+                rows->kind[k] = intact ? RCD_ROW_BOND : RCD_ROW_FRICTIONAL;
+            }
+            if (rows->bond) rows->bond[k] = c.bond;
+            if (rows->jac) {
+                double* j = rows->jac + 8 * static_cast<size_t>(k);
+                j[0] = c.n.x();
+                j[1] = c.n.y();
+                j[2] = c.t.x();
+                j[3] = c.t.y();
+                j[4] = c.cna;
+                j[5] = c.cta;
+                j[6] = c.cnb;
+                j[7] = c.ctb;
+            }
+            if (rows->law) {
+                rows->law[3 * k] = c.A;
+                rows->law[3 * k + 1] = c.T0;
+                rows->law[3 * k + 2] = c.muT;
+            }
+            if (rows->target) {
+                rows->target[2 * k] = c.bn;
+                rows->target[2 * k + 1] = c.bt;
+            }
+            if (rows->impulse) {
+                rows->impulse[2 * k] = c.rn;
+                rows->impulse[2 * k + 1] = c.rt;
+            }
+            if (rows->start) {
+                rows->start[2 * k] = c.rn0;
+                rows->start[2 * k + 1] = c.rt0;
+            }
+            if (rows->wdiag) {
+                rows->wdiag[3 * k] = c.wnn;
+                rows->wdiag[3 * k + 1] = c.wnt;
+                rows->wdiag[3 * k + 2] = c.wtt;
+            }
+        }
+        for (size_t i = 0; i < w.state.size(); ++i) {
+            const rcd::BodyState& s = w.state[i];  // the inverse mass never changes
+            const rcd::BodyState& f = w.free_state[i];
+            if (inv_mass) {
+                inv_mass[4 * i] = s.axx;
+                inv_mass[4 * i + 1] = s.axy;
+                inv_mass[4 * i + 2] = s.ayy;
+                inv_mass[4 * i + 3] = s.inv_i;
+            }
+            if (v_free) {
+                v_free[3 * i] = f.v.x();
+                v_free[3 * i + 1] = f.v.y();
+                v_free[3 * i + 2] = f.w;
+            }
+        }
+        if (n) *n = m;
+        return RCD_OK;
+    });
+}
+// ---- end of the FCLIB export block ------------------------------------------
 
 }  // extern "C"

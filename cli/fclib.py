@@ -1,0 +1,56 @@
+"""``rockcd export-fclib`` and ``rockcd solve-fclib``: one step's contact problem in FCLIB."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from rockcd.cli.common import fail_cleanly
+
+
+@click.command("export-fclib")
+@click.argument("case", type=click.Path(dir_okay=False))
+@click.option("--step", type=int, required=True, help="the step to export (1 = the first step of the run)")
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="FCLIB file to write (HDF5)")
+@click.option("--include-bonds", is_flag=True,
+              help="export the intact bond points too (tension cut-off folded in, Tresca bound lost); "
+                   "default: only the frictional contacts, bond impulses folded into q")
+def export_fclib(case, step, out, include_bonds):
+    """Write one step of a case file as an FCLIB 2D frictional contact problem.
+
+    The case is replayed from its stored config and sample up to STEP (the
+    replay is checked against the case's per-step solver statistics), and the
+    step's local problem u = W r + q is written in FCLIB's local and global
+    forms, with rockcd's own laws and solution under /rockcd. See docs/fclib.md.
+    """
+    from rockcd.core.fclib import export_fclib as export
+
+    with fail_cleanly():
+        info = export(case, step, out, include_bonds=include_bonds)
+    what = (f"{info.n_exported} contacts ({info.n_bonds_exported} of them intact bond points, Tresca bound "
+            "not representable)" if include_bonds else
+            f"{info.n_exported} frictional contacts ({info.n_bonds_folded} intact bond points folded into q)")
+    click.echo(f"{info.path}: step {info.step} (t = {info.time:.6g} s), {what}, W nnz {info.nnz}; "
+               f"rockcd solved it in {info.sweeps} sweeps, Quad error {info.error:.3e}")
+
+
+@click.command("solve-fclib")
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.option("--tol", type=float, default=1e-8, show_default=True, help="tolerance on the Quad norm")
+@click.option("--max-sweeps", type=int, default=10000, show_default=True, help="cap on NSGS sweeps")
+@click.option("--omega", type=float, default=1.0, show_default=True, help="relaxation, in (0, 2)")
+@click.option("--laws", type=click.Choice(["fclib", "rockcd"]), default="fclib", show_default=True,
+              help="fclib: the FCLIB problem (Signorini-Coulomb); rockcd: the whole step with rockcd's own laws "
+                   "(needs a file written by rockcd)")
+@click.option("--start", type=click.Choice(["zero", "warm"]), default="zero", show_default=True,
+              help="start from zero impulses or from rockcd's warm start of that step")
+@click.option("--json", "as_json", is_flag=True, help="print the report as one JSON line")
+def solve_fclib(problem, tol, max_sweeps, omega, laws, start, as_json):
+    """Solve an FCLIB 2D problem with rockcd's NSGS and report sweeps, error and time."""
+    from rockcd.core.fclib import format_report
+    from rockcd.core.fclib import solve_fclib as solve
+
+    with fail_cleanly():
+        res = solve(problem, tol=tol, max_sweeps=max_sweeps, omega=omega, laws=laws, start=start)
+    click.echo(json.dumps(res.report, sort_keys=True) if as_json else format_report(res.report))
