@@ -3,8 +3,9 @@
 Times ``generate_sample(eta, n_cells=n)`` (exact count, no bond-length solve)
 for n = 400, 2000, 10000 and eta = 1, 3; the median of a few repeats (seeds
 0, 1, ...). Prints a table and writes benchmarks/results/mesh.csv with the
-machine named, the load average during the run, wall and CPU times, and the
-growth exponent b of t_cpu ~ n^b (least squares on log t vs log n, per eta).
+machine named, the load average during the run, wall and CPU times (CPU > wall: idle
+OpenBLAS threads spinning in L-BFGS), and the growth exponent b of
+t_wall ~ n^b (least squares on log t vs log n, per eta).
 
     PYTHONPATH=/work/dev python benchmarks/bench_mesh.py [--quick]
 """
@@ -76,8 +77,7 @@ def main(argv=None) -> int:
     exps = {}
     for eta in ETAS:
         r = [x for x in rows if x["eta"] == eta]
-        # CPU time: less sensitive than wall time to other jobs on a shared machine
-        b = np.polyfit(np.log([x["n_cells"] for x in r]), np.log([x["cpu_median_s"] for x in r]), 1)[0]
+        b = np.polyfit(np.log([x["n_cells"] for x in r]), np.log([x["median_s"] for x in r]), 1)[0]
         exps[eta] = float(b)
         print(f"growth exponent (eta={eta:g}): t ~ n^{b:.2f}")
     with open(out, "w", newline="") as f:

@@ -13,7 +13,7 @@ maps the disc onto an ellipse, wide along x. An isotropic CVT is built there
 (seeds: Voronoi regions clipped to the stretched rim polygon; a few Lloyd
 steps -- each seed moved to its region's centroid -- then L-BFGS on the CVT
 energy, whose stationary points are exactly Lloyd's fixed points, and Lloyd
-again if the line search stalls; ``method='lloyd'`` runs plain Lloyd), and
+again if its line search stalls; ``method='lloyd'`` runs plain Lloyd), and
 the cells are mapped back. The map is affine, so convexity and the exact
 sharing of edges survive; a round cell in the ellipse becomes a cell of
 aspect ratio ``eta`` elongated along y in the disc. Clipping and centroids
@@ -387,8 +387,10 @@ class _Domain:
     def clip_segments(self, a: np.ndarray, b: np.ndarray):
         """Cyrus-Beck: parameters (t0, t1) of segments a + t (b - a) inside the rim."""
         d = b - a
-        num = self.apothem - a @ self.normals.T  # (m, N)
-        den = d @ self.normals.T
+        nx, ny = self.normals[:, 0], self.normals[:, 1]
+        # (m, N) by broadcasting, not matmul: BLAS threads only cost time here
+        num = self.apothem - (a[:, :1] * nx + a[:, 1:] * ny)
+        den = d[:, :1] * nx + d[:, 1:] * ny
         with np.errstate(divide="ignore", invalid="ignore"):
             t = num / den
         t_hi = np.where(den > 0, t, np.inf).min(axis=1)
@@ -446,31 +448,38 @@ def _tessellate(seeds_s: np.ndarray, scale: np.ndarray, dom: _Domain, h: float, 
     """Clipped Voronoi tessellation of the rim for seeds given in stretched coordinates.
 
     The Voronoi diagram is read off the Delaunay triangulation (vertices =
-    circumcentres, ridges = dual of the Delaunay edges). Returns (vertices,
+    circumcentres, ridges = duals of the Delaunay edges, rays for hull edges). Returns (vertices,
     offsets, bonds, bond_ends) in disc coordinates; bonds sorted (i < j,
     lexicographic).
     """
     n = seeds_s.shape[0]
-    # far dummy points bound every real region; their bisectors with real seeds
-    # lie outside the (stretched) rim because they sit beyond 3x its radius
-    rs = dom.R * float(scale.max())
-    ang = np.arange(8) * (np.pi / 4)
-    dummies = 8.0 * rs * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    allp = np.vstack([seeds_s, dummies])
-    dt = Delaunay(allp)
+    dt = Delaunay(seeds_s)
     simp = dt.simplices
     nbr = dt.neighbors
     nt = simp.shape[0]
-    # Delaunay edges between real seeds <-> Voronoi ridges (two triangles each)
+    # Delaunay edge (t, k) = the side of triangle t opposite its vertex k
     t = np.repeat(np.arange(nt), 3)
     k = np.tile(np.arange(3), nt)
     tn = nbr.ravel()
     va = simp[t, (k + 1) % 3]
     vb = simp[t, (k + 2) % 3]
-    sel = (tn > t) & (va < n) & (vb < n)
-    rp = np.stack([va[sel], vb[sel]], axis=1)
-    rv = np.stack([t[sel], tn[sel]], axis=1)
-    vv = _circumcenters(allp, simp) / scale  # Voronoi vertices in disc coordinates
+    cc = _circumcenters(seeds_s, simp)
+    # interior edges: the ridge joins the circumcentres of the two triangles
+    sel = tn > t
+    # hull edges: the ridge is a ray from the circumcentre, outward normal to the
+    # edge; cut it at a far point (always outside the rim) that clipping removes
+    hull = tn == -1
+    th = t[hull]
+    ha, hb, hc = seeds_s[va[hull]], seeds_s[vb[hull]], seeds_s[simp[th, k[hull]]]
+    e = hb - ha
+    nrm = np.stack([e[:, 1], -e[:, 0]], axis=1)
+    nrm *= np.where(np.sum(nrm * (ha - hc), axis=1) > 0, 1.0, -1.0)[:, None]
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    reach = np.linalg.norm(cc[th], axis=1) + 4.0 * dom.R * float(scale.max())
+    far = cc[th] + reach[:, None] * nrm
+    rp = np.concatenate([np.stack([va[sel], vb[sel]], axis=1), np.stack([va[hull], vb[hull]], axis=1)])
+    rv = np.concatenate([np.stack([t[sel], tn[sel]], axis=1), np.stack([th, nt + np.arange(th.size)], axis=1)])
+    vv = np.vstack([cc, far]) / scale  # Voronoi vertices (and far ray ends) in disc coordinates
     nvv = vv.shape[0]
     ins = dom.inside(vv)
 
@@ -610,8 +619,8 @@ def _cvt(n: int, eta: float, diameter: float, seed: int, rim_segments, lloyd_tol
     """One CVT sample with exactly n cells (the generator's workhorse).
 
     ``max_lloyd`` bounds the number of tessellations (Lloyd steps plus
-    quasi-Newton evaluations). ``method='lbfgs'``: a few Lloyd steps, then
-    L-BFGS on the CVT energy, then Lloyd again if the line search stalls;
+    quasi-Newton evaluations). ``method='lbfgs'``: 5 Lloyd steps, then
+    L-BFGS on the CVT energy, then Lloyd again if its line search stalls;
     ``method='lloyd'``: plain Lloyd. Both stop by the same rule.
     """
     dom = _Domain(0.5 * diameter, rim_segments or _auto_rim_segments(diameter, n, eta))
@@ -635,26 +644,27 @@ def _cvt(n: int, eta: float, diameter: float, seed: int, rim_segments, lloyd_tol
         return x, move
 
     x, move = lloyd(x, n_lloyd)
-    if method == "lbfgs" and move >= lloyd_tol and prob.evaluations < max_lloyd:
+    if method == "lbfgs":
 
         def stop(intermediate_result):
             xs, mv = prob.last
             if mv < lloyd_tol and np.array_equal(xs.ravel(), intermediate_result.x):
                 raise StopIteration
 
-        budget = max_lloyd - prob.evaluations
-        res = minimize(
-            prob.fun,
-            x.ravel(),
-            jac=True,
-            method="L-BFGS-B",
-            callback=stop,
-            options={"maxiter": budget, "maxfun": budget, "gtol": 0.0, "ftol": 0.0, "maxcor": 10},
-        )
-        x = prob.project(res.x.reshape(-1, 2))
-        _, _, _, move = prob.evaluate(x)
-        if move >= lloyd_tol:  # line search stalled on a kink of E: finish with Lloyd
-            x, move = lloyd(x, max_lloyd)
+        if move >= lloyd_tol and prob.evaluations < max_lloyd:
+            budget = max_lloyd - prob.evaluations
+            res = minimize(
+                prob.fun,
+                x.ravel(),
+                jac=True,
+                method="L-BFGS-B",
+                callback=stop,
+                options={"maxiter": budget, "maxfun": budget, "gtol": 0.0, "ftol": 0.0, "maxcor": 10},
+            )
+            x = prob.project(res.x.reshape(-1, 2))
+            _, _, _, move = prob.evaluate(x)
+            if move >= lloyd_tol:  # line search stalled on a kink of E: finish with Lloyd
+                x, move = lloyd(x, max_lloyd)
     verts, offs, bonds, ends = _tessellate(x, scale, dom, h)
     convex = geo.ragged_is_convex(verts, offs, tol=1e-9)
     if not convex.all():  # pragma: no cover - would be a bug in the clipping
@@ -1334,7 +1344,7 @@ def plot_samples_grid(samples, path, ncols: int | None = None, color_by: str | N
         raise ValueError("plot_samples_grid needs at least one sample")
     ncols = ncols or len(samples)
     nrows = math.ceil(len(samples) / ncols)
-    fig = Figure(figsize=(2.6 * ncols, 2.9 * nrows), layout="constrained")
+    fig = Figure(figsize=(2.6 * ncols, 3.2 * nrows), layout="constrained")
     axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
     vmax = max(float(s.eta_cells.max()) for s in samples)
     for ax, s in zip(axes, samples):

@@ -79,18 +79,20 @@ def test_generated_sample_invariants(eta, seed, n):
     assert s.Z0 == pytest.approx(2 * s.n_bonds / n)
 
 
-@given(eta=st.integers(1, 6), seed=st.integers(0, 2**31), n=st.integers(60, 120))
-@FAST
+@given(eta=st.integers(1, 6), seed=st.integers(0, 2**31), n=st.integers(100, 150))
+@settings(max_examples=8, deadline=None)
 def test_measured_eta_matches_target(eta, seed, n):
+    # small samples: the rim truncates long cells; measured spread at 100-150
+    # cells (48 samples per eta) is -4.8 %..+5.9 % (per-cell mean), -6.2 %..+4.9 % (fabric)
     s = generate_sample(eta, n_cells=n, seed=seed)
     st_ = s.stats()
     # the layering of the whole sample (mean normalised second-moment tensor)
-    assert st_["eta_fabric"] == pytest.approx(eta, rel=0.065)
+    assert st_["eta_fabric"] == pytest.approx(eta, rel=0.075)
     if eta == 1:
         # a CVT cell is an irregular hexagon: its own axis ratio averages ~1.09
         assert 1.0 < s.eta_mean < 1.15
     else:
-        assert s.eta_mean == pytest.approx(eta, rel=0.05)
+        assert s.eta_mean == pytest.approx(eta, rel=0.075)
     # elongation along the vertical axis (theta = 0)
     if eta >= 2:
         assert np.median(np.abs(s.orientation_cells)) < 10.0
@@ -128,13 +130,18 @@ def test_arrays_are_read_only_and_typed():
         s.eta_cells[0] = 1.0
 
 
-def test_constant_bond_length_across_eta():
-    ref = generate_sample(1.0, n_cells=150, seed=2)
+def test_study_samples_eta_and_constant_bond_length():
+    """The study's samples (400 reference cells): eta within 5 %, L_b within 1 % across eta = 1..6."""
+    ref = generate_sample(1.0, seed=1)
+    assert ref.n_cells == 400
+    assert ref.eta_fabric == pytest.approx(1.0, rel=0.05)
     counts = [ref.n_cells]
     for eta in (2, 3, 4, 5, 6):
-        s = generate_sample(eta, n_ref_cells=150, seed=2)
+        s = generate_sample(eta, seed=1)
         assert s.bond_total_length == pytest.approx(ref.bond_total_length, rel=0.01)
         assert s.params["n_cells_rule"] == "bond_length_of_reference"
+        assert s.eta_mean == pytest.approx(eta, rel=0.05)
+        assert s.eta_fabric == pytest.approx(eta, rel=0.05)
         counts.append(s.n_cells)
     assert counts == sorted(counts, reverse=True), "elongated samples have fewer cells"
 
