@@ -10,6 +10,9 @@ the results directory up to date as they arrive (docs/sweeps.md)::
     out_dir/errors/<case_id>.json a case that raised: exception type, message, traceback
     out_dir/index.csv             one row per case: id, hash, grid values, status, key numbers
 
+A case of ``method: limit`` computes the limit-analysis load instead of a
+contact-dynamics run (:func:`limit_case`) and is written as a case file too.
+
 Resume: a case whose file exists, is readable and carries the case's hash is
 skipped (``force=True`` recomputes).  A case that errored is retried on the
 next run.  Since each case is on disk the moment it is done, Ctrl-C, a killed
@@ -31,6 +34,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from rockcd.core.config import ConfigError, Issue, SweepConfig
@@ -332,6 +336,51 @@ def _write_error(err_path: Path, case_id: str, case_hash: str, exc_type: str, me
     _atomic_write_text(err_path, json.dumps(record, indent=2) + "\n")
 
 
+def limit_case(cfg):
+    """A case of ``method: limit``: the limit-analysis load of the case's (rotated) sample, as a CaseResult.
+
+    The case file it makes is a regular one (so resume, index.csv and
+    ``rockcd report`` read it as any other) with no time series: summary.method
+    = 'limit', F_LA and sigma_LA_over_Cn, and F_c / sigma_c / sigma_c_over_Cn
+    holding the same values (the report's strength map is then the LA map);
+    the CD-only quantities (energies, t_c, Z*) are null, the bonds all intact,
+    the poses those of t = 0, the bond forces the LA's static field.
+    """
+    from rockcd.core.brazil import brazilian_scene
+    from rockcd.core.limit import limit_load
+    from rockcd.core.run import CaseResult, load_or_generate_sample
+    from rockcd.solver_ext import binding as B
+
+    t0 = time.perf_counter()
+    sample = load_or_generate_sample(cfg)
+    m = cfg.material
+    r = limit_load(sample, m.cn, m.ct, m.mu_wall, theta_deg=cfg.loading.theta)
+    rotated = r.sample if r.sample is not None else sample.rotated(cfg.loading.theta)
+    scene = brazilian_scene(rotated, cfg.sample.density, cfg.loading.platen_mass)
+    d = rotated.diameter
+    nb, n = rotated.n_bonds, rotated.n_cells
+    lsum = r.summary()
+    summary = {
+        "method": "limit",
+        "F_LA": r.F_LA, "sigma_LA_over_Cn": r.sigma_LA_over_Cn, "lp_status": r.status, "lp_s": r.time_s,
+        "F_c": r.F_LA, "F_peak_raw": r.F_LA, "sigma_c": 2.0 * r.F_LA / (math.pi * d),
+        "sigma_c_over_Cn": r.sigma_LA_over_Cn,
+        "t_c": None, "E_n": None, "E_t": None, "Ec_over_2gamma_d": None, "E_n_at_Fc": None, "E_t_at_Fc": None,
+        "E_n_end": None, "E_t_end": None, "Z_star": None,
+        "Z0": 2.0 * nb / n, "n_cells": n, "n_bonds": int(nb), "eta": float(cfg.sample.eta),
+        "eta_measured": float(rotated.eta_mean), "theta": float(cfg.loading.theta), "seed": int(cfg.sample.seed),
+        "steps": 0, "sweeps": 0, "contact_updates": 0,
+        "n_top_contacts": lsum["n_top_contacts"], "n_bottom_contacts": lsum["n_bottom_contacts"],
+        "D_tension": lsum["D_tension"], "D_shear": lsum["D_shear"], "shear_share": lsum["shear_share"],
+        "wall_s": time.perf_counter() - t0, "flags": [],
+    }
+    bonds = {"state": np.full((nb, 2), B.BOND_INTACT, np.int8), "break_step": np.full((nb, 2), -1, np.int32),
+             "g_n": np.zeros((nb, 2)), "g_t": np.zeros((nb, 2)), "force": np.asarray(r.bond_forces, float)}
+    pose = np.asarray(scene.arrays.pose, float)
+    return CaseResult(cfg, rotated, (), np.zeros((0, 0)), np.zeros(0, B.STEP_STATS_DTYPE), summary, bonds,
+                      bonds, pose, pose)
+
+
 def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str) -> dict:
     """Run one case, write its case file (atomically) or its error record; return a small result dict.
 
@@ -348,7 +397,7 @@ def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str) -> d
         from rockcd.core.case_io import write_case
         from rockcd.core.run import run_case
 
-        result = run_case(cfg, progress=False)
+        result = limit_case(cfg) if cfg.method == "limit" else run_case(cfg, progress=False)
         write_case(result, path)
     except Exception as exc:  # noqa: BLE001 - one case's failure must not stop the sweep
         wall = time.perf_counter() - t0

@@ -1,0 +1,207 @@
+"""`rockcd bench` (accuracy, stability, solver) on tiny grids, the Pareto front, reliability_flags, method: limit."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from rockcd.cli.bench import bench
+from rockcd.core import bench as B
+from rockcd.core.case_io import CaseFile
+from rockcd.core.config import CaseConfig, load_sweep
+from rockcd.core.report import load_results
+from rockcd.core.sweep import case_path, read_index, run_sweep
+
+TINY = ["--set", "sample.n_cells=40", "--set", "sample.exact_cells=true", "--set", "solver.h=0.008"]
+
+
+def _rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+# ---------------------------------------------------------------------------
+# the Pareto front
+# ---------------------------------------------------------------------------
+def test_pareto_front_on_a_synthetic_set():
+    #          0    1    2    3    4    5     6        7
+    cost = [1.0, 2.0, 3.0, 2.5, 4.0, 1.0, np.nan, 5.0]
+    err = [0.5, 0.2, 0.1, 0.3, 0.1, 0.6, 0.01, 0.05]
+    got = B.pareto_front(cost, err)
+    # 0: cheapest with the least error at cost 1 (5 is dominated by it); 1, 2: better error for more cost;
+    # 3 dominated by 1; 4 ties 2's error at a higher cost: dominated; 6 has no cost; 7 best error
+    assert got.tolist() == [True, True, True, False, False, False, False, True]
+    # ties: two identical points are both on the front (neither strictly beats the other)
+    assert B.pareto_front([1, 1], [1, 1]).tolist() == [True, True]
+    assert B.pareto_front([], []).tolist() == []
+
+
+def test_grid_option_parsing():
+    g = B.parse_grid_option(["solver.h=*2,0.001", "solver.warm_start=false", "solver.max_sweeps=100"])
+    assert g == {"solver.h": ["*2", 0.001], "solver.warm_start": [False], "solver.max_sweeps": [100]}
+    for bad in ("solver.h", "=1", "solver.h=", "solver.h=*x"):
+        with pytest.raises(ValueError):
+            B.parse_grid_option([bad])
+    cfg = CaseConfig()
+    v = B.accuracy_variants(cfg, {"rate": ["*2"], "solver.max_sweeps": ["*0.5", 2000]},
+                            {"solver.h": "*0.25"}, noise_orderings=1)
+    kinds = [m["kind"] for m, _ in v]
+    assert kinds == ["default", "variant", "variant", "noise", "reference"]  # max_sweeps=2000 is the default
+    assert v[1][1].loading.velocity == pytest.approx(2 * cfg.loading.velocity)
+    assert v[2][1].solver.max_sweeps == cfg.solver.max_sweeps // 2
+    assert v[-1][1].solver.h == pytest.approx(cfg.solver.h / 4)
+    force = cfg.with_overrides({"loading.mode": "force"})
+    assert B.accuracy_variants(force, {"rate": ["*2"]}, {}, 0)[1][1].loading.force_rate == 2 * force.loading.force_rate
+
+
+# ---------------------------------------------------------------------------
+# the commands on tiny grids
+# ---------------------------------------------------------------------------
+def test_bench_accuracy_on_a_tiny_grid(tmp_path):
+    res = CliRunner().invoke(bench, ["accuracy", *TINY, "--grid", "solver.tol=*10", "--reference", "solver.h=*0.5",
+                                     "--noise", "1", "--n-jobs", "1", "--out", str(tmp_path), "--no-progress"])
+    assert res.exit_code == 0, res.output
+    rows = _rows(tmp_path / "accuracy.csv")
+    assert [r["kind"] for r in rows] == ["default", "variant", "noise", "reference"]
+    for col in ("variant", "solver.h", "loading.velocity", "solver.tol", "solver.max_sweeps", "solver.omega",
+                "solver.warm_start", "solver.extrapolate", "F_c", "Ec_over_2gamma_d", "Z_star", "wall_s", "sweeps",
+                "contact_updates", "dF_c", "dE_c", "dZ_star", "err_F_c", "F_LA", "F_c_over_F_LA", "pareto", "flags"):
+        assert col in rows[0], col
+    ref = rows[-1]
+    assert float(ref["solver.h"]) == pytest.approx(0.004) and float(ref["dF_c"]) == 0.0
+    assert float(rows[1]["solver.tol"]) == pytest.approx(1e-3)
+    for r in rows:
+        assert float(r["F_c"]) > 0 and float(r["wall_s"]) > 0 and int(r["contact_updates"]) > 0
+        assert float(r["F_LA"]) > 0
+        assert float(r["F_c_over_F_LA"]) == pytest.approx(float(r["F_c"]) / float(r["F_LA"]), rel=1e-5)
+    # the front over the non-reference runs: at least the cheapest run is on it
+    cands = rows[:-1]
+    cheapest = min(cands, key=lambda r: float(r["wall_s"]))
+    assert cheapest["pareto"] == "true" and ref["pareto"] == "false"
+    assert (tmp_path / "accuracy.png").stat().st_size > 10_000
+    assert "F_LA" in res.output and "written" in res.output
+
+
+def test_bench_stability_on_a_tiny_map(tmp_path):
+    grid = ["h=0.008", "velocity=0.04,0.08", "force_rate=3e4", "tol=1e-4,2e-3", "max_sweeps=2000",
+            "delta_c=0.01,0.003", "orderings=1", "seeds=1", "omega=0.5"]
+    args = ["stability", *TINY, "--n-jobs", "1", "--out", str(tmp_path), "--no-progress"]
+    for g in grid:
+        args += ["--grid", g]
+    res = CliRunner().invoke(bench, args)
+    assert res.exit_code == 0, res.output
+    rows = _rows(tmp_path / "stability.csv")
+    parts = [r["part"] for r in rows]
+    # a: 1 h x 2 speeds + 1 force ramp; b: 2 x 1; c: 2 delta_c x (fixed + 1 ordering + 1 seed) + the brittle
+    # one's fixed + 1 ordering again at the case's h; d: GS + Jacobi
+    assert parts.count("a") == 3 and parts.count("b") == 2 and parts.count("c") == 8 and parts.count("d") == 2
+    for col in ("part", "variant", "F_c", "dF_c", "trusted", "kinetic_ratio_at_Fc", "nonconverged_fraction",
+                "sweeps_per_step", "median_error", "order_range", "seed_range", "travel_per_step_over_delta_c",
+                "reference", "diverged", "wall_s"):
+        assert col in rows[0], col
+    c = [r for r in rows if r["part"] == "c"]
+    # brittle runs keep the platen travel per step at the default's share of delta_c (h scaled with delta_c)
+    hs = [float(r["solver.h"]) for r in c if float(r["delta_c"]) == 0.003 and r["group"] != "order_case_h"]
+    assert len(hs) == 3 and all(h == pytest.approx(0.0024) for h in hs)
+    assert [float(r["solver.h"]) for r in c if r["group"] == "order_case_h"] == [0.008, 0.008]
+    assert all(float(r["order_range"]) >= 0 for r in c)
+    bounds = _rows(tmp_path / "stability_boundaries.csv")
+    assert [b["part"] for b in bounds] == ["a", "b", "c", "d"]
+    assert all(b["criterion"] and b["boundary"] for b in bounds)
+    assert (tmp_path / "stability.png").stat().st_size > 10_000
+    assert "criterion" in res.output
+
+
+def test_bench_stability_rejects_an_unknown_grid_key(tmp_path):
+    res = CliRunner().invoke(bench, ["stability", "--grid", "hh=1", "--out", str(tmp_path)])
+    assert res.exit_code != 0 and "unknown stability grid key" in res.output
+
+
+def test_bench_solver_on_two_sizes(tmp_path):
+    out = tmp_path / "solver.csv"
+    res = CliRunner().invoke(bench, ["solver", "--points", "1e3,4e3", "--repeats", "1", "--updates", "2e6",
+                                     "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    rows = _rows(out)
+    assert len(rows) == 2
+    assert all(r["machine"] and float(r["updates_per_s_median"]) > 1e5 for r in rows)
+    pts = [int(r["contact_points"]) for r in rows]
+    assert 700 < pts[0] < 1400 and 2800 < pts[1] < 5600
+    assert "scaling: updates/s ~ points^" in res.output and "machine:" in res.output
+
+
+# ---------------------------------------------------------------------------
+# reliability_flags
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("sets, flags", [
+    ({}, []),
+    ({"solver.tol": 1e-3}, ["loose_tolerance"]),
+    ({"solver.tol": 1e-5, "solver.max_sweeps": 300}, ["few_sweeps"]),
+    ({"loading.mode": "force"}, ["force_ramp_inertia"]),
+    ({"loading.velocity": 0.08}, ["fast_loading", "coarse_step"]),       # 0.032 delta_c per step
+    ({"loading.velocity": 0.08, "solver.h": 0.002}, ["fast_loading"]),
+    ({"solver.h": 0.008, "loading.velocity": 0.01}, ["coarse_step"]),      # h itself
+    ({"material.delta_c": 3e-4}, ["coarse_step"]),                         # brittle at the default h
+    ({"material.delta_c": 3e-4, "solver.h": 1e-4}, []),
+    ({"solver.jacobi": True}, ["jacobi_unstable"]),
+    ({"solver.jacobi": True, "solver.omega": 0.2}, ["jacobi_unstable", "under_relaxed"]),
+    ({"solver.omega": 0.6}, ["under_relaxed"]),
+    ({"loading.mode": "force", "solver.h": 0.016, "loading.velocity": 0.16}, ["force_ramp_inertia", "coarse_step"]),
+    ({"method": "limit", "solver.tol": 1e-2}, []),
+])
+def test_reliability_flags(sets, flags):
+    cfg = CaseConfig().with_overrides(sets)
+    assert B.reliability_flags(cfg) == flags
+    for f in flags:
+        assert B.reliability_text(f)
+
+
+def test_reliability_flags_defaults_and_thresholds_agree():
+    cfg = CaseConfig()
+    T = B.THRESHOLDS
+    assert cfg.solver.tol <= T["max_tol"] and cfg.solver.max_sweeps >= T["min_max_sweeps"]
+    assert cfg.solver.h <= T["max_h"] and cfg.loading.velocity <= T["max_velocity"]
+    assert cfg.solver.h * cfg.loading.velocity / cfg.delta_c <= T["max_travel_per_step"]
+    assert cfg.solver.omega >= T["min_omega"]
+    assert set(B.RELIABILITY_TEXT) == {"loose_tolerance", "few_sweeps", "force_ramp_inertia", "fast_loading",
+                                       "coarse_step", "jacobi_unstable", "under_relaxed"}
+
+
+# ---------------------------------------------------------------------------
+# method: limit in a sweep
+# ---------------------------------------------------------------------------
+def test_a_limit_sweep_writes_case_files_the_report_reads(tmp_path):
+    from rockcd.core.limit import limit_load
+    from rockcd.core.run import load_or_generate_sample
+
+    path = tmp_path / "lim.yaml"
+    path.write_text(yaml.safe_dump({
+        "method": "limit", "sample": {"n_cells": 40, "exact_cells": True}, "output": {"progress": False},
+        "grid": {"product": {"loading.theta": [0, 60]}}, "execution": {"name": "lim", "out_dir": str(tmp_path / "out")},
+    }))
+    cfg = load_sweep(path)
+    rep = run_sweep(cfg, n_jobs=1, progress=False)
+    assert rep.counts["done"] == 2 and rep.counts["failed"] == 0, rep.text()
+    sample = load_or_generate_sample(cfg.base)
+    out = tmp_path / "out"
+    for (cid, case, _), row in zip(cfg.cases(), read_index(out)):
+        want = limit_load(sample, 1e4, 1e4, 0.5, theta_deg=case.loading.theta).F_LA
+        with CaseFile(case_path(out, cid)) as cf:
+            s = cf.summary
+            assert s["method"] == "limit" and s["flags"] == []
+            assert s["F_LA"] == pytest.approx(want, rel=1e-6) and s["F_c"] == s["F_LA"]
+            assert s["sigma_c_over_Cn"] == pytest.approx(2 * want / math.pi / 1e4, rel=1e-6)
+            assert s["E_n"] is None and s["steps"] == 0
+            assert cf.h5.attrs["case_hash"] == case.hash()
+            assert cf.sample().n_cells == 40
+        assert row["status"] == "ok" and float(row["F_c"]) == pytest.approx(want, rel=1e-5)
+    assert run_sweep(cfg, n_jobs=1, progress=False).counts["skipped"] == 2   # resume reads them back
+    # the report reads them as cases (its strength map is then the LA map); the full `rockcd report`
+    # (figures: it generates the missing eta samples, ~15 s) was checked by hand on a limit sweep
+    res = load_results(out)
+    assert not res.problems and len(res.df) == 2
+    assert res.df["sigma_c_over_Cn"].gt(0).all() and res.df["E_n"].isna().all()
+    assert res.df["crack_angle"].isna().all()   # nothing broken
