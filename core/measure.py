@@ -94,6 +94,10 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         flags.append("no_failure")
     if failure_rule == "travel":
         flags.append("travel_limit")
+    # settings that the stability map found unreliable (docs/accuracy.md)
+    from rockcd.core.bench import reliability_flags
+
+    flags.extend(reliability_flags(cfg))
     if nonconv > MAX_NONCONVERGED:
         flags.append("not_converged")
     if kin_ratio > MAX_KINETIC_RATIO:
@@ -155,6 +159,15 @@ FLAG_TEXT = {
 }
 
 
+def flag_text(flag: str) -> str:
+    """One line explaining a flag of the summary."""
+    if flag in FLAG_TEXT:
+        return FLAG_TEXT[flag]
+    from rockcd.core.bench import RELIABILITY_TEXT, reliability_text
+
+    return reliability_text(flag) if flag in RELIABILITY_TEXT else flag
+
+
 def format_summary(s: dict, out=None) -> str:
     """The summary as a few aligned lines for the terminal."""
     lines = [
@@ -169,7 +182,7 @@ def format_summary(s: dict, out=None) -> str:
         f"cost      {s['steps']} steps, {s['sweeps']} sweeps, {s['wall_s']:.2f} s wall",
     ]
     if s["flags"]:
-        lines.append("FLAGS     " + "; ".join(f"{f}: {FLAG_TEXT.get(f, f)}" for f in s["flags"]))
+        lines.append("FLAGS     " + "; ".join(f"{f}: {flag_text(f)}" for f in s["flags"]))
     else:
         lines.append("flags     none")
     if out:

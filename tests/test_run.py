@@ -142,3 +142,10 @@ def test_cli_missing_and_truncated_sample_files(tmp_path):
     bad.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
     res = CliRunner().invoke(run_cmd, ["--sample", str(bad), "--no-progress"])
     assert res.exit_code != 0 and "bad.h5" in res.output and "Traceback" not in res.output
+
+
+def test_settings_in_an_unreliable_region_are_flagged_in_the_summary():
+    cfg = load_case(None, ["sample.n_cells=40", "sample.exact_cells=true", "output.progress=false",
+                           "solver.tol=1e-3", "loading.mode=force"])
+    flags = run_case(cfg).summary["flags"]
+    assert "loose_tolerance" in flags and "force_ramp_inertia" in flags
