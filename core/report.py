@@ -767,6 +767,9 @@ def fig_energy_evolution(res: Results):
         except Exception as exc:  # noqa: BLE001
             notes.append(f"{row['case_id']}: series not readable ({exc})")
             continue
+        if s.empty:  # a limit-analysis case has no time series
+            notes.append(f"{row['case_id']}: no time series (method limit)")
+            continue
         tc = float(row["t_c"]) if row["t_c"] > 0 else float(s["time"].iloc[-1])
         scale = 2.0 * row["gamma"] * row["diameter"]
         x = s["time"].to_numpy() / tc
@@ -782,7 +785,8 @@ def fig_energy_evolution(res: Results):
     ax.set_xlim(0, x_max)
     ax.set_xlabel("t / t_c")
     ax.set_ylabel("E / (2γd)")
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     notes.append("up to t_c (white) and the post-failure part of the run (grey), solid E_n, dashed E_t")
     return fig, notes
 
