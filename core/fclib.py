@@ -133,8 +133,11 @@ def _int1(g: h5py.Group, name: str, value: int) -> None:
 
 
 def _string(g: h5py.Group, name: str, text: str) -> None:
-    # a scalar fixed-length string, as H5LTmake_dataset_string writes it
-    g.create_dataset(name, data=np.bytes_(text.encode("utf-8")))
+    # a scalar fixed-length string with its terminating NUL counted in the size,
+    # as H5LTmake_dataset_string writes it (C readers allocate that size and
+    # expect a terminated string)
+    raw = text.encode("utf-8")
+    g.create_dataset(name, data=np.array(raw, dtype=f"S{len(raw) + 1}"))
 
 
 def _write_matrix(g: h5py.Group, A: sparse.spmatrix) -> None:
@@ -161,6 +164,13 @@ def _ranges(idx) -> str:
         out.append(str(idx[k]) if j == k else f"{idx[k]}-{idx[j]}")
         k = j + 1
     return ", ".join(out) if out else "none"
+
+
+def _which(idx) -> str:
+    text = _ranges(idx)
+    if text.count(",") < 40:
+        return f"contacts {text}"
+    return "the contacts c with /rockcd/kind[/rockcd/fclib_rows[c]] == 0"
 
 
 @dataclass
@@ -270,6 +280,9 @@ def write_problem(rows: dict, n_bodies: int, out_path, *, include_bonds: bool = 
     bond = kind == B.ROW_BOND
     sel = np.arange(m) if include_bonds else np.flatnonzero(~bond)
     fixed = np.zeros(m, bool) if include_bonds else bond
+    if not len(sel):
+        raise FclibError(f"step {step} has no frictional contact: nothing to export "
+                         "(--include-bonds exports the intact bond points too)")
     dof = np.stack([2 * sel, 2 * sel + 1], axis=1).reshape(-1)
     fdof = np.stack([2 * np.flatnonzero(fixed), 2 * np.flatnonzero(fixed) + 1], axis=1).reshape(-1)
     W = W_all[dof][:, dof].tocsr()
@@ -306,7 +319,7 @@ def write_problem(rows: dict, n_bodies: int, out_path, *, include_bonds: bool = 
     ]
     if include_bonds:
         desc.append(
-            f"All {m} contact rows are exported; {n_b} of them are intact bond points (contacts {_ranges(np.flatnonzero(bond[sel]))}): "
+            f"All {m} contact rows are exported; {n_b} of them are intact bond points ({_which(np.flatnonzero(bond[sel]))}): "
             "their tension cut-off r_n >= -A (A = C_n s h) is folded in by the shift r_n' = r_n + A >= 0, "
             "q' = q - W[:, n] A. Their Tresca limit |r_t| <= C_t s h (+ mu_T max(r_n, 0)) is NOT representable as a "
             "Coulomb cone and is not represented: their mu is rockcd's mu_T (0 unless Mohr-Coulomb), so a FCLIB "
