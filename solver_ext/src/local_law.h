@@ -25,6 +25,13 @@ inline int solve_local(const Row& c, double qn, double qt, double& rn, double& r
     const double wnn = c.wnn, wnt = c.wnt, wtt = c.wtt;
     const double A = c.A, T0 = c.T0, mu = c.muT, bn = c.bn, bt = c.bt;
     const double eps = 1e-12 * (std::fabs(A) + std::fabs(T0) + std::fabs(rn) + std::fabs(rt)) + 1e-300;
+    // a frictional contact that separates by itself: r = 0 (the commonest
+    // case for detected contacts, tested first; it is the "open" case below)
+    if (A == 0.0 && T0 == 0.0 && qn >= bn) {
+        rn = 0.0;
+        rt = 0.0;
+        return 1;
+    }
     // closed, stick: u = b
     {
         const double en = bn - qn, et = bt - qt;
