@@ -15,22 +15,14 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from rockcd.core.h5util import json_safe, open_h5
+
 FORMAT = "rockcd-case"
 FORMAT_VERSION = 1
 
 
 class CaseFileError(ValueError):
     """A case file is missing, truncated, corrupt or not a rockcd case."""
-
-
-def _json_default(o):
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
 
 
 def _write_bonds(g: h5py.Group, bonds: dict, pose: np.ndarray) -> None:
@@ -76,7 +68,7 @@ def write_case(result, path) -> Path:
         f.attrs["rockcd_version"] = __version__
         f.attrs["case_hash"] = result.config.hash()
         f.attrs["config_json"] = json.dumps(result.config.to_dict(), sort_keys=True)
-        f.attrs["summary_json"] = json.dumps(result.summary, default=_json_default, sort_keys=True)
+        f.attrs["summary_json"] = json.dumps(json_safe(result.summary), sort_keys=True)
         save_sample(result.sample, f.create_group("sample"))
         s = f.create_group("series")
         s.attrs["columns"] = ",".join(result.columns)
@@ -111,10 +103,7 @@ class CaseFile:
         self.path = Path(path)
         if not self.path.exists():
             raise CaseFileError(f"{self.path}: no such case file")
-        try:
-            self._f = h5py.File(self.path, "r")
-        except OSError as exc:
-            raise CaseFileError(f"{self.path}: not a readable HDF5 file (truncated or corrupt?): {exc}") from None
+        self._f = open_h5(self.path, CaseFileError)
         try:
             if self._f.attrs.get("format") != FORMAT:
                 raise CaseFileError(f"{self.path}: not a rockcd case file (format attribute missing)")

@@ -46,6 +46,7 @@ import h5py
 import numpy as np
 from scipy import sparse
 
+from rockcd.core.h5util import open_h5
 from rockcd.solver_ext import binding as B
 
 FORMAT = "rockcd-fclib"
@@ -499,12 +500,7 @@ def read_fclib(path) -> FclibProblem:
     """Read an FCLIB 2D problem; FclibError names what is missing or wrong."""
     path = Path(path)
     where = str(path)
-    if not path.exists():
-        raise FclibError(f"{where}: no such file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise FclibError(f"{where}: not a readable HDF5 file (truncated or corrupt?): {exc}") from None
+    f = open_h5(path, FclibError)
     try:
         with f:
             return _read(f, path, where)

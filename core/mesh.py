@@ -62,6 +62,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import Delaunay, cKDTree
 
 from . import geometry as geo
+from .h5util import json_safe, open_h5
 
 __all__ = [
     "Sample",
@@ -1142,16 +1143,6 @@ _DATASETS = {
 }
 
 
-def _json_safe(v):
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    if isinstance(v, (np.floating,)):
-        return float(v)
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    return v
-
-
 def _write_group(sample: Sample, g) -> None:
     st = sample.stats()
     data = {
@@ -1185,8 +1176,8 @@ def _write_group(sample: Sample, g) -> None:
     a["seed"] = -1 if sample.params.get("seed") is None else int(sample.params["seed"])
     a["source"] = str(sample.params.get("source", ""))
     a["theta_deg"] = float(sample.params.get("theta_deg", 0.0))
-    a["params_json"] = json.dumps({k: _json_safe(v) for k, v in sample.params.items()})
-    a["stats_json"] = json.dumps({k: _json_safe(v) for k, v in st.items()})
+    a["params_json"] = json.dumps({k: json_safe(v) for k, v in sample.params.items()})
+    a["stats_json"] = json.dumps({k: json_safe(v) for k, v in st.items()})
 
 
 def save_sample(sample: Sample, target) -> None:
@@ -1256,12 +1247,7 @@ def load_sample(source) -> Sample:
     if isinstance(source, h5py.Group):
         return _read_group(source, f"{source.file.filename}:{source.name}")
     p = Path(source)
-    if not p.exists():
-        raise SampleFileError(f"{p}: no such file")
-    try:
-        f = h5py.File(p, "r")
-    except OSError as e:
-        raise SampleFileError(f"{p}: not a readable HDF5 file (truncated or corrupt?): {e}") from None
+    f = open_h5(p, SampleFileError)
     try:
         with f:
             return _read_group(f, str(p))

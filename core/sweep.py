@@ -38,6 +38,7 @@ import numpy as np
 import yaml
 
 from rockcd.core.config import ConfigError, Issue, SweepConfig
+from rockcd.core.h5util import json_safe
 
 __all__ = [
     "CaseStatus",
@@ -238,23 +239,8 @@ def _atomic_write_text(path: Path, text: str) -> None:
         raise
 
 
-def _json_safe(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _json_safe(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_json_safe(x) for x in v]
-    if hasattr(v, "item") and not isinstance(v, (str, bytes)):
-        try:
-            return v.item()
-        except (TypeError, ValueError):
-            return str(v)
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
 def _summary_subset(summary: dict) -> dict:
-    s = {k: _json_safe(summary.get(k)) for k in INDEX_SUMMARY_KEYS if k in summary}
+    s = {k: json_safe(summary.get(k), nan_to_none=True) for k in INDEX_SUMMARY_KEYS if k in summary}
     s["flags"] = [str(f) for f in summary.get("flags", [])]
     return s
 
