@@ -73,9 +73,9 @@ solver:
   # Moreau-Jean theta: positions advance with (1-theta) v- + theta v+. Allowed: float in [0.5, 1.0]
   theta: 0.5
   # NSGS convergence tolerance (Quad norm). Allowed: float > 0.0
-  tol: 0.0001
+  tol: 3.0e-05
   # cap on NSGS sweeps per step. Allowed: int >= 1
-  max_sweeps: 2000
+  max_sweeps: 5000
   # NSGS sweeps done before convergence is tested. Allowed: int >= 1
   min_sweeps: 1
   # cap on NSGS sweeps per step once the collapse is detected (F_c is known by then). Allowed: int >= 1, or null; null: max_sweeps

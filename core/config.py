@@ -454,8 +454,8 @@ class SolverConfig(_Section):
     h: float = _spec("float", _prov("solver.h"), "time step", unit="s", lo=0.0, lo_open=True)
     theta: float = _spec("float", 0.5, "Moreau-Jean theta: positions advance with (1-theta) v- + theta v+",
                          lo=0.5, hi=1.0)
-    tol: float = _spec("float", 1e-4, "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
-    max_sweeps: int = _spec("int", 2000, "cap on NSGS sweeps per step", lo=1)
+    tol: float = _spec("float", 3e-5, "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
+    max_sweeps: int = _spec("int", 5000, "cap on NSGS sweeps per step", lo=1)
     min_sweeps: int = _spec("int", 1, "NSGS sweeps done before convergence is tested", lo=1)
     post_failure_sweeps: int | None = _spec(
         "int", 300, "cap on NSGS sweeps per step once the collapse is detected (F_c is known by then)",
