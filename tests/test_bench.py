@@ -46,10 +46,10 @@ def test_grid_option_parsing():
         with pytest.raises(ValueError):
             B.parse_grid_option([bad])
     cfg = CaseConfig()
-    v = B.accuracy_variants(cfg, {"rate": ["*2"], "solver.max_sweeps": ["*0.5", 2000]},
+    v = B.accuracy_variants(cfg, {"rate": ["*2"], "solver.max_sweeps": ["*0.5", cfg.solver.max_sweeps]},
                             {"solver.h": "*0.25"}, noise_orderings=1)
     kinds = [m["kind"] for m, _ in v]
-    assert kinds == ["default", "variant", "variant", "noise", "reference"]  # max_sweeps=2000 is the default
+    assert kinds == ["default", "variant", "variant", "noise", "reference"]  # the default's own cap is not a variant
     assert v[1][1].loading.velocity == pytest.approx(2 * cfg.loading.velocity)
     assert v[2][1].solver.max_sweeps == cfg.solver.max_sweeps // 2
     assert v[-1][1].solver.h == pytest.approx(cfg.solver.h / 4)
@@ -72,7 +72,7 @@ def test_bench_accuracy_on_a_tiny_grid(tmp_path):
         assert col in rows[0], col
     ref = rows[-1]
     assert float(ref["solver.h"]) == pytest.approx(0.004) and float(ref["dF_c"]) == 0.0
-    assert float(rows[1]["solver.tol"]) == pytest.approx(1e-3)
+    assert float(rows[1]["solver.tol"]) == pytest.approx(10 * CaseConfig().solver.tol)
     for r in rows:
         assert float(r["F_c"]) > 0 and float(r["wall_s"]) > 0 and int(r["contact_updates"]) > 0
         assert float(r["F_LA"]) > 0

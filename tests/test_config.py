@@ -114,7 +114,7 @@ def test_provisional_defaults_live_in_one_table():
         ("method=lmgc", "method", "bad choice", ["'cd'", "'limit'"]),
         ("material.cn=null", "material.cn", "wrong type", ["null", "float > 0"]),
         ("material=3", "material", "wrong type", ["mapping"]),
-        ("solver.min_sweeps=5000", "solver.min_sweeps", "invalid", ["solver.max_sweeps"]),
+        ("solver.min_sweeps=6000", "solver.min_sweeps", "invalid", ["solver.max_sweeps"]),
     ],
 )
 def test_errors_name_the_key_path(override, key, kind, words):
@@ -168,7 +168,7 @@ def test_sweep_section_in_case_config(tmp_path):
         ("replicates: 0", "grid.replicates", ["out of range"]),
         ("prodcut:\n    sample.eta: [1]", "grid.prodcut", ["did you mean 'grid.product'"]),
         ("product: [1, 2]", "grid.product", ["mapping"]),
-        ("product:\n    solver.min_sweeps: [1, 3000]", "solver.min_sweeps", ["grid case", "max_sweeps"]),
+        ("product:\n    solver.min_sweeps: [1, 6000]", "solver.min_sweeps", ["grid case", "max_sweeps"]),
     ],
 )
 def test_grid_errors_name_the_key_path(tmp_path, grid, key, words):
