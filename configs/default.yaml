@@ -61,7 +61,7 @@ loading:
   gravity: false
   # keep running after failure for this fraction of the failure time t_c. Allowed: float >= 0.0
   post_failure: 0.05
-  # stop the run at this simulated time [s]. Allowed: float > 0.0, or null; null: no limit
+  # stop the run at this simulated time [s]. Allowed: float > 0.0, or null; null: 20 times the expected failure time
   max_time: null
   # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: the reaction-drop rule only
   failure_speed: null

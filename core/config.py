@@ -441,7 +441,7 @@ class LoadingConfig(_Section):
     post_failure: float = _spec(
         "float", 0.05, "keep running after failure for this fraction of the failure time t_c", lo=0.0)
     max_time: float | None = _spec("float", None, "stop the run at this simulated time", unit="s",
-                                   lo=0.0, lo_open=True, nullable=True, null_doc="no limit")
+                                   lo=0.0, lo_open=True, nullable=True, null_doc="20 times the expected failure time")
     failure_speed: float | None = _spec(
         "float", None, "top-platen speed that also counts as collapse (besides the reaction drop)", unit="m/s",
         lo=0.0, lo_open=True, nullable=True, null_doc="the reaction-drop rule only")
@@ -1227,7 +1227,7 @@ cells, a few minutes) and `configs/ci.yaml` (tiny, for the test suite).
 Several keys accept `null`, meaning "derive it": `sample.file` (generate the
 sample), `sample.bond_length` (from the eta = 1 sample of `n_cells` cells),
 `material.delta_c` (2 gamma / C_n), `loading.platen_mass` (the sample's
-mass), `loading.max_time` (no limit), `loading.failure_speed` (automatic),
+mass), `loading.max_time` (20 times the expected failure time), `loading.failure_speed` (the reaction-drop rule only),
 `solver.alert` (a fraction of the mean cell size), `execution.scheduler`
 (a local Dask cluster), `execution.out_dir` (`results/<name>`),
 `execution.name` (the config file's stem).
