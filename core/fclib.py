@@ -246,6 +246,14 @@ def replay(case_path, step: int):
     return world, meta
 
 
+def _write_info(group, title: str, description: str, math_info: str) -> None:
+    """An FCLIB /info group: title, description, math_info."""
+    info = group.create_group("info")
+    _string(info, "title", title)
+    _string(info, "description", description)
+    _string(info, "math_info", math_info)
+
+
 def export_fclib(case_path, step: int, out_path, include_bonds: bool = False) -> ExportInfo:
     """Write step `step` of a case file as an FCLIB 2D problem (local and global forms)."""
     case_path, out_path = Path(case_path), Path(out_path)
@@ -342,10 +350,7 @@ def write_problem(rows: dict, n_bodies: int, out_path, *, include_bonds: bool = 
         v = g.create_group("vectors")
         v.create_dataset("q", data=q)
         v.create_dataset("mu", data=mu)
-        info = g.create_group("info")
-        _string(info, "title", title)
-        _string(info, "description", " ".join(desc))
-        _string(info, "math_info", math_info)
+        _write_info(g, title, " ".join(desc), math_info)
 
         gg = f.create_group("fclib_global")
         _int1(gg, "spacedim", 2)
@@ -355,10 +360,7 @@ def write_problem(rows: dict, n_bodies: int, out_path, *, include_bonds: bool = 
         v.create_dataset("f", data=f_red)
         v.create_dataset("w", data=w)
         v.create_dataset("mu", data=mu)
-        info = gg.create_group("info")
-        _string(info, "title", title)
-        _string(info, "description", " ".join(desc))
-        _string(info, "math_info", math_info)
+        _write_info(gg, title, " ".join(desc), math_info)
 
         gs = f.create_group("guesses")
         _int1(gs, "number_of_guesses", 1)
