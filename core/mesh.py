@@ -512,7 +512,6 @@ def _tessellate(seeds_s: np.ndarray, scale: np.ndarray, dom: _Domain, h: float, 
 
     rim_base = nvv + ncr
     pts = np.vstack([vv, crossings, dom.rim])
-    npts = pts.shape[0]
     seeds_o = seeds_s / scale
     _, rim_cell = cKDTree(seeds_s).query(dom.rim * scale)  # rim vertex -> nearest seed's cell
     rim_pt = rim_base + np.arange(dom.N)

@@ -32,7 +32,6 @@ Failure (documented in docs/run.md), one rule for both loading modes:
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from dataclasses import dataclass, field

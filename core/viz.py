@@ -229,7 +229,7 @@ def _broken_segments(ends: np.ndarray, state: np.ndarray):
 
 def _view_limits(sample):
     d = sample.diameter
-    cx, cy = float(sample.center[0]), float(sample.center[1])
+    cx = float(sample.center[0])
     y = sample.vertices[:, 1]
     t = PLATEN_THICKNESS * d
     half_w = 0.5 * PLATEN_WIDTH * d + 0.02 * d
