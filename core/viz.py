@@ -20,6 +20,8 @@ rule as the run's "sample has split" test and the N_c count of MODEL.md §5.
 
 from __future__ import annotations
 
+import contextlib
+
 import math
 from pathlib import Path
 
@@ -147,13 +149,16 @@ def platen_polygons(sample, pose=None, disp: float = 0.0) -> list:
             _platen_box((cx, float(y.max()) + t / 2 - float(disp)), w, t)]
 
 
-def _open(case):
-    """(CaseFile, close_it) for a CaseFile or a path."""
+@contextlib.contextmanager
+def _opened(case):
+    """A CaseFile for a CaseFile (left open) or a path (closed on exit)."""
     from rockcd.core.case_io import CaseFile
 
     if isinstance(case, CaseFile):
-        return case, False
-    return CaseFile(case), True
+        yield case
+        return
+    with CaseFile(case) as cf:
+        yield cf
 
 
 def _check_which(which: str) -> str:
@@ -318,8 +323,7 @@ def draw_failure(case, ax, which: str = "end", *, intact_bonds: bool = False, le
     grey rectangles. Returns a dict of the artists and the fragment ids.
     """
     _check_which(which)
-    case, close = _open(case)
-    try:
+    with _opened(case) as case:
         sample = case.sample()
         st = case.state(which)
         pose, state = st["pose"], st["bond_state"]
@@ -328,9 +332,6 @@ def draw_failure(case, ax, which: str = "end", *, intact_bonds: bool = False, le
         if title:
             ax.set_title(_title(case, which, state_time(case, which)), fontsize=9)
         return art
-    finally:
-        if close:
-            case.close()
 
 
 def _new_figure(figsize, layout="constrained"):
@@ -346,15 +347,11 @@ def save_failure_png(case_path, png_path, which: str = "end", dpi: int = 150, in
     """Draw the failure pattern (see :func:`draw_failure`) into a PNG; returns its path."""
     _check_which(which)
     png_path = Path(png_path)
-    case, close = _open(case_path)
-    try:
+    with _opened(case_path) as case:
         fig = _new_figure((6.0, 5.6))
         draw_failure(case, fig.add_subplot(), which=which, intact_bonds=intact_bonds)
         png_path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(png_path, dpi=dpi, format="png")
-    finally:
-        if close:
-            case.close()
     return png_path
 
 
@@ -374,8 +371,7 @@ def save_gif(case_path, gif_path, fps: float = 10, dpi: int = 80) -> Path:
     if not fps or fps <= 0:
         raise ValueError(f"fps must be > 0, got {fps!r}")
     gif_path = Path(gif_path)
-    case, close = _open(case_path)
-    try:
+    with _opened(case_path) as case:
         snaps = case.snapshots()
         if not snaps or len(snaps["time"]) == 0:
             raise ValueError(f"{case.path}: the case file holds no snapshots to animate")
@@ -399,9 +395,6 @@ def save_gif(case_path, gif_path, fps: float = 10, dpi: int = 80) -> Path:
                 tag = " (failed)" if t_fail is not None and times[k] >= t_fail else ""
                 ax.set_title(f"{head}\nt = {times[k]:.3g} s, step {int(snaps['step'][k])}{tag}", fontsize=9)
                 writer.grab_frame()
-    finally:
-        if close:
-            case.close()
     return gif_path
 
 
@@ -413,16 +406,12 @@ def plot_series(case, ax, ax_energy=None):
     (default: a twin axis of `ax`): E_n, E_t and E_c = E_n + E_t normalised by
     2 gamma d, the energy of one straight diametral crack. Returns (ax, ax_energy).
     """
-    case, close = _open(case)
-    try:
+    with _opened(case) as case:
         ser = case.series()
         s = case.summary
         cfg = case.config
         gamma = float(cfg["material"]["gamma"])
         d = float(cfg["sample"]["diameter"])
-    finally:
-        if close:
-            case.close()
     t = ser["time"].to_numpy()
     kN = 1e-3
     ax.plot(t, ser["F_fixed"] * kN, color="k", lw=1.4, label="reaction $F$ (bottom platen)")
@@ -457,8 +446,7 @@ def plot_series(case, ax, ax_energy=None):
 def save_series_png(case_path, png_path, dpi: int = 150) -> Path:
     """Two panels (force, normalised energies) against time into a PNG; returns its path."""
     png_path = Path(png_path)
-    case, close = _open(case_path)
-    try:
+    with _opened(case_path) as case:
         fig = _new_figure((6.0, 5.5))
         ax1, ax2 = fig.subplots(2, 1, sharex=True)
         plot_series(case, ax1, ax2)
@@ -469,7 +457,4 @@ def save_series_png(case_path, png_path, dpi: int = 150) -> Path:
         ax1.set_xlabel("")
         png_path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(png_path, dpi=dpi, format="png")
-    finally:
-        if close:
-            case.close()
     return png_path
