@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rockcd.core.mesh import generate_sample
+from rockcd.core.sample import generate_sample
 
 SIZES = (400, 2000, 10000)
 ETAS = (1.0, 3.0)

@@ -20,7 +20,8 @@ import numpy as np
 from bench_solver import machine
 from _results import append_rows
 from rockcd.core.config import load_case
-from rockcd.core.run import load_or_generate_sample, run_case
+from rockcd.core.run import run_case
+from rockcd.core.sample import load_or_generate_sample
 
 
 def main():

@@ -51,6 +51,7 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
     and a figure of error against wall time (defaults marked, Pareto front).
     """
     from rockcd.core import bench as B
+    from rockcd.core.files import write_csv
     from rockcd.core.config import load_case
 
     with fail_cleanly():
@@ -62,7 +63,7 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
         rows, info = B.accuracy_study(cfg, grid=grid, reference=ref, n_jobs=n_jobs, progress=_progress(progress),
                                       noise_orderings=noise, limit=not no_limit)
         out = Path(out_dir)
-        csv_path = B.write_csv(rows, out / f"{name}.csv")
+        csv_path = write_csv(rows, out / f"{name}.csv")
         png = B.plot_accuracy(rows, info, out / f"{name}.png",
                               title=f"{config or 'default case'} {' '.join(overrides)}".strip())
     if as_json:
@@ -100,6 +101,7 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
 def stability(config_path, overrides, grid_items, parts, out_dir, name, n_jobs, progress):
     """The stability map: where contact dynamics stops being trustworthy, and by what measure."""
     from rockcd.core import bench as B
+    from rockcd.core.files import write_csv
     from rockcd.core.config import CaseConfig, load_case
 
     with fail_cleanly():
@@ -110,8 +112,8 @@ def stability(config_path, overrides, grid_items, parts, out_dir, name, n_jobs, 
         grid = B.parse_grid_option(grid_items)
         rows, bounds = B.stability_study(base, grid=grid, parts=parts, n_jobs=n_jobs, progress=_progress(progress))
         out = Path(out_dir)
-        csv_path = B.write_csv(rows, out / f"{name}.csv")
-        bpath = B.write_csv(bounds, out / f"{name}_boundaries.csv")
+        csv_path = write_csv(rows, out / f"{name}.csv")
+        bpath = write_csv(bounds, out / f"{name}_boundaries.csv")
         png = B.plot_stability(rows, out / f"{name}.png")
     for b in bounds:
         click.echo(f"({b['part']}) {b['study']}: {b['trusted_runs']}/{b['runs']} runs trusted")
@@ -131,6 +133,7 @@ def stability(config_path, overrides, grid_items, parts, out_dir, name, n_jobs, 
 def solver(points, repeats, sweeps, updates, out_path):
     """NSGS contact updates per second against the number of contact points (one core)."""
     from rockcd.core import bench as B
+    from rockcd.core.files import write_csv
 
     with fail_cleanly():
         try:
@@ -141,7 +144,7 @@ def solver(points, repeats, sweeps, updates, out_path):
             raise click.BadParameter("give at least one number of points >= 4", param_hint="--points")
         rows, sc = B.solver_rates(pts, repeats=repeats, sweeps=sweeps, updates_per_repeat=updates,
                                   progress=lambda t: click.echo(t))
-        path = B.write_csv(rows, out_path)
+        path = write_csv(rows, out_path)
     click.echo(f"machine: {sc['machine']}")
     if math.isfinite(sc["slope"]):
         click.echo(f"scaling: updates/s ~ points^{sc['slope']:+.3f} (cost per sweep ~ points^{1 - sc['slope']:.3f}); "

@@ -27,7 +27,7 @@ def limit(config_path, overrides, platen_tol, png, as_json, **shortcuts):
 
     from rockcd.core.config import load_case
     from rockcd.core.limit import limit_load, save_mechanism_png
-    from rockcd.core.run import load_or_generate_sample
+    from rockcd.core.sample import load_or_generate_sample
 
     sets = case_overrides(overrides, shortcuts)
     t0 = time.perf_counter()

@@ -1,7 +1,7 @@
 """``rockcd mesh``: make (or import) a sample, save it, draw it, print its statistics.
 
 Thin by design: parsing and messages here, every computation in
-:mod:`rockcd.core.mesh`.
+:mod:`rockcd.core.sample`.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def _fail(e: Exception, usage: bool):
 @click.option("--exact-cells", is_flag=True, help="Use --cells as the exact count for eta > 1 (no L_b solve).")
 @click.option("--bond-length", type=float, default=None, help="Target total bond length L_b [m] (solves the count).")
 @click.option("--diameter", type=float, default=None, help="Disc diameter [m] (default 1; for --from: optional).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("--seed", type=int, default=None, help="Random seed (default: sample.seed's default, 1).")
 @click.option(
     "--from",
     "source",
@@ -48,7 +48,7 @@ def _fail(e: Exception, usage: bool):
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as one JSON line.")
 def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png, figure1, as_json):
     """Make a sample: a centroidal Voronoi disc with cells elongated along the vertical axis."""
-    from rockcd.core import mesh as core
+    from rockcd.core import sample as core
 
     if source is not None and (eta is not None or cells is not None or bond_length is not None or exact_cells):
         raise click.UsageError("--from cannot be combined with --eta, --cells, --exact-cells or --bond-length")
@@ -59,11 +59,8 @@ def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png,
 
     if figure1 is not None:
         try:
-            samples = core.figure1_samples(
-                n_ref_cells=cells if cells is not None else 400,
-                seed=seed,
-                diameter=diameter if diameter is not None else 1.0,
-            )
+            given = dict(n_ref_cells=cells, seed=seed, diameter=diameter)
+            samples = core.figure1_samples(**{k: v for k, v in given.items() if v is not None})
         except ValueError as e:
             _fail(e, usage=True)
         try:
@@ -87,7 +84,9 @@ def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png,
             if diameter is not None:
                 sample = core.sample_from_cells(sample.cells(), diameter=diameter, source=sample.params.get("source", source))
         else:
-            kw = dict(eta=1.0 if eta is None else eta, diameter=1.0 if diameter is None else diameter, seed=seed)
+            kw = dict(eta=1.0 if eta is None else eta, diameter=1.0 if diameter is None else diameter)
+            if seed is not None:
+                kw["seed"] = seed
             if bond_length is not None:
                 kw["bond_length"] = bond_length
             elif cells is not None:

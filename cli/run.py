@@ -15,17 +15,16 @@ from rockcd.cli.common import case_options, case_overrides, fail_cleanly
 @click.option("--json", "as_json", is_flag=True, help="print the summary as one JSON line")
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: config output.progress)")
 def run(config_path, overrides, out, as_json, progress, **shortcuts):
-    """Run one Brazilian test to failure and print its summary."""
+    """Run one Brazilian test (by the config's method: contact dynamics or limit analysis) and print its summary."""
+    from rockcd.core.case_io import write_case
     from rockcd.core.config import load_case
     from rockcd.core.measure import format_summary
+    from rockcd.core.methods import run_method
 
     sets = case_overrides(overrides, shortcuts)
     with fail_cleanly():
         cfg = load_case(config_path, sets)
-        from rockcd.core.case_io import write_case
-        from rockcd.core.run import run_case
-
-        result = run_case(cfg, progress=progress)
+        result = run_method(cfg, progress=progress)
         if out:
             write_case(result, out)
     if as_json:

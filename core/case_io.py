@@ -1,21 +1,21 @@
 """The case file: one HDF5 file per Brazilian test (schema in docs/case_format.md).
 
-Written atomically: the file is assembled under a temporary name in the same
-folder and moved into place with ``os.replace``, so a crash never leaves a
+Written atomically (rockcd.core.files.atomic_h5): a crash never leaves a
 half-written file under the final name.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import h5py
 import numpy as np
+import pandas as pd
 
-from rockcd.core.h5util import json_safe, open_h5
+from rockcd import __version__
+from rockcd.core.files import atomic_h5, json_safe, open_h5
+from rockcd.core.sample import load_sample, save_sample
 
 FORMAT = "rockcd-case"
 FORMAT_VERSION = 1
@@ -34,33 +34,8 @@ def _write_bonds(g: h5py.Group, bonds: dict, pose: np.ndarray) -> None:
     g.create_dataset("pose", data=pose)
 
 
-def atomic_h5(path: Path):
-    """Context manager: an h5py.File open on a temporary path, moved to `path` on success."""
-
-    class _Atomic:
-        def __enter__(self):
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, self.tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            os.close(fd)
-            self.f = h5py.File(self.tmp, "w")
-            return self.f
-
-        def __exit__(self, exc_type, exc, tb):
-            self.f.close()
-            if exc_type is None:
-                os.replace(self.tmp, path)
-            else:
-                os.unlink(self.tmp)
-            return False
-
-    return _Atomic()
-
-
 def write_case(result, path) -> Path:
     """Write a CaseResult to `path` (atomically); returns the path."""
-    from rockcd import __version__
-    from rockcd.core.mesh import save_sample
-
     path = Path(path)
     with atomic_h5(path) as f:
         f.attrs["format"] = FORMAT
@@ -137,14 +112,10 @@ class CaseFile:
         return self._f
 
     def sample(self):
-        from rockcd.core.mesh import load_sample
-
         return load_sample(self._f["sample"])
 
     def series(self):
         """The time series as a pandas DataFrame."""
-        import pandas as pd
-
         g = self._f["series"]
         cols = g.attrs["columns"].split(",")
         return pd.DataFrame({c: g[c][()] for c in cols})

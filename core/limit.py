@@ -49,10 +49,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from scipy.optimize import linprog
 from scipy.sparse import coo_matrix, vstack
+
+from rockcd.core.sample import generate_sample
 
 __all__ = ["LimitResult", "LimitAnalysisError", "limit_load", "limit_map", "platen_contacts",
            "bond_frames", "active_points", "draw_mechanism", "save_mechanism_png", "LIMIT_REL_TOL"]
@@ -426,10 +430,6 @@ def limit_map(etas, thetas, n_cells: int = 400, seed: int = 1, cn: float = 1e4, 
     (generation of that eta's sample, on its first row), n_cells, n_bonds,
     shear_share, status.
     """
-    import pandas as pd
-
-    from rockcd.core import mesh
-
     rows = []
     for eta in etas:
         eta = float(eta)
@@ -437,9 +437,9 @@ def limit_map(etas, thetas, n_cells: int = 400, seed: int = 1, cn: float = 1e4, 
         if samples is not None and eta in samples:
             smp = samples[eta]
         elif eta == 1.0:
-            smp = mesh.generate_sample(eta=eta, n_cells=n_cells, diameter=diameter, seed=seed, lloyd_tol=lloyd_tol)
+            smp = generate_sample(eta=eta, n_cells=n_cells, diameter=diameter, seed=seed, lloyd_tol=lloyd_tol)
         else:
-            smp = mesh.generate_sample(eta=eta, n_ref_cells=n_cells, diameter=diameter, seed=seed,
+            smp = generate_sample(eta=eta, n_ref_cells=n_cells, diameter=diameter, seed=seed,
                                        lloyd_tol=lloyd_tol)
         mesh_s = time.perf_counter() - t0
         for k, theta in enumerate(thetas):
@@ -527,8 +527,6 @@ def draw_mechanism(result: LimitResult, ax, amplitude: float = 0.06, colorbar: b
 
 def save_mechanism_png(result: LimitResult, path, dpi: int = 150):
     """Draw :func:`draw_mechanism` into a PNG (Agg canvas, no pyplot). Returns the path."""
-    from pathlib import Path
-
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

@@ -1,5 +1,5 @@
-"""Measurements of one Brazilian test (MODEL.md §5) and the flags that say
-when a result should not be trusted (docs/run.md, "Flags")."""
+"""Measurements of one Brazilian test (MODEL.md §5): the summary of a run, with its flags
+(rockcd.core.flags), and its text for the terminal."""
 
 from __future__ import annotations
 
@@ -7,12 +7,9 @@ import math
 
 import numpy as np
 
+from rockcd.core.flags import MAX_BALANCE_RATIO, MAX_KINETIC_RATIO, MAX_NONCONVERGED, flag_text, reliability_flags
 from rockcd.solver_ext import binding as B
 
-# Flag thresholds (documented in docs/run.md)
-MAX_NONCONVERGED = 0.05   # share of steps up to t_c allowed to hit the sweep cap
-MAX_KINETIC_RATIO = 0.05  # kinetic energy / external work at t_c
-MAX_BALANCE_RATIO = 0.01  # energy-balance residual / external work at the end
 SMOOTH_TRAVEL = 0.2       # F_c window, velocity mode: platen travel / delta_c
 SMOOTH_TIME = 0.02        # F_c window, force mode: share of the time to failure
 
@@ -95,8 +92,6 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     if failure_rule == "travel":
         flags.append("travel_limit")
     # settings that the stability map found unreliable (docs/accuracy.md)
-    from rockcd.core.bench import reliability_flags
-
     flags.extend(reliability_flags(cfg))
     if nonconv > MAX_NONCONVERGED:
         flags.append("not_converged")
@@ -148,28 +143,10 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     }
 
 
-FLAG_TEXT = {
-    "no_failure": "the sample did not fail before the run's time limit",
-    "not_converged": f"more than {MAX_NONCONVERGED:.0%} of the loaded steps up to t_c (reaction above F_c/2) "
-                     "hit the sweep cap with an error above 3 tol",
-    "inertial": f"kinetic energy above {MAX_KINETIC_RATIO:.0%} of the external work at F_c (not quasi-static)",
-    "energy_balance": f"energy balance residual above {MAX_BALANCE_RATIO:.0%} of the external work",
-    "travel_limit": "no collapse or split within 3 delta_c of platen travel: F_c is the largest load carried "
-                    "over that travel (the disc is sliding or jamming, not splitting)",
-}
-
-
-def flag_text(flag: str) -> str:
-    """One line explaining a flag of the summary."""
-    if flag in FLAG_TEXT:
-        return FLAG_TEXT[flag]
-    from rockcd.core.bench import RELIABILITY_TEXT, reliability_text
-
-    return reliability_text(flag) if flag in RELIABILITY_TEXT else flag
-
-
 def format_summary(s: dict, out=None) -> str:
-    """The summary as a few aligned lines for the terminal."""
+    """The summary as a few aligned lines for the terminal (a contact-dynamics or a limit-analysis case)."""
+    if s.get("method") == "limit":
+        return _format_limit_summary(s, out)
     lines = [
         f"sample    eta={s['eta']:g} (measured {s['eta_measured']:.2f})  theta={s['theta']:g} deg  "
         f"seed={s['seed']}  {s['n_cells']} cells, {s['n_bonds']} bonds",
@@ -185,6 +162,21 @@ def format_summary(s: dict, out=None) -> str:
         lines.append("FLAGS     " + "; ".join(f"{f}: {flag_text(f)}" for f in s["flags"]))
     else:
         lines.append("flags     none")
+    if out:
+        lines.append(f"written   {out}")
+    return "\n".join(lines)
+
+
+def _format_limit_summary(s: dict, out=None) -> str:
+    lines = [
+        f"sample    eta={s['eta']:g} (measured {s['eta_measured']:.2f})  theta={s['theta']:g} deg  "
+        f"seed={s['seed']}  {s['n_cells']} cells, {s['n_bonds']} bonds",
+        f"limit     F_LA = {s['F_LA']:.5g} N/m   sigma_LA/C_n = {s['sigma_LA_over_Cn']:.4f}   "
+        f"(LP {s['lp_status']}, {s['lp_s']:.2f} s)",
+        f"dissip.   tension {s['D_tension']:.4g}, shear {s['D_shear']:.4g} (shear share {s['shear_share']:.2f})",
+        f"coord.    Z0 = {s['Z0']:.3f}",
+        f"cost      {s['wall_s']:.2f} s wall (method limit: no time stepping)",
+    ]
     if out:
         lines.append(f"written   {out}")
     return "\n".join(lines)

@@ -30,6 +30,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from rockcd.core.brazil import PLATEN_THICKNESS, PLATEN_WIDTH
+from rockcd.core.case_io import CaseFile
 
 __all__ = [
     "displaced_points",
@@ -152,8 +153,6 @@ def platen_polygons(sample, pose=None, disp: float = 0.0) -> list:
 @contextlib.contextmanager
 def _opened(case):
     """A CaseFile for a CaseFile (left open) or a path (closed on exit)."""
-    from rockcd.core.case_io import CaseFile
-
     if isinstance(case, CaseFile):
         yield case
         return

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from rockcd.core import viz
+from rockcd.core.case_io import CaseFile
 
 __all__ = ["export_vtk", "polydata_xml", "pvd_xml"]
 
@@ -198,8 +199,6 @@ def export_vtk(case_path, out_dir, encoding: str = "ascii") -> dict:
     "files": [every .vtp written], "n_snapshots": k}. Raises
     CaseFileError for a bad case file, ValueError if it holds no snapshots.
     """
-    from rockcd.core.case_io import CaseFile
-
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding must be one of {ENCODINGS}, got {encoding!r}")
     out = Path(out_dir)

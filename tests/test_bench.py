@@ -10,6 +10,7 @@ from click.testing import CliRunner
 
 from rockcd.cli.bench import bench
 from rockcd.core import bench as B
+from rockcd.core import flags as F
 from rockcd.core.case_io import CaseFile
 from rockcd.core.config import CaseConfig, load_sweep
 from rockcd.core.report import load_results
@@ -154,19 +155,19 @@ def test_bench_solver_on_two_sizes(tmp_path):
 ])
 def test_reliability_flags(sets, flags):
     cfg = CaseConfig().with_overrides(sets)
-    assert B.reliability_flags(cfg) == flags
+    assert F.reliability_flags(cfg) == flags
     for f in flags:
-        assert B.reliability_text(f)
+        assert F.reliability_text(f)
 
 
 def test_reliability_flags_defaults_and_thresholds_agree():
     cfg = CaseConfig()
-    T = B.THRESHOLDS
+    T = F.THRESHOLDS
     assert cfg.solver.tol <= T["max_tol"] and cfg.solver.max_sweeps >= T["min_max_sweeps"]
     assert cfg.solver.h <= T["max_h"] and cfg.loading.velocity <= T["max_velocity"]
     assert cfg.solver.h * cfg.loading.velocity / cfg.delta_c <= T["max_travel_per_step"]
     assert cfg.solver.omega >= T["min_omega"]
-    assert set(B.RELIABILITY_TEXT) == {"loose_tolerance", "few_sweeps", "force_ramp_inertia", "fast_loading",
+    assert set(F.RELIABILITY_TEXT) == {"loose_tolerance", "few_sweeps", "force_ramp_inertia", "fast_loading",
                                        "coarse_step", "jacobi_unstable", "under_relaxed"}
 
 
@@ -175,7 +176,7 @@ def test_reliability_flags_defaults_and_thresholds_agree():
 # ---------------------------------------------------------------------------
 def test_a_limit_sweep_writes_case_files_the_report_reads(tmp_path):
     from rockcd.core.limit import limit_load
-    from rockcd.core.run import load_or_generate_sample
+    from rockcd.core.sample import load_or_generate_sample
 
     path = tmp_path / "lim.yaml"
     path.write_text(yaml.safe_dump({

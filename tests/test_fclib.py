@@ -24,7 +24,8 @@ from rockcd.core.fclib import (
     solve_fclib,
     write_problem,
 )
-from rockcd.core.run import run_case, solver_settings
+from rockcd.core.run import run_case
+from rockcd.core.settings import solver_settings
 from rockcd.core.scene import SceneBuilder
 from rockcd.solver_ext import SolverInputError, World, make_settings
 from rockcd.solver_ext import binding as B

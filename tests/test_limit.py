@@ -19,7 +19,7 @@ from click.testing import CliRunner
 from rockcd.cli.limit import limit
 from rockcd.core import geometry as geo
 from rockcd.core.limit import LimitAnalysisError, active_points, limit_load, limit_map, platen_contacts
-from rockcd.core.mesh import Sample, generate_sample, save_sample
+from rockcd.core.sample import Sample, generate_sample, save_sample
 
 CN = 1e4
 

@@ -1,4 +1,4 @@
-"""Samples (core/mesh.py, cli/mesh.py): invariants of generated tessellations,
+"""Samples (core/sample/, cli/mesh.py): invariants of generated tessellations,
 the bond-length solve, JSON import, HDF5 files and the CLI."""
 
 import json
@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from rockcd.cli.mesh import mesh as mesh_cmd
 from rockcd.core import geometry as geo
-from rockcd.core.mesh import (
+from rockcd.core.sample import (
     Sample,
     SampleFileError,
     generate_sample,
@@ -171,14 +171,14 @@ def test_rotated_sample():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(eta=0.9), r"eta must be in \[1, 10\]"),
-        (dict(eta=10.5), r"eta must be in \[1, 10\]"),
+        (dict(eta=0.9), r"eta: out of range: got 0.9; allowed: float in \[1.0, 10.0\]"),
+        (dict(eta=10.5), r"eta: out of range: got 10.5"),
         (dict(eta=float("nan")), "eta"),
-        (dict(n_cells=9), r"n_cells must be in \[10, 200000\]"),
-        (dict(n_cells=20.5), "n_cells must be an integer"),
-        (dict(diameter=0.0), "diameter must be a positive"),
-        (dict(diameter=-1.0), "diameter must be a positive"),
-        (dict(diameter=float("nan")), "diameter must be a positive"),
+        (dict(n_cells=9), r"n_cells: out of range: got 9; allowed: int in \[10, 100000\]"),
+        (dict(n_cells=20.5), "n_cells: wrong type"),
+        (dict(diameter=0.0), "diameter: out of range"),
+        (dict(diameter=-1.0), "diameter: out of range"),
+        (dict(diameter=float("nan")), "diameter: out of range"),
         (dict(eta=2, bond_length=0.1), "bond_length: .*outside the allowed"),
         (dict(eta=2, bond_length=-3.0), "bond_length must be a positive"),
         (dict(n_cells=50, bond_length=10.0), "not both"),
@@ -364,8 +364,8 @@ def test_cli_from_json(tmp_path):
 @pytest.mark.parametrize(
     "args, msg",
     [
-        (["--eta", "0.5"], "eta must be in"),
-        (["--cells", "3"], "n_cells must be in"),
+        (["--eta", "0.5"], "eta: out of range"),
+        (["--cells", "3"], "n_cells: out of range"),
         (["--diameter", "-1"], "diameter"),
         (["--from", "missing.json"], "no such file"),
         (["--from", "x.json", "--eta", "2"], "cannot be combined"),

@@ -136,10 +136,10 @@ def test_finding8_coordination():
 
 
 def test_combine_rule():
-    assert R._combine([("a", True, ""), ("b", True, "")]) == R.SUPPORTED
-    assert R._combine([("a", True, ""), ("b", None, "")]) == R.NOT_ENOUGH
-    assert R._combine([("a", None, ""), ("b", False, "")]) == R.NOT_SUPPORTED
-    assert R._combine([]) == R.NOT_ENOUGH
+    assert R.findings._combine([("a", True, ""), ("b", True, "")]) == R.SUPPORTED
+    assert R.findings._combine([("a", True, ""), ("b", None, "")]) == R.NOT_ENOUGH
+    assert R.findings._combine([("a", None, ""), ("b", False, "")]) == R.NOT_SUPPORTED
+    assert R.findings._combine([]) == R.NOT_ENOUGH
 
 
 def test_crack_measures_of_a_vertical_crack():
@@ -178,9 +178,8 @@ def test_a_corrupt_or_missing_case_file_is_reported_not_a_crash(two_cases, monke
     assert "1 of 2 cases readable" in page
     summary = json.loads((out / "report" / "findings.json").read_text())
     assert summary["n_read"] == 1 and summary["problems"][0]["case_id"] == a
-    # no readable case at all: still a report (figures say "no data"); skip generating the 6 samples
+    # no readable case at all: still a report (figures say "no data")
     case_path(out, b).unlink()
-    monkeypatch.setattr(R, "_generate_samples", lambda base, etas: [(None, "skipped in the test")] * len(etas))
     index = R.make_report(out)
     page = index.read_text(encoding="utf-8")
     assert "0 of 2 cases readable" in page and "missing" in page

@@ -14,7 +14,7 @@ from rockcd.core import viz
 from rockcd.core.brazil import PLATEN_THICKNESS, PLATEN_WIDTH
 from rockcd.core.case_io import CaseFile, CaseFileError, write_case
 from rockcd.core.config import load_case
-from rockcd.core.mesh import generate_sample
+from rockcd.core.sample import generate_sample
 from rockcd.core.run import run_case
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -1,0 +1,142 @@
+"""Reading configs: YAML files (1e4 is a float, duplicate keys refused) and ``dotted.key=value`` overrides."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+from rockcd.core.config.errors import ConfigError, Issue, _typename
+from rockcd.core.config.fields import _SWEEP_FIELDS
+
+
+# ---------------------------------------------------------------------------
+# YAML
+# ---------------------------------------------------------------------------
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``1e4`` as a float (YAML 1.2) and rejects duplicate keys."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark, f"found duplicate key {key!r}",
+                    key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*\.?[0-9_]*|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping; a missing file, bad YAML or a non-mapping -> ConfigError naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(Issue("", "invalid", "config file not found"), source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(Issue("", "invalid", f"cannot read the config file: {exc}"), source=str(path)) from None
+    try:
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ConfigError(Issue("", "invalid", f"invalid YAML: {problem}"), source=where) from None
+    if data is None:
+        raise ConfigError(Issue("", "invalid", "the config file is empty (expected a mapping of sections)"),
+                          source=str(path))
+    if not isinstance(data, dict):
+        raise ConfigError(Issue("", "wrong type", f"the config file holds a {_typename(data)}, expected a "
+                                "mapping of sections"), source=str(path))
+    return data
+
+
+
+
+def _set_dotted(raw: dict[str, Any], key: str, value: Any, sweep: bool) -> None:
+    """Put value at a dotted key of a raw nested dict (grid keys keep their dots)."""
+    parts = key.split(".")
+    if not key or any(p == "" for p in parts):
+        raise ConfigError(Issue(key, "invalid", "empty part in the dotted key"))
+    node = raw
+    for i, part in enumerate(parts[:-1]):
+        spec = (_SWEEP_FIELDS if sweep else {}).get(".".join(parts[: i + 1]))
+        if spec is not None and spec.kind == "gridmap":
+            sub = node.get(part)
+            if sub is None:
+                sub = node[part] = {}
+            if not isinstance(sub, dict):
+                raise ConfigError(Issue(".".join(parts[: i + 1]), "wrong type", "is not a mapping"))
+            sub[".".join(parts[i + 1:])] = value
+            return
+        sub = node.get(part)
+        if sub is None:
+            sub = node[part] = {}
+        if not isinstance(sub, dict):
+            raise ConfigError(Issue(".".join(parts[: i + 1]), "wrong type",
+                                    f"cannot set {key}: {'.'.join(parts[: i + 1])} is a value, not a section"))
+        node = sub
+    node[parts[-1]] = value
+
+
+def _yaml_value(text: str) -> Any:
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
+
+
+def parse_overrides(overrides: Sequence[str] | Mapping[str, Any] | None) -> list[tuple[str, Any]]:
+    """``["material.mu=0.3", "sample.file=null"]`` -> ``[("material.mu", 0.3), ...]``.
+
+    Values are YAML scalars/lists (``0.3``, ``1e4``, ``true``, ``[1, 2]``,
+    ``null``; an empty value is null).  A mapping is passed through as is.
+    """
+    if overrides is None:
+        return []
+    if isinstance(overrides, Mapping):
+        return [(str(k), v) for k, v in overrides.items()]
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    out = []
+    for item in overrides:
+        if not isinstance(item, str) or "=" not in item:
+            raise ConfigError(Issue(str(item), "invalid", "an override must look like dotted.key=value"),
+                              source="--set")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        try:
+            value = _yaml_value(text) if text.strip() else None
+        except yaml.YAMLError as exc:
+            raise ConfigError(Issue(key, "invalid", f"cannot parse the value {text!r}: {exc}"),
+                              source=f"--set {item}") from None
+        out.append((key, value))
+    return out
+
+
+def _apply_overrides(raw: dict[str, Any], overrides: Any, sweep: bool) -> dict[str, Any]:
+    raw = _deepcopy(raw)
+    for key, value in parse_overrides(overrides):
+        try:
+            _set_dotted(raw, key, value, sweep)
+        except ConfigError as err:
+            raise err.with_source(f"--set {key}") from None
+    return raw
+
+
+def _deepcopy(d: Any) -> Any:
+    if isinstance(d, Mapping):
+        return {k: _deepcopy(v) for k, v in d.items()}
+    if isinstance(d, list):
+        return [_deepcopy(v) for v in d]
+    return d
+
+

@@ -1,0 +1,251 @@
+"""THE SCHEMA: every section of a case and of a sweep, each field declared once.
+
+Units are SI; forces are per metre of thickness (2D, t = 1 m)."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from rockcd.core.config.errors import Issue, _Bad, _show, _suggest, _typename
+from rockcd.core.config.fields import (_CASE_FIELDS, _SWEEP_FIELDS, FieldSpec, _gridmap_items, _prov, _register, _Section,
+                                      _spec)
+
+
+# ---------------------------------------------------------------------------
+# THE SCHEMA.  Units are SI; forces are per metre of thickness (2D, t = 1 m).
+# ---------------------------------------------------------------------------
+_SEED_MAX = 2**32 - 1
+
+
+@_register("sample", _CASE_FIELDS)
+class SampleConfig(_Section):
+    """The disc: generated (centroidal Voronoi cells, stretched by eta) or read from a file."""
+
+    file: str | None = _spec(
+        "str", None, "path to a .h5/.json sample to use instead of generating one (the generator fields are then ignored)",
+        nullable=True, null_doc="generate the sample")
+    eta: float = _spec("float", 1.0, "inherent anisotropy: mean major/minor axis ratio of the cells", lo=1.0, hi=10.0)
+    n_cells: int = _spec(
+        "int", 400, "cells of the eta = 1 reference sample, which fixes the total bond length L_b of the study",
+        lo=10, hi=100_000)
+    bond_length: float | None = _spec(
+        "float", None, "total bond length L_b to match (overrides the eta = 1 reference sample)", unit="m",
+        lo=0.0, lo_open=True, nullable=True, null_doc="L_b of the eta = 1 sample with n_cells cells")
+    exact_cells: bool = _spec(
+        "bool", False, "use exactly n_cells cells for every eta, without matching the total bond length")
+    diameter: float = _spec("float", 1.0, "disc diameter d", unit="m", lo=0.0, lo_open=True)
+    seed: int = _spec("int", 1, "seed of the random generator (same inputs + seed = same sample, bit for bit)",
+                      lo=0, hi=_SEED_MAX)
+    lloyd_tol: float = _spec(
+        "float", 1e-4, "Lloyd iterations stop when the largest seed move is below this fraction of the cell size",
+        lo=0.0, hi=0.1, lo_open=True)
+    density: float = _spec("float", 2700.0, "cell density rho", unit="kg/m^3", lo=0.0, lo_open=True)
+
+
+@_register("material", _CASE_FIELDS)
+class MaterialConfig(_Section):
+    """The bonded-cell law (MODEL.md section 3)."""
+
+    cn: float = _spec("float", 1e4, "normal (tensile) cohesion C_n: threshold F_n* = C_n s", unit="Pa",
+                      lo=0.0, lo_open=True)
+    ct: float = _spec("float", 1e4, "tangential (shear) cohesion C_t: threshold F_t* = C_t s", unit="Pa",
+                      lo=0.0, lo_open=True)
+    gamma: float = _spec("float", 50.0, "surface energy gamma", unit="J/m^2", lo=0.0, lo_open=True)
+    delta_c: float | None = _spec(
+        "float", None, "debonding distance: a bond breaks when its opening or slip reaches it", unit="m",
+        lo=0.0, lo_open=True, nullable=True, null_doc="2 gamma / C_n")
+    mu: float = _spec("float", 0.5, "Coulomb friction between cells (broken bonds, new contacts)", lo=0.0)
+    mu_wall: float = _spec("float", 0.5, "Coulomb friction between cells and platens", lo=0.0)
+    mohr_coulomb: bool = _spec(
+        "bool", False, "intact bonds in compression also get friction: |r_t| <= F_t* h + mu max(r_n, 0)")
+
+
+@_register("loading", _CASE_FIELDS)
+class LoadingConfig(_Section):
+    """The Brazilian test: platens, loading mode and when to stop (MODEL.md section 4)."""
+
+    theta: float = _spec("float", 0.0, "angle between the loading axis (vertical) and the layering", unit="deg",
+                         lo=0.0, hi=90.0)
+    mode: str = _spec("choice", "velocity", "'force': force ramp F = rate t on the top platen; "
+                      "'velocity': constant top-platen velocity", choices=("force", "velocity"))
+    force_rate: float = _spec("float", _prov("loading.force_rate"), "force ramp rate (mode 'force')",
+                              unit="N/m/s", lo=0.0, lo_open=True)
+    velocity: float = _spec("float", _prov("loading.velocity"), "top-platen speed (mode 'velocity')",
+                            unit="m/s", lo=0.0, lo_open=True)
+    velocity_ramp: float = _spec("float", _prov("loading.velocity_ramp"),
+                                 "time to ramp the platen speed up from 0 (mode 'velocity')", unit="s", lo=0.0)
+    platen_mass: float | None = _spec(
+        "float", _prov("loading.platen_mass"), "mass of the driven top platen", unit="kg/m",
+        lo=0.0, lo_open=True, nullable=True, null_doc="the sample's mass")
+    gravity: bool = _spec("bool", False, "apply gravity (9.81 m/s^2, downwards) to the cells and platen")
+    post_failure: float = _spec(
+        "float", 0.05, "keep running after failure for this fraction of the failure time t_c", lo=0.0)
+    max_time: float | None = _spec("float", None, "stop the run at this simulated time", unit="s",
+                                   lo=0.0, lo_open=True, nullable=True, null_doc="20 times the expected failure time")
+    failure_speed: float | None = _spec(
+        "float", None, "top-platen speed that also counts as collapse (besides the reaction drop)", unit="m/s",
+        lo=0.0, lo_open=True, nullable=True, null_doc="the reaction-drop rule only")
+
+
+@_register("solver", _CASE_FIELDS)
+class SolverConfig(_Section):
+    """Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2)."""
+
+    h: float = _spec("float", _prov("solver.h"), "time step", unit="s", lo=0.0, lo_open=True)
+    theta: float = _spec("float", 0.5, "Moreau-Jean theta: positions advance with (1-theta) v- + theta v+",
+                         lo=0.5, hi=1.0)
+    tol: float = _spec("float", 3e-5, "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
+    max_sweeps: int = _spec("int", 5000, "cap on NSGS sweeps per step", lo=1)
+    min_sweeps: int = _spec("int", 1, "NSGS sweeps done before convergence is tested", lo=1)
+    post_failure_sweeps: int | None = _spec(
+        "int", 300, "cap on NSGS sweeps per step once the collapse is detected (F_c is known by then)",
+        lo=1, nullable=True, null_doc="max_sweeps")
+    omega: float = _spec("float", 1.0, "relaxation of the local solutions", lo=0.0, hi=2.0,
+                         lo_open=True, hi_open=True)
+    warm_start: bool = _spec("bool", True, "start each step from the previous step's impulses")
+    extrapolate: bool = _spec("bool", True, "warm start bond points from a linear extrapolation of the last two "
+                              "steps' impulses (needs warm_start)")
+    jacobi: bool = _spec("bool", False, "Jacobi (parallel) updates instead of Gauss-Seidel")
+    symmetric: bool = _spec("bool", False, "symmetric Gauss-Seidel: alternate forward and backward sweeps")
+    shuffle: bool = _spec("bool", False, "visit the contacts in a seeded random order, drawn anew each step")
+    order_seed: int = _spec("int", 0, "seed of the contact order when shuffle is on", lo=0, hi=_SEED_MAX)
+    alert: float | None = _spec(
+        "float", None, "contact detection distance: gaps below it become contacts", unit="m", lo=0.0,
+        nullable=True, null_doc="a fraction of the mean cell size")
+    gap_correction: float = _spec("float", 0.2, "fraction of a penetration corrected per step", lo=0.0, hi=1.0)
+
+
+@_register("output", _CASE_FIELDS)
+class OutputConfig(_Section):
+    """What is recorded and shown."""
+
+    record_every: int = _spec("int", 1, "record the time series every k steps", lo=1)
+    snapshot_every: int = _spec("int", 0, "store cell poses and bond states every k steps (0 = auto, about 50 "
+                                "snapshots per run)", lo=0)
+    progress: bool = _spec("bool", True, "show a progress bar (does not change the result: not hashed)",
+                           cosmetic=True)
+
+
+@_register("grid", _SWEEP_FIELDS)
+class GridConfig(_Section):
+    """Sweep only: the values each case takes (product x zip x replicates)."""
+
+    product: Any = _spec("gridmap", (), "swept fields, crossed as a Cartesian product (first key outermost)")
+    zip: Any = _spec("gridmap", (), "swept fields zipped together (equal-length lists), then crossed with "
+                     "the product")
+    replicates: int = _spec("int", 1, "replicates of every grid point, with seeds sample.seed + 0 .. n-1",
+                            lo=1, hi=10_000)
+
+    def _validate_more(self, issues: list[Issue]) -> None:
+        seen: dict[str, str] = {}
+        for name in ("product", "zip"):
+            value = getattr(self, name)
+            items = _gridmap_items(value, f"grid.{name}", issues)
+            norm = []
+            for key, values in items:
+                where = f"grid.{name}.{key}"
+                if key in seen:
+                    issues.append(Issue(where, "invalid", f"{key} is already swept in {seen[key]}"))
+                    continue
+                seen[key] = f"grid.{name}"
+                spec = _CASE_FIELDS.get(key)
+                if spec is None:
+                    issues.append(Issue(where, "unknown key",
+                                        f"{key!r} is not a field of a case{_suggest(key, _CASE_FIELDS)}"))
+                    continue
+                if isinstance(values, (str, Mapping)) or not isinstance(values, (Sequence, np.ndarray)):
+                    issues.append(Issue(where, "wrong type",
+                                        f"got {_typename(values)} {_show(values)}; expected a non-empty list of "
+                                        f"values ({spec.allowed_text()})"))
+                    continue
+                if len(values) == 0:
+                    issues.append(Issue(where, "invalid", "empty list; give at least one value"))
+                    continue
+                good = []
+                for i, v in enumerate(values):
+                    try:
+                        nv = spec.normalize(v.item() if isinstance(v, np.generic) else v)
+                    except _Bad as bad:
+                        issues.append(Issue(f"{where}[{i}]", bad.kind, bad.message))
+                        continue
+                    if nv in good:
+                        issues.append(Issue(f"{where}[{i}]", "invalid", f"duplicate value {nv!r}"))
+                    good.append(nv)
+                norm.append((key, tuple(good)))
+            object.__setattr__(self, name, tuple(norm))
+        lengths = {k: len(v) for k, v in self.zip}
+        if len(set(lengths.values())) > 1:
+            detail = ", ".join(f"{k} has {n}" for k, n in lengths.items())
+            issues.append(Issue("grid.zip", "invalid", f"zipped lists must have equal lengths: {detail}"))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "product": {k: list(v) for k, v in self.product},
+            "zip": {k: list(v) for k, v in self.zip},
+            "replicates": self.replicates,
+        }
+
+    @property
+    def keys(self) -> list[str]:
+        """The swept dotted keys, product first, in declaration order."""
+        return [k for k, _ in self.product] + [k for k, _ in self.zip]
+
+    def points(self) -> list[dict[str, Any]]:
+        """Every grid point (without replicates) as {dotted key: value}, in order."""
+        pkeys = [k for k, _ in self.product]
+        zkeys = [k for k, _ in self.zip]
+        zrows = list(zip(*[v for _, v in self.zip])) if self.zip else [()]
+        out = []
+        for prow in itertools.product(*[v for _, v in self.product]):
+            for zrow in zrows:
+                out.append(dict(zip(pkeys, prow)) | dict(zip(zkeys, zrow)))
+        return out
+
+
+@_register("execution", _SWEEP_FIELDS)
+class ExecutionConfig(_Section):
+    """Sweep only: where and how the cases run (does not change any case: not hashed)."""
+
+    n_jobs: int = _spec("int", -1, "parallel worker processes (-1 = all cores)", lo=-1, exclude=(0,))
+    backend: str = _spec("choice", "joblib", "'joblib': local processes; 'dask': a Dask distributed cluster",
+                         choices=("joblib", "dask"))
+    scheduler: str | None = _spec("str", None, "Dask scheduler address (backend 'dask')", nullable=True,
+                                  null_doc="start a local cluster")
+    out_dir: str | None = _spec("str", None, "results directory (relative to the working directory)",
+                                nullable=True, null_doc="results/<name>")
+    name: str | None = _spec("str", None, "name of the study", nullable=True, pattern=r"[A-Za-z0-9_.+-]+",
+                             null_doc="the config file's stem")
+
+
+CASE_SECTIONS: dict[str, type] = {
+    "sample": SampleConfig,
+    "material": MaterialConfig,
+    "loading": LoadingConfig,
+    "solver": SolverConfig,
+    "output": OutputConfig,
+}
+SWEEP_SECTIONS: dict[str, type] = {"grid": GridConfig, "execution": ExecutionConfig}
+
+# top-level scalar fields of a case
+_METHOD_SPEC = dataclasses.replace(
+    FieldSpec("choice", "cd", "'cd': contact dynamics (Moreau-Jean + NSGS); 'limit': limit analysis",
+              choices=("cd", "limit")),
+    key="method",
+)
+_CASE_FIELDS["method"] = _METHOD_SPEC
+_CASE_SCALARS: dict[str, FieldSpec] = {"method": _METHOD_SPEC}
+
+
+# Cross-field rules, as data: (key named in the error, broken(case) -> bool, message)
+_RULES: list[tuple[str, Any, str]] = [
+    ("solver.min_sweeps", lambda c: c.solver.min_sweeps > c.solver.max_sweeps,
+     "must be <= solver.max_sweeps"),
+    ("sample.exact_cells", lambda c: c.sample.exact_cells and c.sample.bond_length is not None,
+     "cannot be true while sample.bond_length is set (one fixes the cell count, the other the bond length)"),
+]
+
+

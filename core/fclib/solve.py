@@ -1,0 +1,134 @@
+"""Solving an FCLIB file with rockcd's NSGS on the assembled W (rcd_solve_local_problem)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from rockcd.core.fclib.problem import QUAD_NORM, FclibError
+from rockcd.core.fclib.read import read_fclib
+from rockcd.solver_ext import binding as B
+
+# ---------------------------------------------------------------------------
+# solving
+
+
+def law_residual(r, u, law=None, target=None, mu=None, wdiag=None) -> np.ndarray:
+    """Per-contact natural-map residual of the laws [impulse units], (n, 2).
+
+    e_n = (r_n + A) - max(0, r_n + A - (u_n - b_n) / w_nn),
+    e_t = r_t - clip(r_t - (u_t - b_t) / w_tt, -T, T),  T = T0 + mu_T max(r_n, 0):
+    zero exactly when r_n >= -A, u_n >= b_n, (r_n + A)(u_n - b_n) = 0 and the
+    friction law hold. `law` (n, 3) A, T0, mu_T or `mu` (n,) (A = T0 = 0);
+    `wdiag` (n, 2) w_nn, w_tt scale the velocities (default 1).
+    """
+    r = np.asarray(r, float).reshape(-1, 2)
+    u = np.asarray(u, float).reshape(-1, 2)
+    n = len(r)
+    if law is None:
+        law = np.column_stack([np.zeros(n), np.zeros(n), np.asarray(mu, float)])
+    law = np.asarray(law, float)
+    b = np.zeros((n, 2)) if target is None else np.asarray(target, float).reshape(-1, 2)
+    s = np.ones((n, 2)) if wdiag is None else np.asarray(wdiag, float).reshape(-1, 2)
+    A, T0, muT = law[:, 0], law[:, 1], law[:, 2]
+    rn = r[:, 0] + A
+    en = rn - np.maximum(0.0, rn - (u[:, 0] - b[:, 0]) / s[:, 0])
+    T = T0 + muT * np.maximum(r[:, 0], 0.0)
+    et = r[:, 1] - np.clip(r[:, 1] - (u[:, 1] - b[:, 1]) / s[:, 1], -T, T)
+    return np.column_stack([en, et])
+
+
+def _rel(a, b) -> float:
+    scale = max(float(np.linalg.norm(b)), 1e-300)
+    return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / scale)
+
+
+def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float = 1.0, laws: str = "fclib",
+                start: str = "zero") -> "SolveResult":
+    """Solve an FCLIB file with rockcd's NSGS on the assembled W (rcd_solve_local_problem).
+
+    laws: 'fclib' solves /fclib_local (Signorini-Coulomb, mu); 'rockcd' solves
+    the whole step with rockcd's own laws from /rockcd (cohesive bond points
+    included). start: 'zero' or 'warm' (rockcd's warm start of that step, from
+    /rockcd). The report names the error norm and, when the file holds
+    rockcd's solution, gives the distance to it (relative Euclidean, r and u).
+    """
+    if laws not in ("fclib", "rockcd"):
+        raise FclibError(f"laws must be 'fclib' or 'rockcd', got {laws!r}")
+    if start not in ("zero", "warm"):
+        raise FclibError(f"start must be 'zero' or 'warm', got {start!r}")
+    p = read_fclib(path)
+    x = p.rockcd
+    if (laws == "rockcd" or start == "warm") and x is None:
+        raise FclibError(f"{p.path}: no /rockcd group (not written by rockcd): use laws='fclib', start='zero'")
+    if laws == "fclib":
+        W, q, kw = p.W, p.q, dict(mu=p.mu)
+        law_, tgt = None, None
+        ref = p.guess
+        if start == "warm":
+            sel = x["fclib_rows"]
+            r0 = x["start"][sel].astype(float).copy()
+            if x["attrs"].get("include_bonds"):
+                r0[:, 0] += np.where(x["kind"][sel] == B.ROW_BOND, x["law"][sel, 0], 0.0)
+            r0 = r0.reshape(-1)
+        else:
+            r0 = None
+    else:
+        W, q = x["W"], x["q"].astype(float)
+        law_, tgt = x["law"].astype(float), x["target"].astype(float)
+        kw = dict(law=law_, target=tgt)
+        r_ref = x["impulse"].astype(float).reshape(-1)
+        ref = {"r": r_ref, "u": W @ r_ref + q}
+        r0 = x["start"].astype(float).reshape(-1) if start == "warm" else None
+    t0 = time.perf_counter()
+    r, u, st = B.solve_local_problem(W, q, r0=r0, tol=tol, max_sweeps=max_sweeps, omega=omega, **kw)
+    wall = time.perf_counter() - t0
+    d = W.diagonal()
+    res = law_residual(r, u, law=law_, target=tgt, mu=None if law_ is not None else p.mu,
+                       wdiag=np.column_stack([d[0::2], d[1::2]]) if len(d) else None)
+    scale = max(float(np.abs(r).max()) if r.size else 0.0, 1e-300)
+    rep = {
+        "file": str(p.path), "laws": laws, "start": start, "n_contacts": int(len(q) // 2), "nnz": int(W.nnz),
+        "sweeps": st["sweeps"], "converged": st["converged"], "error": st["error"], "tol": float(tol),
+        "norm": QUAD_NORM, "time_s": wall,
+        "law_residual": float(np.abs(res).max() / scale) if r.size else 0.0,
+        "law_residual_norm": "max_c |natural-map residual of the law| / max |r| (0 when every law holds)",
+    }
+    if ref is not None and "r" in ref:
+        rep["dist_r"] = _rel(r, ref["r"])
+        rep["dist_u"] = _rel(u, ref["u"]) if "u" in ref else None
+        rep["distance_norm"] = "||x - x_rockcd||_2 / ||x_rockcd||_2, x_rockcd = rockcd's solution of that step"
+    if x is not None:
+        a = x["attrs"]
+        rep["rockcd_sweeps"] = a.get("sweeps")
+        rep["rockcd_error"] = a.get("error")
+        rep["rockcd_tol"] = a.get("tol")
+    return SolveResult(rep, r, u)
+
+
+@dataclass
+class SolveResult:
+    report: dict      # JSON-serialisable: sweeps, error and its norm, time, residual, distances
+    r: np.ndarray     # (2n,) impulses found
+    u: np.ndarray     # (2n,) W r + q there
+
+
+def format_report(rep: dict) -> str:
+    lines = [
+        f"{rep['file']}: {rep['n_contacts']} contacts, W nnz {rep['nnz']}, laws {rep['laws']}, start {rep['start']}",
+        f"  sweeps {rep['sweeps']}  {'converged' if rep['converged'] else 'NOT converged'}  "
+        f"error {rep['error']:.3e} (tol {rep['tol']:.1e})  time {rep['time_s'] * 1e3:.2f} ms",
+        f"  error norm: {rep['norm']}",
+        f"  law residual {rep['law_residual']:.2e} ({rep['law_residual_norm']})",
+    ]
+    if "dist_r" in rep:
+        du = rep.get("dist_u")
+        lines.append(f"  distance to rockcd's solution: r {rep['dist_r']:.3e}, u "
+                     f"{'n/a' if du is None else f'{du:.3e}'} ({rep['distance_norm']})")
+    if rep.get("rockcd_sweeps") is not None:
+        lines.append(f"  rockcd at that step: {rep['rockcd_sweeps']} sweeps, error {rep['rockcd_error']:.3e} "
+                     f"(tol {rep['rockcd_tol']:.1e})")
+    return "\n".join(lines)
+

@@ -1,0 +1,119 @@
+"""The flags of a result: when a run's numbers should not be trusted (docs/run.md, "Flags").
+
+Two kinds, both listed in ``summary['flags']``:
+
+- measured flags, raised by :func:`rockcd.core.measure.summarize` from the run
+  itself (:data:`FLAG_TEXT`, thresholds :data:`MAX_NONCONVERGED` ...);
+- reliability flags, raised by :func:`reliability_flags` from the case's
+  *settings* alone, where the stability map (``rockcd bench stability``,
+  docs/accuracy.md) found the method unreliable (:data:`RELIABILITY_TEXT`,
+  thresholds :data:`THRESHOLDS`).
+
+:func:`flag_text` explains any of them in one line.
+"""
+
+from __future__ import annotations
+
+# Measured-flag thresholds (documented in docs/run.md)
+MAX_NONCONVERGED = 0.05   # share of steps up to t_c allowed to hit the sweep cap
+MAX_KINETIC_RATIO = 0.05  # kinetic energy / external work at t_c
+MAX_BALANCE_RATIO = 0.01  # energy-balance residual / external work at the end
+
+FLAG_TEXT = {
+    "no_failure": "the sample did not fail before the run's time limit",
+    "not_converged": f"more than {MAX_NONCONVERGED:.0%} of the loaded steps up to t_c (reaction above F_c/2) "
+                     "hit the sweep cap with an error above 3 tol",
+    "inertial": f"kinetic energy above {MAX_KINETIC_RATIO:.0%} of the external work at F_c (not quasi-static)",
+    "energy_balance": f"energy balance residual above {MAX_BALANCE_RATIO:.0%} of the external work",
+    "travel_limit": "no collapse or split within 3 delta_c of platen travel: F_c is the largest load carried "
+                    "over that travel (the disc is sliding or jamming, not splitting)",
+}
+
+
+
+# ---------------------------------------------------------------------------
+# 4. A-priori reliability flags for `rockcd run` (thresholds from the stability map)
+# ---------------------------------------------------------------------------
+THRESHOLDS = {
+    "max_tol": 1e-4,                 # loose_tolerance: solver.tol above this
+    "min_max_sweeps": 1000,          # few_sweeps: solver.max_sweeps below this
+    "max_velocity": 0.05,            # fast_loading: platen speed above this [m/s] (velocity mode)
+    "max_h": 5e-3,                   # coarse_step: time step above this [s]...
+    "max_travel_per_step": 0.02,     # ...or platen travel per step h * velocity above this share of delta_c
+    "min_omega": 0.7,                # under_relaxed: solver.omega below this
+}
+RELIABILITY_TEXT = {
+    "loose_tolerance": "solver.tol above {max_tol:g}: the unconverged NSGS iterate acts as a compliance and the "
+                       "sample fails early (F_c -9 % at 3e-4, -16 % at 1e-3; stability map part b)",
+    "few_sweeps": "solver.max_sweeps below {min_max_sweeps:g}: steps stop at the cap, the rigid cells turn "
+                  "'elastic' and the sample weaker (-10 % at 300, -17 % at 100 sweeps; map part b)",
+    "force_ramp_inertia": "loading.mode force: once the first mechanism forms the platen accelerates and the "
+                          "peak reaction carries inertia (kinetic energy 6-13 % of the work, F_c +5 to +33 %; "
+                          "map part a)",
+    "fast_loading": "platen speed above {max_velocity:g} m/s: the reaction carries inertia and rate effects "
+                    "(F_c +7 to +49 % at 0.08-0.16 m/s; map part a)",
+    "coarse_step": "solver.h above {max_h:g} s or platen travel per step above {max_travel_per_step:g} delta_c: "
+                   "too few steps per bond failure (F_c -4 to -12 % at h = 8-16 ms; +10 % and a 42 % spread over "
+                   "contact orderings for a brittle delta_c at the default h; map parts a, c)",
+    "jacobi_unstable": "solver.jacobi: Jacobi sweeps diverge (omega >= 0.6), stall at the sweep cap (0.4) or "
+                       "converge to a much weaker sample (0.2: F_c -21 %); map part d",
+    "under_relaxed": "solver.omega below {min_omega:g}: smaller updates per sweep meet the tolerance earlier, "
+                     "the sample comes out weaker (Gauss-Seidel: -6 % at 0.6, -11 % at 0.2; map part d)",
+}
+
+
+def reliability_flags(cfg) -> list[str]:
+    """The flags a case's *settings* earn by lying in a region the stability map found unreliable.
+
+    Depends on the config only (no run needed): call it before or after
+    ``run_case`` and add the result to ``summary['flags']``. Flags, in this
+    order, each raised when (thresholds in :data:`THRESHOLDS`, one-line texts
+    by :func:`reliability_text`, evidence in docs/accuracy.md):
+
+    - ``loose_tolerance``: solver.tol > max_tol (1e-4);
+    - ``few_sweeps``: solver.max_sweeps < min_max_sweeps (1000);
+    - ``force_ramp_inertia``: loading.mode == 'force';
+    - ``fast_loading``: velocity mode and loading.velocity > max_velocity (0.05 m/s);
+    - ``coarse_step``: solver.h > max_h (5 ms), or velocity mode and
+      h * loading.velocity / delta_c > max_travel_per_step (0.02), delta_c being
+      material.delta_c or 2 gamma / C_n;
+    - ``jacobi_unstable``: solver.jacobi (any omega);
+    - ``under_relaxed``: solver.omega < min_omega (0.7).
+
+    An empty list means every setting lies inside the region the map trusts
+    (the defaults do, at the edge). Returns [] for method 'limit' (no time
+    stepping, no solver).
+    """
+    if getattr(cfg, "method", "cd") == "limit":
+        return []
+    T = THRESHOLDS
+    S, L = cfg.solver, cfg.loading
+    velocity = L.mode == "velocity"
+    flags = []
+    if S.tol > T["max_tol"]:
+        flags.append("loose_tolerance")
+    if S.max_sweeps < T["min_max_sweeps"]:
+        flags.append("few_sweeps")
+    if not velocity:
+        flags.append("force_ramp_inertia")
+    if velocity and L.velocity > T["max_velocity"]:
+        flags.append("fast_loading")
+    if S.h > T["max_h"] or (velocity and S.h * L.velocity / cfg.delta_c > T["max_travel_per_step"]):
+        flags.append("coarse_step")
+    if S.jacobi:
+        flags.append("jacobi_unstable")
+    if S.omega < T["min_omega"]:
+        flags.append("under_relaxed")
+    return flags
+
+
+def reliability_text(flag: str) -> str:
+    """The one-line explanation of a reliability flag."""
+    return RELIABILITY_TEXT[flag].format(**THRESHOLDS)
+
+
+def flag_text(flag: str) -> str:
+    """One line explaining a flag of the summary (measured or reliability); unknown flags as they are."""
+    if flag in FLAG_TEXT:
+        return FLAG_TEXT[flag]
+    return reliability_text(flag) if flag in RELIABILITY_TEXT else flag

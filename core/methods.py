@@ -1,0 +1,75 @@
+"""One case by the method its config names: the one dispatch on ``method``.
+
+``run_method(cfg)`` is what ``rockcd run``, ``rockcd sweep`` and
+``rockcd.run`` call: ``method: cd`` runs contact dynamics
+(:func:`rockcd.core.run.run_case`), ``method: limit`` the limit analysis
+(:func:`limit_case`). Both return a :class:`~rockcd.core.result.CaseResult`
+that rockcd.core.case_io writes as a case file.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from rockcd.core.brazil import brazilian_scene
+from rockcd.core.config import CaseConfig
+from rockcd.core.limit import limit_load
+from rockcd.core.result import CaseResult
+from rockcd.core.run import run_case
+from rockcd.core.sample import load_or_generate_sample
+from rockcd.solver_ext import binding as B
+
+METHODS = ("cd", "limit")
+
+
+def limit_case(cfg: CaseConfig, sample=None) -> CaseResult:
+    """A case of ``method: limit``: the limit-analysis load of the case's (rotated) sample, as a CaseResult.
+
+    The case file it makes is a regular one (so resume, index.csv and
+    ``rockcd report`` read it as any other) with no time series: summary.method
+    = 'limit', F_LA and sigma_LA_over_Cn, and F_c / sigma_c / sigma_c_over_Cn
+    holding the same values (the report's strength map is then the LA map);
+    the CD-only quantities (energies, t_c, Z*) are null, the bonds all intact,
+    the poses those of t = 0, the bond forces the LA's static field.
+    """
+    t0 = time.perf_counter()
+    if sample is None:
+        sample = load_or_generate_sample(cfg)
+    m = cfg.material
+    r = limit_load(sample, m.cn, m.ct, m.mu_wall, theta_deg=cfg.loading.theta)
+    rotated = r.sample if r.sample is not None else sample.rotated(cfg.loading.theta)
+    scene = brazilian_scene(rotated, cfg.sample.density, cfg.loading.platen_mass)
+    d = rotated.diameter
+    nb, n = rotated.n_bonds, rotated.n_cells
+    lsum = r.summary()
+    summary = {
+        "method": "limit",
+        "F_LA": r.F_LA, "sigma_LA_over_Cn": r.sigma_LA_over_Cn, "lp_status": r.status, "lp_s": r.time_s,
+        "F_c": r.F_LA, "F_peak_raw": r.F_LA, "sigma_c": 2.0 * r.F_LA / (math.pi * d),
+        "sigma_c_over_Cn": r.sigma_LA_over_Cn,
+        "t_c": None, "E_n": None, "E_t": None, "Ec_over_2gamma_d": None, "E_n_at_Fc": None, "E_t_at_Fc": None,
+        "E_n_end": None, "E_t_end": None, "Z_star": None,
+        "Z0": 2.0 * nb / n, "n_cells": n, "n_bonds": int(nb), "eta": float(cfg.sample.eta),
+        "eta_measured": float(rotated.eta_mean), "theta": float(cfg.loading.theta), "seed": int(cfg.sample.seed),
+        "steps": 0, "sweeps": 0, "contact_updates": 0,
+        "n_top_contacts": lsum["n_top_contacts"], "n_bottom_contacts": lsum["n_bottom_contacts"],
+        "D_tension": lsum["D_tension"], "D_shear": lsum["D_shear"], "shear_share": lsum["shear_share"],
+        "wall_s": time.perf_counter() - t0, "flags": [],
+    }
+    bonds = {"state": np.full((nb, 2), B.BOND_INTACT, np.int8), "break_step": np.full((nb, 2), -1, np.int32),
+             "g_n": np.zeros((nb, 2)), "g_t": np.zeros((nb, 2)), "force": np.asarray(r.bond_forces, float)}
+    pose = np.asarray(scene.arrays.pose, float)
+    return CaseResult(cfg, rotated, (), np.zeros((0, 0)), np.zeros(0, B.STEP_STATS_DTYPE), summary, bonds,
+                      bonds, pose, pose)
+
+
+def run_method(cfg: CaseConfig, sample=None, progress: bool | None = None) -> CaseResult:
+    """Run one case by ``cfg.method`` ('cd': contact dynamics, 'limit': limit analysis)."""
+    if cfg.method == "limit":
+        return limit_case(cfg, sample=sample)
+    if cfg.method == "cd":
+        return run_case(cfg, sample=sample, progress=progress)
+    raise ValueError(f"method: unknown method {cfg.method!r}; known: {', '.join(METHODS)}")

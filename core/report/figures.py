@@ -1,0 +1,248 @@
+"""The paper's figures, drawn from the cases of a results directory (matplotlib, no pyplot).
+
+Each ``fig_*`` returns (Figure, notes). The samples figure shows the samples
+of the sweep's cases; an eta without a case is left out and said so (the
+report reads samples, it does not generate them).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+
+import numpy as np
+import pandas as pd
+
+from rockcd.core.case_io import CaseFile
+from rockcd.core.report.load import Results
+from rockcd.core.sample import plot_samples_grid
+from rockcd.core.report.findings import _is
+from rockcd.core.viz import SHEAR_COLOR, TRACTION_COLOR, draw_failure
+
+SAMPLE_ETAS = (1, 2, 3, 4, 5, 6)
+PATTERN_WANTS = [(2.0, 0.0), (2.0, 30.0), (2.0, 60.0), (2.0, 90.0)]
+ENERGY_WANTS = [(1.0, 0.0), (3.0, 0.0), (6.0, 0.0)]
+FIGURES = ("samples", "strength", "failure_patterns", "energy_evolution", "energy_totals", "coordination")
+
+
+# ---------------------------------------------------------------------------
+# Figures
+# ---------------------------------------------------------------------------
+def _figure(figsize):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize, layout="constrained")
+
+
+def _no_data(ax, text="no data"):
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.4")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _eta_colors(etas):
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
+    etas = sorted(etas)
+    n = max(1, len(etas) - 1)
+    return {e: cmap(0.9 * k / n) for k, e in enumerate(etas)}
+
+
+def _nearest(df: pd.DataFrame, eta: float, theta: float):
+    """(row, exact) of the case nearest to (eta, theta): eta first, then theta, then the lowest seed."""
+    if df.empty:
+        return None, False
+    key = np.lexsort((df["seed"].to_numpy(), (df["theta"] - theta).abs().to_numpy(),
+                      (df["eta"] - eta).abs().to_numpy()))
+    row = df.iloc[int(key[0])]
+    exact = math.isclose(row["eta"], eta) and math.isclose(row["theta"], theta)
+    return row, exact
+
+
+def _pick(df: pd.DataFrame, wants):
+    """Distinct nearest cases for the wanted (eta, theta) points, with notes for substitutes."""
+    picks, notes, seen = [], [], set()
+    for eta, theta in wants:
+        row, exact = _nearest(df, eta, theta)
+        if row is None:
+            notes.append(f"η = {eta:g}, θ = {theta:g}°: no case")
+            continue
+        if not exact:
+            notes.append(f"η = {eta:g}, θ = {theta:g}° not in the data: nearest available is "
+                         f"η = {row['eta']:g}, θ = {row['theta']:g}°")
+        if row["case_id"] in seen:
+            continue
+        seen.add(row["case_id"])
+        picks.append(((eta, theta), row, exact))
+    return picks, notes
+
+
+def fig_samples(res: Results):
+    """eta = 1..6 side by side: the sample of a case of each eta (an eta without a case is left out)."""
+    df, notes, samples, source = res.df, [], [], []
+    for e in SAMPLE_ETAS:
+        rows = df[_is(df["eta"], float(e))] if len(df) else df
+        if not len(rows):
+            notes.append(f"η = {e}: no case in the data")
+            continue
+        row, _ = _nearest(rows, float(e), 0.0)
+        try:
+            with CaseFile(res.path(row["case_id"])) as cf:
+                got = cf.sample()
+        except Exception as exc:  # noqa: BLE001 - one unreadable sample must not sink the report
+            notes.append(f"η = {e}: could not read the sample of {row['case_id']} ({exc})")
+            continue
+        if abs(float(row["theta"])) > 0:
+            got = got.rotated(-float(row["theta"]))
+        samples.append(got)
+        source.append(f"η = {e}: case {row['case_id']}")
+    if not samples:
+        fig = _figure((6, 2.5))
+        _no_data(fig.add_subplot(), "no sample available")
+        return fig, notes + source
+    # plot_samples_grid saves the figure itself: into a buffer here, the report saves PNG and PDF
+    fig = plot_samples_grid(samples, io.BytesIO(), ncols=len(samples))
+    return fig, source + notes
+
+
+def fig_strength(df: pd.DataFrame, sm: pd.DataFrame):
+    fig = _figure((6.4, 4.4))
+    ax = fig.add_subplot()
+    if sm.empty:
+        _no_data(ax)
+        return fig, []
+    colors = _eta_colors(sm["eta"].unique())
+    for e, g in sm.groupby("eta"):
+        g = g.sort_values("theta")
+        yerr = g["sigma_c_over_Cn_std"].to_numpy(float)
+        has_err = np.isfinite(yerr).any()
+        ax.errorbar(g["theta"], g["sigma_c_over_Cn_mean"], yerr=np.nan_to_num(yerr) if has_err else None,
+                    marker="o", ms=4, capsize=3, color=colors[e], label=f"η = {e:g}")
+    ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
+    ax.set_xlabel("θ [°]")
+    ax.set_ylabel("σ_c / C_n")
+    ax.set_xlim(-3, 93)
+    ax.set_xticks([0, 15, 30, 45, 60, 75, 90])
+    ax.legend(fontsize=8, ncols=2)
+    n_rep = int(sm["n"].max())
+    notes = [f"error bars: std over {n_rep} replicates" if n_rep > 1 else "one replicate per point: no error bars"]
+    return fig, notes
+
+
+def _draw_failure(cf, ax):
+    """The failure pattern of a case (rockcd.core.viz.draw_failure), without its per-panel legend."""
+    draw_failure(cf, ax, which="end", legend=False)
+
+
+def fig_failure_patterns(res: Results):
+    picks, notes = _pick(res.df, PATTERN_WANTS)
+    n = max(1, len(picks))
+    fig = _figure((3.2 * n, 3.9))
+    axes = fig.subplots(1, n, squeeze=False).ravel()
+    if not picks:
+        _no_data(axes[0])
+        return fig, notes
+    for ax, ((eta, theta), row, exact) in zip(axes, picks):
+        try:
+            with CaseFile(res.path(row["case_id"])) as cf:
+                _draw_failure(cf, ax)
+        except Exception as exc:  # noqa: BLE001 - one bad picture must not sink the report
+            _no_data(ax, f"cannot draw:\n{type(exc).__name__}")
+            notes.append(f"{row['case_id']}: failure pattern not drawn ({exc})")
+        shown = f"η = {row['eta']:g}, θ = {row['theta']:g}°"
+        ax.set_title(shown if exact else f"{shown}\n(nearest to η = {eta:g}, θ = {theta:g}°)", fontsize=9)
+    from matplotlib.lines import Line2D
+
+    fig.legend(handles=[Line2D([], [], color=TRACTION_COLOR, lw=2, label="broken in traction"),
+                        Line2D([], [], color=SHEAR_COLOR, lw=2, label="broken in shear")],
+               loc="outside lower center", ncols=2, fontsize=8, frameon=False)
+    notes.append("each broken bond point draws its half of the shared edge, at the end of the run")
+    return fig, notes
+
+
+def fig_energy_evolution(res: Results):
+    picks, notes = _pick(res.df, ENERGY_WANTS)
+    fig = _figure((6.4, 4.4))
+    ax = fig.add_subplot()
+    if not picks:
+        _no_data(ax)
+        return fig, notes
+    colors = _eta_colors([row["eta"] for _, row, _ in picks])
+    x_max = 1.0
+    for _, row, _ in picks:
+        try:
+            with CaseFile(res.path(row["case_id"])) as cf:
+                s = cf.series()
+        except Exception as exc:  # noqa: BLE001
+            notes.append(f"{row['case_id']}: series not readable ({exc})")
+            continue
+        if s.empty:  # a limit-analysis case has no time series
+            notes.append(f"{row['case_id']}: no time series (method limit)")
+            continue
+        tc = float(row["t_c"]) if row["t_c"] > 0 else float(s["time"].iloc[-1])
+        scale = 2.0 * row["gamma"] * row["diameter"]
+        x = s["time"].to_numpy() / tc
+        keep = x <= 1.5
+        x_max = max(x_max, float(x[keep].max()) if keep.any() else 1.0)
+        c = colors[row["eta"]]
+        lab = f"η = {row['eta']:g}, θ = {row['theta']:g}°"
+        ax.plot(x[keep], s["E_n"].to_numpy()[keep] / scale, color=c, ls="-", label=f"E_n, {lab}")
+        ax.plot(x[keep], s["E_t"].to_numpy()[keep] / scale, color=c, ls="--", label=f"E_t, {lab}")
+    ax.axvline(1.0, color="0.4", lw=0.8)
+    ax.axvspan(1.0, x_max, color="0.92", zorder=0)
+    ax.text(1.0, 1.0, " t_c", transform=ax.get_xaxis_transform(), va="top", fontsize=8)
+    ax.set_xlim(0, x_max)
+    ax.set_xlabel("t / t_c")
+    ax.set_ylabel("E / (2γd)")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    notes.append("up to t_c (white) and the post-failure part of the run (grey), solid E_n, dashed E_t")
+    return fig, notes
+
+
+def fig_energy_totals(df: pd.DataFrame):
+    fig = _figure((9.0, 3.8))
+    a1, a2 = fig.subplots(1, 2, sharey=True)
+    if df.empty:
+        _no_data(a1)
+        _no_data(a2)
+        return fig, []
+    d = df.assign(en=df["E_n"] / (2 * df["gamma"] * df["diameter"]), et=df["E_t"] / (2 * df["gamma"] * df["diameter"]))
+    colors = _eta_colors(d["eta"].unique())
+    for ax, col, name in ((a1, "en", "E_n"), (a2, "et", "E_t")):
+        m = d.groupby(["eta", "theta"], as_index=False)[col].mean()
+        for e, g in m.groupby("eta"):
+            g = g.sort_values("theta")
+            ax.plot(g["theta"], g[col], marker="o", ms=4, color=colors[e], label=f"η = {e:g}")
+        ax.set_title(f"{name} (total at the end) / 2γd", fontsize=10)
+        ax.set_xlabel("θ [°]")
+        ax.set_xticks([0, 15, 30, 45, 60, 75, 90])
+    a1.set_ylabel("E / (2γd)")
+    a2.legend(fontsize=8, ncols=2)
+    return fig, ["mean over replicates"]
+
+
+def fig_coordination(df: pd.DataFrame):
+    fig = _figure((6.4, 4.4))
+    ax = fig.add_subplot()
+    if df.empty:
+        _no_data(ax)
+        return fig, []
+    m = df.groupby(["eta", "theta"], as_index=False)[["Z_star", "Z0"]].mean()
+    from matplotlib import colormaps
+
+    thetas = sorted(m["theta"].unique())
+    cmap = colormaps["plasma"]
+    for k, (t, g) in enumerate(m.groupby("theta")):
+        g = g.sort_values("eta")
+        ax.plot(g["eta"], g["Z_star"], marker="o", ms=4, color=cmap(0.85 * k / max(1, len(thetas) - 1)),
+                label=f"θ = {t:g}°")
+    z0 = m.groupby("eta", as_index=False)["Z0"].mean()
+    ax.plot(z0["eta"], z0["Z0"], color="0.3", ls=":", marker="s", ms=3, label="Z_0 (t = 0)")
+    ax.set_xlabel("η")
+    ax.set_ylabel("Z* (at F_c)")
+    ax.legend(fontsize=7, ncols=2)
+    return fig, ["mean over replicates; dotted: the intact coordination Z_0"]
+
+

@@ -1,0 +1,124 @@
+"""The report's index.html: findings, figures (embedded) and tables in one self-contained page."""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from rockcd.core.flags import flag_text
+from rockcd.core.report.figures import FIGURES
+from rockcd.core.report.findings import NOT_ENOUGH, NOT_SUPPORTED, SUPPORTED, Finding
+from rockcd.core.report.load import Results
+from rockcd.core.report.tables import TABLES
+
+# ---------------------------------------------------------------------------
+# HTML
+# ---------------------------------------------------------------------------
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;
+padding:0 1em;color:#222;line-height:1.45}
+h1,h2,h3{line-height:1.2} table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}
+td,th{border:1px solid #ccc;padding:3px 6px;text-align:right} th{background:#f3f3f3}
+td.l,th.l{text-align:left} .supported{background:#d9f2d9} .not-supported{background:#f8d7d7}
+.not-enough-data{background:#eee} img{max-width:100%;border:1px solid #eee} .note{color:#555;font-size:0.9em}
+figure{margin:1.5em 0} figcaption{font-size:0.9em;color:#444} code{background:#f5f5f5;padding:0 3px}
+"""
+
+
+def _e(x: Any) -> str:
+    return html.escape(str(x))
+
+
+def _df_html(df: pd.DataFrame, max_rows: int | None = None) -> str:
+    if df.empty:
+        return "<p class='note'>(empty)</p>"
+    d = df if max_rows is None else df.head(max_rows)
+    return d.to_html(index=False, border=0, float_format=lambda v: f"{v:.4g}", na_rep="", escape=True)
+
+
+def _findings_html(findings: list[Finding], n_cases: int, n_flagged: int) -> str:
+    rows = []
+    for f in findings:
+        cls = f.verdict.replace(" ", "-")
+        parts = "<br>".join(
+            f"{_e(lbl)}: <b>{'✔' if ok else ('✘' if ok is False else '?')}</b> {_e(txt)}" for lbl, ok, txt in f.parts)
+        rows.append(f"<tr><td>{f.number}</td><td class='l'><b>Finding {f.number}.</b> {_e(f.claim)}</td>"
+                    f"<td class='l {cls}'><b>{_e(f.verdict)}</b></td><td class='l'>{parts or _e(f.value)}</td>"
+                    f"<td class='l note'>{_e(f.rule)}</td></tr>")
+    counts = {v: sum(f.verdict == v for f in findings) for v in (SUPPORTED, NOT_SUPPORTED, NOT_ENOUGH)}
+    head = (f"<p>From the {n_cases} readable cases ({n_flagged} of them flagged, included): "
+            f"{counts[SUPPORTED]} supported, {counts[NOT_SUPPORTED]} not supported, {counts[NOT_ENOUGH]} not "
+            "enough data. Each verdict comes from one rule on the per-case table (means over replicates), with the "
+            "threshold in the last column: ✔ passed, ✘ failed, ? could not be decided from these data. A finding is "
+            "supported when every check passes, not supported when one fails.</p>")
+    return (head + "<table><tr><th>#</th><th class='l'>finding (MODEL.md §6)</th><th class='l'>verdict</th>"
+            "<th class='l'>the numbers that decide</th><th class='l'>rule and threshold</th></tr>"
+            + "".join(rows) + "</table>")
+
+
+_CAPTIONS = {
+    "samples": "The samples, η = 1..6 (colour: per-cell aspect ratio; titles: target η, measured mean η, cells).",
+    "strength": "Strength σ_c/C_n against θ, one line per η (dashed: C_n).",
+    "failure_patterns": "Failure patterns of η = 2 at θ = 0, 30, 60, 90°.",
+    "energy_evolution": "E_n(t) and E_t(t) / 2γd against t/t_c for η = 1, 3, 6 at θ = 0.",
+    "energy_totals": "Total E_n and E_t / 2γd against θ for each η.",
+    "coordination": "Coordination Z* at the peak load against η, one line per θ.",
+}
+
+
+def page(res: Results, findings, figs: dict, tables: dict, report_dir: Path) -> str:
+    df = res.df
+    n_flagged = int((df["flags"].fillna("") != "").sum()) if "flags" in df else 0
+    now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
+    out = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>rockcd report: {_e(res.name)}"
+           f"</title><style>{_CSS}</style></head><body>",
+           f"<h1>rockcd report: {_e(res.name)}</h1>",
+           f"<p>Results directory <code>{_e(res.results_dir.resolve())}</code>, written {now}. "
+           f"{len(df)} of {res.n_expected} cases readable"
+           + (f", <b>{len(res.problems)} missing or unreadable (left out, listed below)</b>" if res.problems else "")
+           + (f"; {n_flagged} flagged (included, listed below)" if n_flagged else "") + ".</p>"]
+    for note in res.notes:
+        out.append(f"<p class='note'>{_e(note)}</p>")
+    out.append("<h2 id='findings'>Findings of the paper (MODEL.md §6)</h2>")
+    out.append(_findings_html(findings, len(df), n_flagged))
+    out.append("<h2>Figures</h2>")
+    for name in FIGURES:
+        png, notes = figs[name]
+        data = base64.b64encode(png.read_bytes()).decode("ascii")
+        extra = "".join(f"<br><span class='note'>{_e(n)}</span>" for n in notes)
+        out.append(f"<figure id='fig-{name}'><img alt='{name}' src='data:image/png;base64,{data}'>"
+                   f"<figcaption><b>{_e(name)}</b>: {_e(_CAPTIONS[name])} (PDF: <code>{name}.pdf</code>){extra}"
+                   "</figcaption></figure>")
+    out.append("<h2>Tables</h2>")
+    sm = tables["strength_mean"]
+    if not sm.empty:
+        piv = sm.pivot_table(index="eta", columns="theta", values="sigma_c_over_Cn_mean")
+        piv.columns = [f"θ={c:g}°" for c in piv.columns]
+        piv = piv.reset_index().rename(columns={"eta": "η"})
+        out.append("<h3>σ_c/C_n, mean over replicates (η × θ)</h3>" + _df_html(piv))
+    for name in (*TABLES, "cracks"):
+        out.append(f"<details><summary><b>{name}.csv</b> ({len(tables[name])} rows)</summary>"
+                   f"{_df_html(tables[name])}</details>")
+    out.append("<h2>Missing, unreadable and flagged cases</h2>")
+    if res.problems:
+        out.append("<table><tr><th class='l'>case</th><th class='l'>problem</th></tr>" + "".join(
+            f"<tr><td class='l'>{_e(p['case_id'])}</td><td class='l'>{_e(p['problem'])}</td></tr>"
+            for p in res.problems) + "</table>")
+    else:
+        out.append("<p>No case is missing or unreadable.</p>")
+    if n_flagged:
+        fl = df[df["flags"].fillna("") != ""]
+        out.append("<table><tr><th class='l'>case</th><th class='l'>flags</th></tr>" + "".join(
+            f"<tr><td class='l'>{_e(r.case_id)}</td><td class='l'>"
+            + "; ".join(_e(f"{f}: {flag_text(f)}") for f in str(r.flags).split(";")) + "</td></tr>"
+            for r in fl.itertuples()) + "</table>")
+    out.append("<p class='note'>Generated by <code>rockcd report</code>; the rules are in rockcd/core/report.py "
+               "and docs/sweeps.md.</p></body></html>")
+    return "\n".join(out)
+
+

@@ -1,0 +1,70 @@
+"""``make_report(results_dir)``: the whole report of a sweep written to ``results_dir/report/``."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import pandas as pd
+
+from rockcd.core.report.figures import (fig_coordination, fig_energy_evolution, fig_energy_totals,
+                                        fig_failure_patterns, fig_samples, fig_strength)
+from rockcd.core.report.findings import FINDINGS, _finding
+from rockcd.core.report.html import page
+from rockcd.core.report.load import load_results
+from rockcd.core.report.tables import tables as make_tables
+
+# ---------------------------------------------------------------------------
+# The report
+# ---------------------------------------------------------------------------
+def _save(fig, report_dir: Path, name: str) -> Path:
+    png = report_dir / f"{name}.png"
+    with warnings.catch_warnings():
+        # cosmetic: a crowded panel (long legends) only loses the automatic layout
+        warnings.filterwarnings("ignore", message="constrained_layout not applied", category=UserWarning)
+        fig.savefig(png, dpi=120)
+        fig.savefig(report_dir / f"{name}.pdf")
+    return png
+
+
+def _csv(df: pd.DataFrame, path: Path) -> None:
+    df.to_csv(path, index=False, float_format="%.10g")
+
+
+def make_report(results_dir: str | Path) -> Path:
+    """Write results_dir/report/ (tables, figures, findings.json, index.html); returns the index.html path."""
+    res = load_results(results_dir)
+    report_dir = res.results_dir / "report"
+    report_dir.mkdir(parents=True, exist_ok=True)
+    df = res.df
+    tables = make_tables(df)
+    for name, t in tables.items():
+        _csv(t, report_dir / f"{name}.csv")
+    findings = [rule(df) if len(df) else _finding(n, [], "no readable cases") for n, rule in FINDINGS.items()]
+    makers = {
+        "samples": lambda: fig_samples(res),
+        "strength": lambda: fig_strength(df, tables["strength_mean"]),
+        "failure_patterns": lambda: fig_failure_patterns(res),
+        "energy_evolution": lambda: fig_energy_evolution(res),
+        "energy_totals": lambda: fig_energy_totals(df),
+        "coordination": lambda: fig_coordination(df),
+    }
+    figs = {}
+    for name, make in makers.items():
+        fig, notes = make()
+        figs[name] = (_save(fig, report_dir, name), notes)
+    summary = {
+        "name": res.name,
+        "results_dir": str(res.results_dir),
+        "n_expected": res.n_expected,
+        "n_read": int(len(df)),
+        "problems": res.problems,
+        "findings": [f.to_dict() for f in findings],
+        "figure_notes": {k: v[1] for k, v in figs.items()},
+    }
+    (report_dir / "findings.json").write_text(json.dumps(summary, indent=2, default=str) + "\n", encoding="utf-8")
+    index = report_dir / "index.html"
+    index.write_text(page(res, findings, figs, tables, report_dir), encoding="utf-8")
+    return index
+

@@ -1,0 +1,27 @@
+"""The one map from a validated case config onto the solver's C settings struct."""
+
+from __future__ import annotations
+
+from rockcd.core.config import CaseConfig
+from rockcd.solver_ext import binding as B
+
+ALERT_FRACTION = 0.02    # auto alert distance / cell size
+
+
+def solver_settings(cfg: CaseConfig, cell_size: float) -> B.Settings:
+    """The solver settings of a case; ``cell_size`` (sqrt of the mean cell area) sets the auto alert distance."""
+    m, L, S = cfg.material, cfg.loading, cfg.solver
+    force = L.mode == "force"
+    return B.make_settings(
+        h=S.h, theta=S.theta, tol=S.tol, max_sweeps=S.max_sweeps, min_sweeps=S.min_sweeps,
+        omega=S.omega, warm_start=(2 if S.extrapolate else 1) if S.warm_start else 0, jacobi=int(S.jacobi),
+        symmetric=int(S.symmetric), shuffle=int(S.shuffle),
+        seed=S.order_seed, gravity=(0.0, -9.81 if L.gravity else 0.0), mu=m.mu, mu_wall=m.mu_wall,
+        cn=m.cn, ct=m.ct, delta_c=cfg.delta_c, mohr_coulomb=int(m.mohr_coulomb),
+        alert=S.alert if S.alert is not None else ALERT_FRACTION * cell_size,
+        gap_correction=S.gap_correction,
+        drive_mode=B.DRIVE_FORCE if force else B.DRIVE_VELOCITY,
+        drive_rate=L.force_rate if force else L.velocity,
+        drive_ramp=0.0 if force else L.velocity_ramp, drive_dir=(0.0, -1.0),
+        record_every=cfg.output.record_every,
+    )

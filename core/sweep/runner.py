@@ -1,0 +1,177 @@
+"""Running a sweep: every case not finished yet, on joblib processes or a Dask cluster."""
+
+from __future__ import annotations
+
+import time
+import traceback
+from pathlib import Path
+
+import joblib
+from joblib.externals.loky.process_executor import TerminatedWorkerError
+
+from rockcd.core.config import ConfigError, Issue, SweepConfig
+from rockcd.core.files import atomic_write_text
+from rockcd.core.progress import Progress
+from rockcd.core.sweep.status import CaseStatus, SweepReport
+from rockcd.core.sweep.store import (case_path, error_path, finished_summary, resolved_n_jobs, sweep_yaml_text,
+                                     with_execution, write_index)
+from rockcd.core.sweep.worker import run_case_worker, write_error
+
+
+def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = None, progress: bool = True,
+              dry_run: bool = False) -> SweepReport:
+    """Run every case of the sweep that is not finished yet; see the module docstring.
+
+    n_jobs overrides ``execution.n_jobs``.  dry_run lists the cases (and which
+    are finished already) without writing anything.  Ctrl-C stops cleanly:
+    the report comes back with ``interrupted=True``.
+    """
+    t0 = time.perf_counter()
+    if n_jobs is not None:
+        sweep_cfg = with_execution(sweep_cfg, n_jobs=n_jobs)
+    ex = sweep_cfg.execution
+    out_dir = Path(ex.out_dir)
+    cases = sweep_cfg.cases()
+    statuses: list[CaseStatus] = []
+    notes: list[str] = []
+    todo: list[tuple[CaseStatus, dict]] = []
+    for case_id, cfg, values in cases:
+        cs = CaseStatus(case_id, cfg.hash(), dict(values))
+        statuses.append(cs)
+        if not force:
+            summary, why = finished_summary(case_path(out_dir, case_id), cs.hash)
+            if summary is not None:
+                cs.summary, cs.run = summary, "skipped"
+                cs.status = "flagged" if summary["flags"] else "ok"
+                cs.wall_s = summary.get("wall_s")
+                continue
+            if why:
+                notes.append(why)
+        todo.append((cs, cfg.to_dict()))
+    n_workers = min(resolved_n_jobs(ex.n_jobs), max(1, len(todo)))
+    report = SweepReport(sweep_cfg.name, out_dir, ex.backend, n_workers, statuses, dry_run=dry_run)
+    if dry_run:
+        report.wall_s = time.perf_counter() - t0
+        return report
+
+    (out_dir / "cases").mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out_dir / "sweep.yaml", sweep_yaml_text(sweep_cfg))
+    write_index(out_dir, statuses)
+    bar = Progress(progress, f"sweep {report.name}", len(todo), counts=True, line_every=None,
+                   on_log=report.log.append)
+    tally = {"done": 0, "failed": 0}
+    for note in notes:
+        bar.log(note)
+    skipped = len(statuses) - len(todo)
+    where = ex.backend if ex.backend == "joblib" else f"dask ({ex.scheduler or 'local cluster'})"
+    bar.log(f"sweep {sweep_cfg.name}: {len(statuses)} cases, {skipped} finished already (skipped), "
+            f"{len(todo)} to run on {n_workers} {where} worker(s) -> {out_dir}")
+    bar.start()
+    by_id = {cs.case_id: cs for cs, _ in todo}
+    jobs = [(cs.case_id, d, str(case_path(out_dir, cs.case_id).resolve()),
+             str(error_path(out_dir, cs.case_id).resolve())) for cs, d in todo]
+
+    def on_result(res: dict) -> None:
+        cs = by_id[res["case_id"]]
+        cs.status = res["status"]
+        cs.run = "computed"
+        cs.wall_s = res.get("wall_s")
+        cs.error = res.get("error")
+        cs.summary = res.get("summary")
+        write_index(out_dir, statuses)
+        _case_done(bar, tally, cs)
+
+    try:
+        if jobs:
+            if ex.backend == "dask":
+                _run_dask(jobs, n_workers, ex.scheduler, on_result, out_dir)
+            else:
+                _run_joblib(jobs, n_workers, on_result)
+    except KeyboardInterrupt:
+        report.interrupted = True
+    except _Aborted as exc:
+        report.aborted = str(exc)
+    finally:
+        bar.close()
+        write_index(out_dir, statuses)
+    report.wall_s = time.perf_counter() - t0
+    return report
+
+
+class _Aborted(RuntimeError):
+    """The run could not go on (a worker process died, the cluster went away)."""
+
+
+def _run_joblib(jobs, n_workers: int, on_result) -> None:
+    gen = joblib.Parallel(n_jobs=n_workers, return_as="generator_unordered")(
+        joblib.delayed(run_case_worker)(*job) for job in jobs)
+    try:
+        for res in gen:
+            on_result(res)
+    except TerminatedWorkerError as exc:
+        raise _Aborted(f"a worker process died ({str(exc).splitlines()[0]})") from None
+    finally:
+        close = getattr(gen, "close", None)
+        if close is not None:
+            close()
+
+
+def _run_dask(jobs, n_workers: int, scheduler: str | None, on_result, out_dir: Path) -> None:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise ConfigError(Issue("execution.backend", "invalid", "'dask' needs dask.distributed: "
+                                "pip install 'rockcd[dask]' (or \"dask[distributed]\")")) from None
+    cluster = None
+    client = None
+    futures = []
+    try:
+        if scheduler:
+            client = Client(scheduler)
+        else:
+            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster)
+        futures = [client.submit(run_case_worker, *job, key=f"rockcd-{job[0]}", pure=False) for job in jobs]
+        owner = {f.key: job for f, job in zip(futures, jobs)}
+        for fut in as_completed(futures):
+            try:
+                res = fut.result()
+            except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker): record it, go on
+                case_id, _, _, err = owner[fut.key]
+                msg = f"{type(exc).__name__}: {exc}"
+                write_error(Path(err), case_id, "", type(exc).__name__, str(exc), traceback.format_exc(), 0.0)
+                res = {"case_id": case_id, "status": "error", "error": msg, "wall_s": None}
+            on_result(res)
+    except OSError as exc:  # the scheduler cannot be reached / went away
+        raise _Aborted(f"Dask cluster problem: {exc}") from None
+    finally:
+        if client is not None and futures:
+            try:
+                client.cancel(futures)
+            except Exception:  # noqa: BLE001 - best effort on the way out
+                pass
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+
+def _case_done(bar: Progress, tally: dict, cs: CaseStatus) -> None:
+    """One finished case: the bar moves on a terminal, a line is logged otherwise."""
+    tally["failed" if cs.status == "error" else "done"] += 1
+    n = tally["done"] + tally["failed"]
+    if bar.bar is not None:
+        bar.update(n, f"done {tally['done']} failed {tally['failed']}")
+        return
+    if cs.status == "error":
+        what = f"FAILED {cs.error}"
+    else:
+        s = cs.summary or {}
+        what = f"{cs.status}  sigma_c/C_n={s.get('sigma_c_over_Cn', float('nan')):.4g}"
+        if cs.flags:
+            what += f"  flags: {','.join(cs.flags)}"
+    wall = f"  {cs.wall_s:.1f} s" if cs.wall_s is not None else ""
+    bar.log(f"[{n}/{bar.total}] {cs.case_id}  {what}{wall}  "
+            f"(done {tally['done']}, failed {tally['failed']}{bar.eta_text(n)})")

@@ -1,0 +1,55 @@
+"""The worker of a sweep: runs one case (in a joblib process or on a Dask worker), writes its
+case file or its error record, never raises for a failing case."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import traceback
+from pathlib import Path
+
+from rockcd.core.case_io import write_case
+from rockcd.core.config import CaseConfig
+from rockcd.core.files import atomic_write_text
+from rockcd.core.methods import run_method
+from rockcd.core.sweep.store import summary_subset
+
+
+def write_error(err_path: Path, case_id: str, case_hash: str, exc_type: str, message: str, tb: str,
+                 wall_s: float) -> None:
+    record = {"case_id": case_id, "hash": case_hash, "type": exc_type, "message": message,
+              "traceback": tb, "wall_s": round(wall_s, 3), "host": os.uname().nodename, "pid": os.getpid(),
+              "time": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    atomic_write_text(err_path, json.dumps(record, indent=2) + "\n")
+
+
+
+
+def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str) -> dict:
+    """Run one case, write its case file (atomically) or its error record; return a small result dict.
+
+    Never raises for a failing case: the error is written to ``err_path`` and
+    returned, so the other cases go on.
+    """
+    t0 = time.perf_counter()
+    case_hash = ""
+    try:
+        cfg = CaseConfig.from_dict(cfg_dict)
+        case_hash = cfg.hash()
+        result = run_method(cfg, progress=False)
+        write_case(result, path)
+    except Exception as exc:  # noqa: BLE001 - one case's failure must not stop the sweep
+        wall = time.perf_counter() - t0
+        write_error(Path(err_path), case_id, case_hash, type(exc).__name__, str(exc), traceback.format_exc(),
+                     wall)
+        return {"case_id": case_id, "status": "error", "error": f"{type(exc).__name__}: {exc}", "wall_s": wall}
+    try:
+        os.unlink(err_path)  # a stale record from an earlier failed attempt
+    except FileNotFoundError:
+        pass
+    summary = summary_subset(result.summary)
+    return {"case_id": case_id, "status": "flagged" if summary["flags"] else "ok", "summary": summary,
+            "wall_s": time.perf_counter() - t0}
+
+
