@@ -4,6 +4,7 @@ with the assembled-W NSGS; hand-made problems solved exactly; bad files."""
 import json
 import math
 import shutil
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -14,8 +15,8 @@ from scipy import sparse
 from rockcd.cli.fclib import export_fclib as export_cmd
 from rockcd.cli.fclib import solve_fclib as solve_cmd
 from rockcd.core.brazil import brazilian_scene
-from rockcd.core.case_io import CaseFile, write_case
-from rockcd.core.config import CaseConfig, load_case
+from rockcd.core.case_io import CaseFile
+from rockcd.core.config import CaseConfig
 from rockcd.core.fclib import (
     FclibError,
     export_fclib,
@@ -24,20 +25,19 @@ from rockcd.core.fclib import (
     solve_fclib,
     write_problem,
 )
-from rockcd.core.run import run_case
 from rockcd.core.settings import solver_settings
 from rockcd.core.scene import SceneBuilder
 from rockcd.solver_ext import SolverInputError, World, make_settings
 from rockcd.solver_ext import binding as B
 
-TINY = ["sample.n_cells=40", "sample.exact_cells=true", "output.progress=false"]
 STEP = 20
 
 
 @pytest.fixture(scope="module")
-def case_file(tmp_path_factory):
+def case_file(tiny_case_file, tmp_path_factory):
+    """The shared tiny case, copied: the exports are written beside it."""
     d = tmp_path_factory.mktemp("fclib")
-    return write_case(run_case(load_case(None, TINY)), d / "case.h5")
+    return Path(shutil.copy(tiny_case_file, d / "case.h5"))
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,6 @@
 """The report: each finding rule on synthetic tables with known answers; missing / corrupt case files."""
 
 import json
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -11,11 +10,8 @@ from click.testing import CliRunner
 
 from rockcd.cli.sweep import report as report_cmd
 from rockcd.core import report as R
-from rockcd.core.config import load_sweep
-from rockcd.core.sweep import case_path, run_sweep, with_execution
+from rockcd.core.sweep import case_path
 
-ROOT = Path(__file__).resolve().parents[1]
-CI = ROOT / "configs" / "ci.yaml"
 ETAS = [1.0, 2.0, 3.0, 4.0]
 THETAS = [0.0, 15.0, 30.0, 45.0, 60.0, 70.0, 75.0, 80.0, 85.0, 90.0]
 
@@ -158,31 +154,26 @@ def test_crack_measures_of_a_vertical_crack():
     assert m["broken_length"] == pytest.approx(0.8)
 
 
-@pytest.fixture(scope="module")
-def two_cases(tmp_path_factory):
-    out = tmp_path_factory.mktemp("rep") / "results"
-    cfg = with_execution(load_sweep(CI, ["grid.product.sample.eta=[2]"]), out_dir=str(out))
-    rep = run_sweep(cfg, n_jobs=2, progress=False)
-    assert rep.counts["done"] == 2, rep.text()
-    return cfg, out
-
-
-def test_a_corrupt_or_missing_case_file_is_reported_not_a_crash(two_cases, monkeypatch):
-    cfg, out = two_cases
-    (a, _, _), (b, _, _) = cfg.cases()
+def test_a_corrupt_or_missing_case_file_is_reported_not_a_crash(ci_sweep_copy):
+    cfg, out = ci_sweep_copy
+    ids = [cid for cid, _, _ in cfg.cases()]
+    a = ids[0]
     case_path(out, a).write_bytes(b"\x89HDF\r\n this is not a case file any more")
     res = CliRunner().invoke(report_cmd, [str(out)])
     assert res.exit_code == 0, res.output
     page = (out / "report" / "index.html").read_text(encoding="utf-8")
     assert a in page and "unreadable" in page
-    assert "1 of 2 cases readable" in page
+    assert "3 of 4 cases readable" in page
     summary = json.loads((out / "report" / "findings.json").read_text())
-    assert summary["n_read"] == 1 and summary["problems"][0]["case_id"] == a
-    # no readable case at all: still a report (figures say "no data")
-    case_path(out, b).unlink()
+    assert summary["n_read"] == 3 and [p["case_id"] for p in summary["problems"]] == [a]
+    # no readable case at all: still a report (figures say "no data"), and no sample is generated
+    for cid in ids[1:]:
+        case_path(out, cid).unlink()
     index = R.make_report(out)
     page = index.read_text(encoding="utf-8")
-    assert "0 of 2 cases readable" in page and "missing" in page
+    assert "0 of 4 cases readable" in page and "missing" in page
+    notes = json.loads((out / "report" / "findings.json").read_text())["figure_notes"]["samples"]
+    assert notes == [f"η = {e}: no case in the data" for e in range(1, 7)]
     for name in R.FIGURES:
         assert (out / "report" / f"{name}.png").exists()
     assert all(f["verdict"] == R.NOT_ENOUGH for f in json.loads((out / "report" / "findings.json").read_text())

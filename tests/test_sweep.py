@@ -28,12 +28,8 @@ def _mtimes(out: Path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def ci_run(tmp_path_factory):
-    """configs/ci.yaml swept once (2 joblib workers) into a temporary results directory."""
-    out = tmp_path_factory.mktemp("ci") / "results"
-    cfg = with_execution(load_sweep(CI), out_dir=str(out))
-    rep = run_sweep(cfg, n_jobs=2, progress=False)
-    return cfg, out, rep
+def ci_run(ci_sweep):
+    return ci_sweep
 
 
 def test_ci_sweep_then_report_end_to_end(ci_run):

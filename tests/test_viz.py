@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -12,23 +11,15 @@ from click.testing import CliRunner
 from rockcd.cli.show import show
 from rockcd.core import viz
 from rockcd.core.brazil import PLATEN_THICKNESS, PLATEN_WIDTH
-from rockcd.core.case_io import CaseFile, CaseFileError, write_case
-from rockcd.core.config import load_case
+from rockcd.core.case_io import CaseFile, CaseFileError
 from rockcd.core.sample import generate_sample
-from rockcd.core.run import run_case
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def case_path(tmp_path_factory):
-    """A small isotropic case that fails (40 cells, a few seconds at most)."""
-    t0 = time.perf_counter()
-    cfg = load_case(None, ["sample.n_cells=40", "sample.exact_cells=true", "solver.h=4e-3"])
-    result = run_case(cfg, progress=False)
-    path = write_case(result, tmp_path_factory.mktemp("viz") / "case.h5")
-    assert time.perf_counter() - t0 < 20.0, "the fixture case should take a few seconds"
-    return path
+def case_path(tiny_case_file):
+    return tiny_case_file
 
 
 @pytest.fixture(scope="module")

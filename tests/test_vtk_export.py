@@ -7,7 +7,6 @@ counts, topology, fields, positions, the .pvd time series.
 from __future__ import annotations
 
 import base64
-import time
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -16,9 +15,7 @@ from click.testing import CliRunner
 
 from rockcd.cli.show import export
 from rockcd.core import viz
-from rockcd.core.case_io import CaseFile, write_case
-from rockcd.core.config import load_case
-from rockcd.core.run import run_case
+from rockcd.core.case_io import CaseFile
 from rockcd.core.vtk_export import export_vtk, polydata_xml, pvd_xml
 
 _NP = {"Int8": np.int8, "UInt8": np.uint8, "Int32": np.int32, "Int64": np.int64,
@@ -26,12 +23,8 @@ _NP = {"Int8": np.int8, "UInt8": np.uint8, "Int32": np.int32, "Int64": np.int64,
 
 
 @pytest.fixture(scope="module")
-def case_path(tmp_path_factory):
-    t0 = time.perf_counter()
-    cfg = load_case(None, ["sample.n_cells=40", "sample.exact_cells=true", "solver.h=4e-3"])
-    path = write_case(run_case(cfg, progress=False), tmp_path_factory.mktemp("vtk") / "case.h5")
-    assert time.perf_counter() - t0 < 20.0, "the fixture case should take a few seconds"
-    return path
+def case_path(tiny_case_file):
+    return tiny_case_file
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,127 @@
+"""rockcd from Python: ``rockcd.run``, ``rockcd.sweep``, ``rockcd.load`` (the README's "Python API").
+
+Any config key is a keyword argument, its dots written as double
+underscores: ``material__mu=0.3`` is ``--set material.mu=0.3``,
+``grid__product__sample__eta=[1, 2]`` is ``--set grid.product.sample.eta=[1,2]``.
+The shortcuts of ``rockcd run`` (``eta``, ``theta``, ``seed``, ``cells``,
+``sample``, ``mode``) are keywords too. Errors are those of the command line:
+a :class:`~rockcd.core.config.ConfigError` naming every bad key, a
+:class:`~rockcd.core.case_io.CaseFileError` naming the file.
+
+    >>> import rockcd
+    >>> r = rockcd.run(eta=2, theta=30, cells=150, material__mu=0.3)
+    >>> r.summary["sigma_c_over_Cn"], r.summary["flags"]
+    >>> r.series.plot(x="disp", y="F_fixed")
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from rockcd.core.case_io import CaseFile, write_case
+from rockcd.core.config import ConfigError, Issue, load_case, load_sweep
+from rockcd.core.methods import run_method
+from rockcd.core.result import CaseResult
+from rockcd.core.sweep import run_sweep, with_execution
+
+__all__ = ["Result", "run", "sweep", "load", "overrides_from_kwargs"]
+
+# keyword -> the config key it sets (the same shortcuts as `rockcd run`)
+SHORTCUTS = {
+    "eta": "sample.eta",
+    "theta": "loading.theta",
+    "seed": "sample.seed",
+    "cells": "sample.n_cells",
+    "sample": "sample.file",
+    "mode": "loading.mode",
+}
+
+
+@dataclass
+class Result:
+    """One case: its summary (dict), time series (DataFrame), config (plain dict) and sample.
+
+    ``path`` is the case file when there is one (written by ``run(out=...)``
+    or read by ``load``). ``case`` is the full in-memory
+    :class:`~rockcd.core.result.CaseResult` of a ``run`` (None after ``load``).
+    """
+
+    summary: dict
+    series: pd.DataFrame
+    config: dict
+    sample: Any
+    path: Path | None = None
+    case: CaseResult | None = field(default=None, repr=False)
+
+    @property
+    def flags(self) -> list[str]:
+        return list(self.summary.get("flags", []))
+
+    def __repr__(self) -> str:
+        s = self.summary
+        key = "F_LA" if s.get("method") == "limit" else "F_c"
+        where = f", path={str(self.path)!r}" if self.path else ""
+        return (f"Result(eta={s.get('eta')}, theta={s.get('theta')}, {key}={s.get(key)!r}, "
+                f"flags={self.flags}, series={len(self.series)} rows{where})")
+
+
+def overrides_from_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``{"material__mu": 0.3, "theta": 30}`` -> ``{"material.mu": 0.3, "loading.theta": 30}`` (None values dropped)."""
+    out: dict[str, Any] = {}
+    for name, value in kwargs.items():
+        if value is None and name in SHORTCUTS:
+            continue
+        key = SHORTCUTS.get(name, name.replace("__", "."))
+        if key in out:
+            raise ConfigError(Issue(key, "invalid", f"given twice (as {name} and as its shortcut or dotted form)"),
+                              source="keywords")
+        out[key] = value
+    return out
+
+
+def _series(result: CaseResult) -> pd.DataFrame:
+    if not len(result.columns):
+        return pd.DataFrame()
+    return pd.DataFrame(result.series, columns=list(result.columns))
+
+
+def run(eta: float | None = None, theta: float | None = None, *, config: str | Path | None = None,
+        out: str | Path | None = None, progress: bool = False, **overrides: Any) -> Result:
+    """Run one Brazilian test (by the config's ``method``) and return its :class:`Result`.
+
+    ``config``: a case YAML file (defaults otherwise); ``overrides``: any
+    config key with ``__`` for its dots, or a shortcut (see the module
+    docstring); ``out``: write the case file there (atomically).
+    """
+    sets = overrides_from_kwargs({"eta": eta, "theta": theta, **overrides})
+    cfg = load_case(config, sets)
+    result = run_method(cfg, progress=progress)
+    path = write_case(result, out) if out is not None else None
+    return Result(result.summary, _series(result), cfg.to_dict(), result.sample, path, result)
+
+
+def load(case_path: str | Path) -> Result:
+    """The :class:`Result` stored in a case file (``rockcd run --out``, a sweep's cases/*.h5)."""
+    with CaseFile(case_path) as cf:
+        return Result(cf.summary, cf.series(), cf.config, cf.sample(), cf.path)
+
+
+def sweep(path: str | Path, *, force: bool = False, n_jobs: int | None = None, out_dir: str | Path | None = None,
+          progress: bool = False, **overrides: Any) -> pd.DataFrame:
+    """Run the study of a sweep YAML (finished cases are skipped) and return its runs table.
+
+    One row per case, as in the results directory's index.csv: case_id,
+    hash, the grid values, status (ok, flagged, error, pending), the key
+    numbers of the summary, flags and error. ``table.attrs`` holds the run's
+    summary (counts, out_dir, exit_code: the ``rockcd sweep`` exit status).
+    """
+    cfg = load_sweep(path, overrides_from_kwargs(overrides))
+    cfg = with_execution(cfg, n_jobs=n_jobs, out_dir=None if out_dir is None else str(out_dir))
+    report = run_sweep(cfg, force=force, progress=progress)
+    table = pd.DataFrame([cs.row() for cs in report.cases])
+    table.attrs.update(report.to_dict())
+    return table

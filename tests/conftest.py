@@ -1,0 +1,54 @@
+"""Shared fixtures: the small cases several test files use, each run once per session.
+
+- ``tiny_case_file``: a 40-cell isotropic case run to failure and written to a
+  case file (show, export, fclib, the API read it; never modify it in place).
+- ``ci_sweep``: configs/ci.yaml (4 cases of 40 cells) swept once with two
+  joblib workers; (SweepConfig, results dir, SweepReport). Tests that damage
+  files work on a copy (``ci_sweep_copy``).
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+
+from rockcd.core.case_io import write_case
+from rockcd.core.config import load_case, load_sweep
+from rockcd.core.run import run_case
+from rockcd.core.sweep import run_sweep, with_execution
+
+ROOT = Path(__file__).resolve().parents[1]
+CI = ROOT / "configs" / "ci.yaml"
+TINY = ["sample.n_cells=40", "sample.exact_cells=true", "solver.h=4e-3", "output.progress=false"]
+
+
+@pytest.fixture(scope="session")
+def tiny_case_file(tmp_path_factory) -> Path:
+    """A small isotropic case that fails (40 cells, a few seconds at most)."""
+    t0 = time.perf_counter()
+    result = run_case(load_case(None, TINY), progress=False)
+    path = write_case(result, tmp_path_factory.mktemp("tiny") / "case.h5")
+    assert time.perf_counter() - t0 < 20.0, "the fixture case should take a few seconds"
+    return path
+
+
+@pytest.fixture(scope="session")
+def ci_sweep(tmp_path_factory):
+    """configs/ci.yaml swept once (2 joblib workers) into a temporary results directory."""
+    out = tmp_path_factory.mktemp("ci") / "results"
+    cfg = with_execution(load_sweep(CI), out_dir=str(out))
+    rep = run_sweep(cfg, n_jobs=2, progress=False)
+    assert rep.counts["done"] == 4, rep.text()
+    return cfg, out, rep
+
+
+@pytest.fixture
+def ci_sweep_copy(ci_sweep, tmp_path):
+    """A copy of the ci sweep's results directory, free to damage: (SweepConfig, results dir)."""
+    cfg, out, _ = ci_sweep
+    dst = tmp_path / "results"
+    shutil.copytree(out, dst)
+    return with_execution(cfg, out_dir=str(dst)), dst
