@@ -14,7 +14,12 @@ test: install
 demo: install
 	rockcd sweep configs/demo.yaml && rockcd report results/demo
 
-# The solver built with AddressSanitizer + UBSan, the solver tests run against it.
+# Every test file that drives the solver (World steps, local_nsgs through solve-fclib, sweep workers):
+# `make sanitize` runs them against the AddressSanitizer + UBSan build (about 3 min on 2 cores).
+SOLVER_TESTS = test_solver.py test_fclib.py test_run.py test_api.py test_viz.py test_vtk_export.py \
+  test_bench.py test_sweep.py test_report.py
+
+# The solver built with AddressSanitizer + UBSan, the tests that drive it run against it.
 sanitize: install
 	$(PIP) install --quiet cmeel-eigen
 	cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=Debug -DROCKCD_SANITIZE=ON -DPython_EXECUTABLE=$$(command -v $(PYTHON)) >/dev/null
@@ -22,7 +27,7 @@ sanitize: install
 	cd tests && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	  ROCKCD_SOLVER_LIB=$(CURDIR)/build/sanitize/librockcd_solver.so \
 	  LD_PRELOAD="$$($(CXX) -print-file-name=libasan.so) $$($(CXX) -print-file-name=libubsan.so)" \
-	  $(PYTEST) -q -s -p no:cacheprovider test_solver.py
+	  $(PYTEST) -q -p no:cacheprovider $(SOLVER_TESTS)
 
 bench: install
 	$(PYTHON) benchmarks/bench_solver.py

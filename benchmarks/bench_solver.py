@@ -10,7 +10,13 @@ benchmarks/results/solver.csv with the machine named.
 The scene and the measurement live in rockcd.core.bench (shared with
 ``rockcd bench solver``, which takes numbers of contact points instead).
 
-    python benchmarks/bench_solver.py [--sizes 16 32 71 100 224] [--repeats 5]
+    python benchmarks/bench_solver.py [--sizes 16 32 71 100 224] [--repeats 5] [--min-rate 1e5]
+
+Exit status 1 when the median rate at some size falls below ``--min-rate``
+updates/s (default 1e5: a floor far below any measured rate, docs/benchmarks.md,
+that only a broken build, a debug or sanitizer build, or a pathological
+regression goes under). This check used to sit in the test suite; a timing
+belongs here, on a quiet machine, not in a suite that runs beside other work.
 """
 
 from __future__ import annotations
@@ -32,6 +38,8 @@ def main():
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--sweeps", type=int, default=50)
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "solver.csv"))
+    ap.add_argument("--min-rate", type=float, default=1e5,
+                    help="fail when a median rate is below this many updates/s (0: no check)")
     args = ap.parse_args()
     m = machine()
     rows = []
@@ -44,6 +52,12 @@ def main():
         print(f"{n * n:7d} cells {points:7d} points  {med / 1e6:7.1f} M updates/s (min {lo / 1e6:.1f}, max {hi / 1e6:.1f})")
     out = append_rows(args.out, rows)
     print(f"machine: {m}\nappended to {out}")
+    slow = [r for r in rows if float(r["updates_per_s_median"]) < args.min_rate]
+    if slow:
+        for r in slow:
+            print(f"TOO SLOW: {r['contact_points']} points at {float(r['updates_per_s_median']):.3g} updates/s "
+                  f"< --min-rate {args.min_rate:g}")
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":

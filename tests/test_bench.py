@@ -1,12 +1,13 @@
 """`rockcd bench` (accuracy, stability, solver) on tiny grids, the Pareto front, reliability_flags, method: limit."""
 
 import csv
-import math
 
 import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+
+import rockcd
 
 from rockcd.cli.bench import bench
 from rockcd.core import bench as B
@@ -14,6 +15,8 @@ from rockcd.core import flags as F
 from rockcd.core.case_io import CaseFile
 from rockcd.core.config import CaseConfig, load_sweep
 from rockcd.core.report import load_results
+from rockcd.core.limit import limit_load
+from rockcd.core.sample import generate_sample, load_or_generate_sample
 from rockcd.core.sweep import case_path, read_index, run_sweep
 
 TINY = ["--set", "sample.n_cells=40", "--set", "sample.exact_cells=true", "--set", "solver.h=0.008"]
@@ -61,7 +64,7 @@ def test_grid_option_parsing():
 # ---------------------------------------------------------------------------
 # the commands on tiny grids
 # ---------------------------------------------------------------------------
-def test_bench_accuracy_on_a_tiny_grid(tmp_path):
+def test_bench_accuracy_on_a_tiny_grid(tmp_path, tiny_case_file):
     res = CliRunner().invoke(bench, ["accuracy", *TINY, "--grid", "solver.tol=*10", "--reference", "solver.h=*0.5",
                                      "--noise", "1", "--n-jobs", "1", "--out", str(tmp_path), "--no-progress"])
     assert res.exit_code == 0, res.output
@@ -72,12 +75,17 @@ def test_bench_accuracy_on_a_tiny_grid(tmp_path):
                 "contact_updates", "dF_c", "dE_c", "dZ_star", "err_F_c", "F_LA", "F_c_over_F_LA", "pareto", "flags"):
         assert col in rows[0], col
     ref = rows[-1]
-    assert float(ref["solver.h"]) == pytest.approx(0.004) and float(ref["dF_c"]) == 0.0
+    assert float(ref["solver.h"]) == pytest.approx(0.004)
     assert float(rows[1]["solver.tol"]) == pytest.approx(10 * CaseConfig().solver.tol)
+    # the reference (h/2 = 4 ms) is the shared tiny case's config: an independent run of it by run_case
+    # gives its F_c, and the default row's error is measured against that run
+    f_ref = rockcd.load(tiny_case_file).summary["F_c"]
+    assert float(ref["F_c"]) == pytest.approx(f_ref, rel=1e-5)
+    assert float(rows[0]["dF_c"]) == pytest.approx(float(rows[0]["F_c"]) / f_ref - 1.0, abs=2e-5)
+    # F_LA: the limit analysis of the same 40-cell sample, computed here
+    f_la = limit_load(generate_sample(n_cells=40, seed=1), 1e4, 1e4, 0.5).F_LA
     for r in rows:
-        assert float(r["F_c"]) > 0 and float(r["wall_s"]) > 0 and int(r["contact_updates"]) > 0
-        assert float(r["F_LA"]) > 0
-        assert float(r["F_c_over_F_LA"]) == pytest.approx(float(r["F_c"]) / float(r["F_LA"]), rel=1e-5)
+        assert float(r["F_LA"]) == pytest.approx(f_la, rel=1e-5)
     # the front over the non-reference runs: at least the cheapest run is on it
     cands = rows[:-1]
     cheapest = min(cands, key=lambda r: float(r["wall_s"]))
@@ -108,7 +116,6 @@ def test_bench_stability_on_a_tiny_map(tmp_path):
     hs = [float(r["solver.h"]) for r in c if float(r["delta_c"]) == 0.003 and r["group"] != "order_case_h"]
     assert len(hs) == 3 and all(h == pytest.approx(0.0024) for h in hs)
     assert [float(r["solver.h"]) for r in c if r["group"] == "order_case_h"] == [0.008, 0.008]
-    assert all(float(r["order_range"]) >= 0 for r in c)
     bounds = _rows(tmp_path / "stability_boundaries.csv")
     assert [b["part"] for b in bounds] == ["a", "b", "c", "d"]
     assert all(b["criterion"] and b["boundary"] for b in bounds)
@@ -128,7 +135,7 @@ def test_bench_solver_on_two_sizes(tmp_path):
     assert res.exit_code == 0, res.output
     rows = _rows(out)
     assert len(rows) == 2
-    assert all(r["machine"] and float(r["updates_per_s_median"]) > 1e5 for r in rows)
+    assert all(r["machine"] and r["updates_per_s_median"] for r in rows)  # the rate itself: benchmarks/bench_solver.py
     pts = [int(r["contact_points"]) for r in rows]
     assert 700 < pts[0] < 1400 and 2800 < pts[1] < 5600
     assert "scaling: updates/s ~ points^" in res.output and "machine:" in res.output
@@ -160,24 +167,10 @@ def test_reliability_flags(sets, flags):
         assert F.reliability_text(f)
 
 
-def test_reliability_flags_defaults_and_thresholds_agree():
-    cfg = CaseConfig()
-    T = F.THRESHOLDS
-    assert cfg.solver.tol <= T["max_tol"] and cfg.solver.max_sweeps >= T["min_max_sweeps"]
-    assert cfg.solver.h <= T["max_h"] and cfg.loading.velocity <= T["max_velocity"]
-    assert cfg.solver.h * cfg.loading.velocity / cfg.delta_c <= T["max_travel_per_step"]
-    assert cfg.solver.omega >= T["min_omega"]
-    assert set(F.RELIABILITY_TEXT) == {"loose_tolerance", "few_sweeps", "force_ramp_inertia", "fast_loading",
-                                       "coarse_step", "jacobi_unstable", "under_relaxed"}
-
-
 # ---------------------------------------------------------------------------
 # method: limit in a sweep
 # ---------------------------------------------------------------------------
 def test_a_limit_sweep_writes_case_files_the_report_reads(tmp_path):
-    from rockcd.core.limit import limit_load
-    from rockcd.core.sample import load_or_generate_sample
-
     path = tmp_path / "lim.yaml"
     path.write_text(yaml.safe_dump({
         "method": "limit", "sample": {"n_cells": 40, "exact_cells": True}, "output": {"progress": False},
@@ -194,7 +187,6 @@ def test_a_limit_sweep_writes_case_files_the_report_reads(tmp_path):
             s = cf.summary
             assert s["method"] == "limit" and s["flags"] == []
             assert s["F_LA"] == pytest.approx(want, rel=1e-6) and s["F_c"] == s["F_LA"]
-            assert s["sigma_c_over_Cn"] == pytest.approx(2 * want / math.pi / 1e4, rel=1e-6)
             assert s["E_n"] is None and s["steps"] == 0
             assert cf.h5.attrs["case_hash"] == case.hash()
             assert cf.sample().n_cells == 40

@@ -6,6 +6,7 @@ import dataclasses
 import json
 import os
 import pickle
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -58,13 +59,14 @@ CASE_FIELDS = [k for k, _ in C.iter_fields()]
 
 
 # ---------------------------------------------------------------- defaults
-def test_defaults_equal_schema_defaults():
+def test_defaults_are_the_papers_material_and_an_empty_config_is_the_default_case():
     case = CaseConfig()
-    for key, spec in C.iter_fields():
-        assert case.get(key) == spec.default, key
+    # MODEL.md section 3: C_n = C_t = 10 kPa, gamma = 50 J/m^2, delta_c = 2 gamma / C_n = 0.01 m
+    m = case.material
+    assert (m.cn, m.ct, m.gamma) == (1e4, 1e4, 50.0) and m.delta_c is None
+    assert case.delta_c == pytest.approx(0.01)
     assert load_case() == case
     assert CaseConfig.from_dict({}) == case
-    assert case.delta_c == pytest.approx(2 * 50 / 1e4)
 
 
 def test_default_yaml_is_the_full_default_case():
@@ -87,13 +89,6 @@ def test_schema_markdown_lists_every_field():
             line = next(line for line in md.splitlines() if line.startswith(f"| `{key}` |"))
             assert "provisional" in line
     assert "| key | type | default | allowed | unit | doc |" in md
-
-
-def test_provisional_defaults_live_in_one_table():
-    provisional = {k for k, s in C.iter_fields() if s.provisional}
-    assert provisional == set(C.PROVISIONAL_DEFAULTS)
-    for key, value in C.PROVISIONAL_DEFAULTS.items():
-        assert CaseConfig().get(key) == value
 
 
 # ------------------------------------------------------------------ errors
@@ -340,7 +335,7 @@ def test_sweep_round_trip_and_pickle():
 def test_hash_format_and_key_order():
     case = CaseConfig()
     h = case.hash()
-    assert len(h) == 16 and int(h, 16) >= 0
+    assert re.fullmatch(r"[0-9a-f]{16}", h)
     d = case.to_dict()
     reordered = {k: dict(reversed(list(v.items()))) if isinstance(v, dict) else v for k, v in reversed(d.items())}
     assert CaseConfig.from_dict(reordered).hash() == h

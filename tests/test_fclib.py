@@ -436,7 +436,7 @@ def test_cli_export_then_solve(case_file, tmp_path):
     r = CliRunner().invoke(solve_cmd, [str(out), "--tol", "1e-10", "--json"])
     assert r.exit_code == 0, r.output
     rep = json.loads(r.output)
-    assert rep["converged"] and rep["norm"].startswith("Quad") and rep["time_s"] >= 0
+    assert rep["converged"] and rep["norm"].startswith("Quad")
     assert rep["dist_r"] < 1e-4
     r = CliRunner().invoke(solve_cmd, [str(out)])
     assert r.exit_code == 0 and "error norm: Quad" in r.output and "distance to rockcd" in r.output

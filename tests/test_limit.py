@@ -68,7 +68,8 @@ def test_lever_frictionless_platen_tension_cutoff():
     s = 0.5
     assert r.status == "optimal"
     assert r.F_LA == pytest.approx(CN * s / LEVER_A, rel=1e-8)
-    assert r.sigma_LA_over_Cn == pytest.approx(2 * r.F_LA / (math.pi * 2.0) / CN)
+    # sigma = 2 F / (pi d) with the hand-solved F = 2500 N/m, d = 2 m: 2500 / (pi 1e4) C_n = C_n / (4 pi)
+    assert r.sigma_LA_over_Cn == pytest.approx(1.0 / (4.0 * math.pi), rel=1e-8)
     fA, fB = r.bond_forces[0, :, 0]
     assert fA == pytest.approx(-CN * s, rel=1e-8)
     assert fB == pytest.approx((1 + LEVER_A) * r.F_LA, rel=1e-8)

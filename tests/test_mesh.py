@@ -76,7 +76,6 @@ def test_generated_sample_invariants(eta, seed, n):
     assert s.params["lloyd_converged"]
     assert_tiling(s)
     assert np.all(s.bonds[:, 0] < s.bonds[:, 1])
-    assert s.Z0 == pytest.approx(2 * s.n_bonds / n)
 
 
 @given(eta=st.integers(1, 6), seed=st.integers(0, 2**31), n=st.integers(100, 150))

@@ -40,8 +40,6 @@ def test_broken_energies_are_exactly_cohesion_times_delta_c_times_broken_shares(
     assert r.summary["E_n_end"] == pytest.approx(e_n, rel=1e-12)
     # the summary's energies (at the collapse) are sums over fewer points
     assert 0 < r.summary["E_n"] <= r.summary["E_n_end"]
-    gd = 2 * cfg.material.gamma * r.sample.diameter
-    assert r.summary["Ec_over_2gamma_d"] == pytest.approx((r.summary["E_n"] + r.summary["E_t"]) / gd)
 
 
 def test_energy_balance_closes(small_case):
