@@ -377,3 +377,29 @@ def test_cli_errors_are_clean(args, msg):
     assert msg in r.output
     assert "Traceback" not in r.output
     assert not isinstance(r.exception, (ValueError, KeyError, TypeError))
+
+
+# --------------------------------------------------------------------------
+# one table of bounds and defaults for `rockcd mesh` and a case's sample section
+
+
+def test_mesh_and_case_config_accept_the_same_cell_counts():
+    from rockcd.core.config import ConfigError, load_case
+
+    for n in (9, 100_001):
+        with pytest.raises(ValueError, match=r"allowed: int in \[10, 100000\]"):
+            generate_sample(n_cells=n)
+        with pytest.raises(ConfigError, match=r"allowed: int in \[10, 100000\]"):
+            load_case(None, [f"sample.n_cells={n}"])
+
+
+def test_mesh_without_a_seed_makes_the_sample_a_default_run_uses(tmp_path):
+    from rockcd.core.config import load_case
+    from rockcd.core.sample import load_or_generate_sample, load_sample
+
+    run_sample = load_or_generate_sample(load_case(None, ["sample.n_cells=30"]))
+    out = tmp_path / "s.h5"
+    r = CliRunner().invoke(mesh_cmd, ["--cells", "30", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    np.testing.assert_array_equal(load_sample(out).vertices, run_sample.vertices)
+    np.testing.assert_array_equal(generate_sample(n_cells=30).vertices, run_sample.vertices)

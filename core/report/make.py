@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from rockcd.core.files import atomic_write_text
 from rockcd.core.report.figures import (fig_coordination, fig_energy_evolution, fig_energy_totals,
                                         fig_failure_patterns, fig_samples, fig_strength)
 from rockcd.core.report.findings import FINDINGS, _finding
@@ -29,7 +30,7 @@ def _save(fig, report_dir: Path, name: str) -> Path:
 
 
 def _csv(df: pd.DataFrame, path: Path) -> None:
-    df.to_csv(path, index=False, float_format="%.10g")
+    atomic_write_text(path, df.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
 
 
 def make_report(results_dir: str | Path) -> Path:
@@ -63,8 +64,8 @@ def make_report(results_dir: str | Path) -> Path:
         "findings": [f.to_dict() for f in findings],
         "figure_notes": {k: v[1] for k, v in figs.items()},
     }
-    (report_dir / "findings.json").write_text(json.dumps(summary, indent=2, default=str) + "\n", encoding="utf-8")
+    atomic_write_text(report_dir / "findings.json", json.dumps(summary, indent=2, default=str) + "\n")
     index = report_dir / "index.html"
-    index.write_text(page(res, findings, figs, tables, report_dir), encoding="utf-8")
+    atomic_write_text(index, page(res, findings, figs, tables, report_dir))
     return index
 
