@@ -34,7 +34,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from rockcd.core.measure import SMOOTH_TRAVEL
-from rockcd.solver_ext import binding as B
+from rockcd.solver_ext.binding import BOND_INTACT
 
 FAILURE_DROP = 0.3       # collapse: the reaction fell by this share of its peak
 PLATEAU_TOL = 0.03       # t_c: last instant with reaction >= (1 - PLATEAU_TOL) F_c
@@ -43,13 +43,29 @@ SPLIT_FRACTION = 0.9     # split: largest bonded group below this share of the c
 SPLIT_TRAVEL = 0.05      # or a further platen travel / d after the collapse
 
 
-def largest_bonded_fraction(n_cells: int, pairs: np.ndarray, state: np.ndarray) -> float:
-    """Share of cells in the largest group still held together by intact bonds."""
-    alive = (state == B.BOND_INTACT).any(axis=1)
-    p = pairs[alive]
+def fragments(n_cells: int, bonds, bond_state) -> np.ndarray:
+    """(n_cells,) fragment id of each cell, 0 the largest fragment, then by
+    decreasing size (ties: lowest cell index first).
+
+    Cells are connected through interfaces with at least one intact point.
+    """
+    bonds = np.asarray(bonds).reshape(-1, 2)
+    holds = (np.asarray(bond_state).reshape(-1, 2) == BOND_INTACT).any(axis=1)
+    p = bonds[holds]
     g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n_cells, n_cells))
     _, labels = connected_components(g, directed=False)
-    return float(np.bincount(labels).max()) / n_cells
+    sizes = np.bincount(labels)
+    first = np.full(sizes.size, n_cells)
+    np.minimum.at(first, labels, np.arange(n_cells))
+    order = np.lexsort((first, -sizes))          # largest first, then by first cell
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return rank[labels].astype(np.int32)
+
+
+def largest_bonded_fraction(n_cells: int, pairs: np.ndarray, state: np.ndarray) -> float:
+    """Share of cells in the largest group still held together by intact bonds."""
+    return float(np.mean(fragments(n_cells, pairs, state) == 0))
 
 
 def lower_sweep_cap(world, cfg) -> None:

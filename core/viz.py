@@ -26,11 +26,10 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from rockcd.core.brazil import PLATEN_THICKNESS, PLATEN_WIDTH
 from rockcd.core.case_io import CaseFile
+from rockcd.core.failure import fragments  # noqa: F401 - drawn here, computed with the failure rules
 
 __all__ = [
     "displaced_points",
@@ -102,26 +101,6 @@ def displaced_bond_ends(sample, pose) -> np.ndarray:
     a = displaced_points(ends, np.repeat(sample.bonds[:, 0], 2), sample.centroids, pose)
     b = displaced_points(ends, np.repeat(sample.bonds[:, 1], 2), sample.centroids, pose)
     return (0.5 * (a + b)).reshape(nb, 2, 2)
-
-
-def fragments(n_cells: int, bonds, bond_state) -> np.ndarray:
-    """(n_cells,) fragment id of each cell, 0 the largest fragment, then by
-    decreasing size (ties: lowest cell index first).
-
-    Cells are connected through interfaces with at least one intact point.
-    """
-    bonds = np.asarray(bonds).reshape(-1, 2)
-    holds = (np.asarray(bond_state).reshape(-1, 2) == BOND_INTACT).any(axis=1)
-    p = bonds[holds]
-    g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n_cells, n_cells))
-    _, labels = connected_components(g, directed=False)
-    sizes = np.bincount(labels)
-    first = np.full(sizes.size, n_cells)
-    np.minimum.at(first, labels, np.arange(n_cells))
-    order = np.lexsort((first, -sizes))          # largest first, then by first cell
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.size)
-    return rank[labels].astype(np.int32)
 
 
 def _platen_box(center, width, height, angle=0.0) -> np.ndarray:
