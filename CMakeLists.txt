@@ -17,7 +17,8 @@ if(Python_Interpreter_FOUND)
 endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
-add_library(rockcd_solver SHARED solver_ext/src/solver.cpp solver_ext/src/collide.cpp solver_ext/src/local_nsgs.cpp)
+add_library(rockcd_solver SHARED solver_ext/src/solver.cpp solver_ext/src/collide.cpp solver_ext/src/local_nsgs.cpp
+  solver_ext/src/active_set.cpp)
 target_include_directories(rockcd_solver PRIVATE solver_ext/include solver_ext/src)
 target_link_libraries(rockcd_solver PRIVATE Eigen3::Eigen)
 set_target_properties(rockcd_solver PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib")
@@ -26,7 +27,7 @@ if(ROCKCD_SANITIZE)
   target_compile_options(rockcd_solver PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g)
   target_link_options(rockcd_solver PRIVATE -fsanitize=address,undefined)
 else()
-  target_compile_options(rockcd_solver PRIVATE -O3 -Wall -Wextra)
+  target_compile_options(rockcd_solver PRIVATE -O3 -ffp-contract=off -Wall -Wextra)
 endif()
 
 if(SKBUILD)

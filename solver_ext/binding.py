@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 1
+ABI_VERSION = 2
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -30,6 +30,8 @@ STATUS_INTERNAL_ERROR = 3
 BODY_FREE, BODY_FIXED, BODY_DRIVEN = 0, 1, 2
 DRIVE_FORCE, DRIVE_VELOCITY = 0, 1
 BOND_INTACT, BOND_BROKEN_TRACTION, BOND_BROKEN_SHEAR = 0, 1, 2
+METHOD_NSGS, METHOD_NEWTON = 0, 1
+METHODS = {"nsgs": METHOD_NSGS, "newton": METHOD_NEWTON}  # config name -> rcd_method
 
 _ERR_LEN = 1024
 
@@ -77,6 +79,9 @@ class Settings(C.Structure):
         ("drive_dir", C.c_double * 2),
         ("record_every", C.c_int32),
         ("symmetric", C.c_int32),
+        ("method", C.c_int32),
+        ("max_iterations", C.c_int32),
+        ("compliance", C.c_double),
     ]
 
 
@@ -103,15 +108,16 @@ class StepStats(C.Structure):
         ("error", C.c_double),
         ("n_contacts", C.c_int32),
         ("n_broken", C.c_int32),
+        ("fallback", C.c_int32),
+        ("residual", C.c_double),
     ]
 
 
 STEP_STATS_DTYPE = np.dtype(
     {
-        "names": ["sweeps", "converged", "error", "n_contacts", "n_broken"],
-        "formats": [np.int32, np.int32, np.float64, np.int32, np.int32],
-        "offsets": [StepStats.sweeps.offset, StepStats.converged.offset, StepStats.error.offset,
-                    StepStats.n_contacts.offset, StepStats.n_broken.offset],
+        "names": [name for name, _ in StepStats._fields_],
+        "formats": [np.int32, np.int32, np.float64, np.int32, np.int32, np.int32, np.float64],
+        "offsets": [getattr(StepStats, name).offset for name, _ in StepStats._fields_],
         "itemsize": C.sizeof(StepStats),
     }
 )
@@ -170,6 +176,7 @@ def lib():
             f"rockcd's solver library {path} has ABI version {version}, the Python binding "
             f"expects {ABI_VERSION}: rebuild with `pip install .`"
         )
+    _check_sizes(L, path)
     L.rcd_default_settings.restype = Settings
     L.rcd_default_settings.argtypes = []
     L.rcd_series_names.restype = C.c_int
@@ -215,6 +222,24 @@ def lib():
     return L
 
 
+def _struct_sizes() -> dict[int, tuple[str, type]]:
+    """rcd_sizeof's index -> (C name, ctypes struct); the structs are defined below lib()."""
+    return {0: ("rcd_settings", Settings), 1: ("rcd_scene", Scene), 2: ("rcd_step_stats", StepStats),
+            3: ("rcd_bond_view", BondView), 4: ("rcd_problem_rows", ProblemRows),
+            5: ("rcd_local_settings", LocalSettings), 6: ("rcd_local_stats", LocalStats)}
+
+
+def _check_sizes(L, path) -> None:
+    """Refuse a library whose struct sizes differ from the ctypes mirrors (a layout drift)."""
+    L.rcd_sizeof.restype = C.c_int64
+    L.rcd_sizeof.argtypes = [C.c_int32]
+    bad = [f"{name}: C {L.rcd_sizeof(k)} bytes, ctypes {C.sizeof(cls)}"
+           for k, (name, cls) in _struct_sizes().items() if L.rcd_sizeof(k) != C.sizeof(cls)]
+    if bad:
+        raise OSError(f"rockcd's solver library {path} and its Python binding disagree on struct layouts "
+                      f"({'; '.join(bad)}): rebuild with `pip install .`")
+
+
 def series_columns() -> tuple[str, ...]:
     buf = C.create_string_buffer(1024)
     if lib().rcd_series_names(buf, len(buf)) != STATUS_OK:  # pragma: no cover
@@ -246,6 +271,10 @@ def make_settings(**overrides) -> Settings:
             if arr.shape != (2,):
                 raise ValueError(f"solver setting {key!r} must be a pair of numbers, got {value!r}")
             setattr(s, key, (C.c_double * 2)(*arr))
+        elif key == "method" and isinstance(value, str):
+            if value not in METHODS:
+                raise ValueError(f"solver setting 'method' must be one of {', '.join(METHODS)}, got {value!r}")
+            s.method = METHODS[value]
         elif isinstance(getattr(s, key), float):
             setattr(s, key, float(value))
         else:
@@ -408,7 +437,7 @@ class World:
         return series[: rows.value], stats[: done.value]
 
     def set_solver(self, tol: float, max_sweeps: int) -> None:
-        """Change the NSGS tolerance and sweep cap from the next step on."""
+        """Change the NSGS tolerance and sweep cap (also those of the Newton method's fallback) from the next step on."""
         err = C.create_string_buffer(_ERR_LEN)
         _check(self._lib.rcd_world_set_solver(self._handle(), float(tol), int(max_sweeps), err, _ERR_LEN), err)
         self.settings.tol = float(tol)

@@ -14,11 +14,28 @@ from rockcd.solver_ext import (
     DRIVE_VELOCITY,
     SolverInputError,
     World,
-    make_settings,
     series_columns,
 )
+from rockcd.solver_ext import make_settings as _make_settings
 
 COL = {name: k for k, name in enumerate(series_columns())}
+
+# Every test here runs with both methods for the step's contact problem: the
+# physics asserted does not depend on the method.
+_METHOD = {"name": "nsgs"}
+
+
+@pytest.fixture(params=["nsgs", "newton"], autouse=True)
+def method(request):
+    _METHOD["name"] = request.param
+    yield request.param
+    _METHOD["name"] = "nsgs"
+
+
+def make_settings(**kw):
+    kw.setdefault("method", _METHOD["name"])
+    return _make_settings(**kw)
+
 CN, CT, DC = 1.0e4, 2.0e4, 0.01  # cohesions [Pa] and debonding distance [m]
 
 
@@ -66,8 +83,12 @@ def test_bond_below_its_limit_holds_without_motion():
     w = _bonded_pair((0.0, 1.0), l=l, mode=DRIVE_FORCE, rate=0.9 * CN * l / 0.2)
     series, _ = w.advance(200)
     assert np.all(w.bonds()["state"] == 0)
-    assert np.abs(series[:, COL["disp"]]).max() < 1e-12
-    np.testing.assert_allclose(series[:, COL["F_driven"]], series[:, COL["F_applied"]], rtol=1e-9, atol=1e-9)
+    # NSGS: rigid to round-off; Newton: its compliance (kappa = 1e-8 of the
+    # contact's own response) may leave a drift far below 1e-6 delta_c
+    assert np.abs(series[:, COL["disp"]]).max() < (1e-12 if _METHOD["name"] == "nsgs" else 1e-6 * DC)
+    # Newton: the compliance's tiny motion carries the platen's inertia (1e-7 of the load)
+    rtol = 1e-9 if _METHOD["name"] == "nsgs" else 1e-6
+    np.testing.assert_allclose(series[:, COL["F_driven"]], series[:, COL["F_applied"]], rtol=rtol, atol=1e-9)
 
 
 def _block_on_floor(alpha_deg, mu, h=1e-3):
@@ -98,8 +119,11 @@ def test_block_on_incline_slides_with_coulomb_acceleration(alpha):
     pose1, vel1 = w.bodies()
     a = (vel1[1, 0] - vel0[1, 0]) / (500 * 1e-3)
     assert a == pytest.approx(a_expected, rel=1e-6)
-    assert abs(vel1[1, 2]) < 1e-9  # no tipping of a flat block
-    assert abs(vel1[1, 1]) < 1e-9  # stays on the floor
+    # no tipping of a flat block, stays on the floor (Newton: within what its
+    # compliance lets the two contact points move, kappa = 1e-8 of their response)
+    small = 1e-9 if _METHOD["name"] == "nsgs" else 1e-8
+    assert abs(vel1[1, 2]) < small
+    assert abs(vel1[1, 1]) < small
 
 
 def _column(n_blocks=4, rate=1e5, shuffle=0):

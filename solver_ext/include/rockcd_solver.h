@@ -45,7 +45,7 @@ extern "C" {
 
 /* Bumped whenever a struct layout or a signature below changes; the ctypes
  * binding refuses a library whose version differs from its own. */
-#define RCD_ABI_VERSION 1
+#define RCD_ABI_VERSION 2
 
 typedef enum rcd_status {
     RCD_OK = 0,
@@ -66,6 +66,13 @@ typedef enum rcd_drive_mode {
 } rcd_drive_mode;
 
 /* Bond state of one contact point (rcd_get_bonds, state[]). */
+/* Method for the one-step contact problem (rcd_settings.method). */
+typedef enum rcd_method {
+    RCD_METHOD_NSGS = 0,   /* nonsmooth Gauss–Seidel on the local form (the reference) */
+    RCD_METHOD_NEWTON = 1  /* semismooth Newton / active set on the global (velocity) form,
+                              with a tiny compliance; falls back to NSGS if it fails */
+} rcd_method;
+
 typedef enum rcd_bond_state {
     RCD_BOND_INTACT = 0,
     RCD_BOND_BROKEN_TRACTION = 1, /* g_n reached delta_c first */
@@ -101,6 +108,10 @@ typedef struct rcd_settings {
     double drive_dir[2]; /* unit vector of the driven body's motion (0,-1) */
     int32_t record_every;/* a series row every this many steps (>= 1) */
     int32_t symmetric;   /* 1: alternate forward and backward sweeps */
+    int32_t method;      /* rcd_method */
+    int32_t max_iterations; /* Newton: cap on iterations (linear solves) per step */
+    double compliance;   /* Newton: relative compliance kappa of the equality rows,
+                            eps_c = kappa (w_nn + w_tt) / 2, in (0, 1e-2] */
 } rcd_settings;
 
 /* Scene description. All arrays are read during rcd_world_create only.
@@ -124,11 +135,16 @@ typedef struct rcd_scene {
 
 /* One step's solver statistics. */
 typedef struct rcd_step_stats {
-    int32_t sweeps;    /* NSGS sweeps done */
-    int32_t converged; /* 1 if error <= tol before max_sweeps */
-    double error;      /* final Quad norm (see docs/solver.md) [-] */
+    int32_t sweeps;    /* NSGS sweeps done; Newton: iterations (+ the sweeps of a fallback) */
+    int32_t converged; /* 1 if error <= tol before max_sweeps (NSGS), or the Newton
+                          method terminated (or its NSGS fallback converged) */
+    double error;      /* final Quad norm (see docs/solver.md) [-]; Newton: 0 when it
+                          terminated, else the fallback's Quad norm */
     int32_t n_contacts;/* contact points solved this step (bond + frictional) */
     int32_t n_broken;  /* bond points that broke this step */
+    int32_t fallback;  /* 1 if the Newton method failed and NSGS finished the step */
+    double residual;   /* max force-balance residual over the dofs at the Newton
+                          result, |M z - H r| / h [N/m] (0 for NSGS) */
 } rcd_step_stats;
 
 /* Columns of one time-series row (rcd_world_advance, series[]). */
@@ -167,6 +183,11 @@ typedef struct rcd_bond_view {
 } rcd_bond_view;
 
 RCD_API int32_t rcd_abi_version(void);
+
+/* sizeof of the structs above, for the binding's check at load time:
+ * which = 0 rcd_settings, 1 rcd_scene, 2 rcd_step_stats, 3 rcd_bond_view,
+ * 4 rcd_problem_rows, 5 rcd_local_settings, 6 rcd_local_stats; -1 otherwise. */
+RCD_API int64_t rcd_sizeof(int32_t which);
 
 /* Defaults of MODEL.md (paper values where it gives them). */
 RCD_API rcd_settings rcd_default_settings(void);

@@ -58,14 +58,15 @@
 #include <cstring>
 #include <exception>
 #include <memory>
-#include <random>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
+#include "active_set.h"
 #include "collide.h"
 #include "local_law.h"  // solve_local: the exact 2x2 solve, shared with local_nsgs.cpp
+#include "rows.h"
 
 namespace rcd {
 
@@ -81,61 +82,24 @@ struct InvalidInput : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-// Hot per-body state the sweep touches: velocity and inverse mass.
-struct BodyState {
-    Vec2 v;
-    double w;
-    double axx, axy, ayy;  // translational inverse mass (2x2 symmetric)
-    double inv_i;          // rotational inverse inertia
-};
-
-// Cold per-body data.
-struct Body {
-    int kind;
-    double mass, inertia;
-    Vec2 x;
-    double phi;
-    int v0, nv;  // polygon in body frame: local_verts[v0 .. v0+nv)
-};
-
-// One bonded contact point (two per interface).
-struct BondPoint {
-    int a, b;
-    int iface;
-    Vec2 la, lb;    // material point in a's and b's frames
-    Vec2 na, nb;    // edge normal in a's frame (a->b) and in b's frame (b->a)
-    double share;   // s = l/2 [m]
-    double g_ref = 0.0, s_ref = 0.0;  // plastic reference of gap and slip
-    double g_n = 0.0, g_t = 0.0;      // accumulated opening and slip
-    int state = RCD_BOND_INTACT;
-    int break_step = -1;
-    double rn = 0.0, rt = 0.0;        // last impulses (warm start)
-    double rn_prev = 0.0, rt_prev = 0.0;  // the step before
-};
-
-// Contact row the sweep works on. The first nb rows are bond points.
-struct Contact {
-    int a, b;
-    int bond;            // index of the bond point, -1 for a frictional contact
-    Vec2 n, t;
-    double cna, cta, cnb, ctb;  // r x n, r x t for a and b
-    // velocity change per unit impulse of a and b: (dvx, dvy, dw) for n and t
-    double ja_n[3], ja_t[3], jb_n[3], jb_t[3];
-    double wnn, wnt, wtt;       // local Delassus block
-    double idet;                // 1 / det W
-    double A, T0, muT;          // law parameters (impulses)
-    double bn, bt;              // velocity targets
-    double rn, rt;              // impulse
-    double un0, ut0;            // u- (start of step), for u^theta
-    double gap;
-    Vec2 p;                     // contact point at the start of the step [m]
-    uint64_t key;               // warm-start key of a frictional contact
-    int status;                 // 1 open (at tensile limit), 2 sliding
-    double rn0, rt0;            // impulse the sweep started from (warm start), for rcd_world_get_problem
-};
-
-struct StepContext {
-    double h, theta, t_mid;
+// splitmix64 (Steele, Lea & Flood 2014): a specified generator, so that a
+// seeded order is the same everywhere
+struct SplitMix64 {
+    uint64_t x = 0;
+    void seed(uint64_t s) { x = s; }
+    uint64_t next() {
+        uint64_t z = (x += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return z ^ (z >> 31);
+    }
+    // uniform in [0, n) by rejection (no modulo bias)
+    uint64_t below(uint64_t n) {
+        const uint64_t lim = UINT64_MAX - UINT64_MAX % n;
+        uint64_t v;
+        do v = next(); while (v >= lim);
+        return v % n;
+    }
 };
 
 // The exact 2x2 solve of every law, solve_local, lives in local_law.h.
@@ -161,7 +125,10 @@ struct World {
     std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start
     std::vector<std::pair<int, int>> pairs;
     BroadPhase broad;
-    std::mt19937_64 rng;
+    SplitMix64 rng;
+    std::vector<BodyDofs> dofs;            // velocity unknowns per body (Newton method)
+    int n_dofs = 0;
+    ActiveSetSolver newton;
     int driven = -1;
     Vec2 drive_dir{0.0, -1.0};
     double driven_x0 = 0.0;  // initial position along drive_dir
@@ -331,6 +298,8 @@ struct World {
             c.rt = cfg.warm_start ? bp.rt + (cfg.warm_start == 2 ? bp.rt - bp.rt_prev : 0.0) : 0.0;
             c.key = 0;
             c.status = 0;
+            c.set_n = bp.set_n;
+            c.set_t = bp.set_t;
             contacts.push_back(c);
         }
         // detected contacts between bodies without a live interface
@@ -361,6 +330,7 @@ struct World {
                     }
                 }
                 c.status = 0;
+                c.set_n = c.set_t = 2;
                 if (usable(c)) contacts.push_back(c);
             }
         }
@@ -403,11 +373,40 @@ struct World {
         }
     }
 
-    // ---- phase 4: NSGS sweeps ------------------------------------------------
+    // ---- phase 4: the contact problem (NSGS or the Newton method) ------------
     void solve(rcd_step_stats& st) {
+        order_rows();
+        st.n_contacts = static_cast<int>(contacts.size());
+        st.fallback = 0;
+        st.residual = 0.0;
+        if (cfg.method == RCD_METHOD_NEWTON) {
+            const ActiveSetResult r =
+                newton.solve(contacts, dofs, n_dofs, free_state, state, cfg.h, cfg.compliance, cfg.max_iterations);
+            st.residual = r.residual;
+            if (r.converged) {
+                st.sweeps = r.iterations;
+                st.converged = 1;
+                st.error = 0.0;
+                last_sweeps = r.iterations;
+                last_error = 0.0;
+                return;
+            }
+            // not terminated: NSGS finishes the step from the iterate (or the warm start)
+            st.fallback = 1;
+            for (Contact& c : contacts) c.set_n = c.set_t = 2;  // no set to start the next step from
+            nsgs(st);
+            st.sweeps += r.iterations;
+            last_sweeps = st.sweeps;
+            return;
+        }
+        nsgs(st);
+    }
+
+    // the visiting order: a seeded shuffle, then the interleave
+    void order_rows() {
         const int nc = static_cast<int>(contacts.size());
         // a seeded shuffle reorders the rows themselves: the sweep stays a linear walk
-        if (cfg.shuffle) std::shuffle(contacts.begin(), contacts.end(), rng);
+        if (cfg.shuffle) shuffle_rows();
         // visit rows as 0, m, 1, m+1, ... (m = half): consecutive local solves
         // then rarely share a body, so one solve's velocity update does not
         // stall the next one (measured +18 % updates/s; still a fixed order)
@@ -420,6 +419,19 @@ struct World {
             }
             contacts.swap(scratch);
         }
+    }
+
+    // Fisher–Yates on splitmix64: the same order on every platform and
+    // standard library (std::shuffle's algorithm is unspecified)
+    void shuffle_rows() {
+        for (size_t i = contacts.size(); i > 1; --i) {
+            const size_t j = static_cast<size_t>(rng.below(i));
+            std::swap(contacts[i - 1], contacts[j]);
+        }
+    }
+
+    void nsgs(rcd_step_stats& st) {
+        const int nc = static_cast<int>(contacts.size());
         const double omega = cfg.omega;
         std::vector<double> dr;  // Jacobi: impulse changes of the sweep
         if (cfg.jacobi) dr.assign(2 * static_cast<size_t>(nc), 0.0);
@@ -496,6 +508,8 @@ struct World {
             bp.rt_prev = bp.rt;
             bp.rn = c.rn;
             bp.rt = c.rt;
+            bp.set_n = c.set_n;
+            bp.set_t = c.set_t;
             if (bp.state != RCD_BOND_INTACT) {
                 W_fric -= c.rn * un + c.rt * ut;
                 if (c.rn > 0.0) ++n_active;
@@ -641,6 +655,11 @@ void validate_settings(const rcd_settings& s) {
               std::hypot(s.drive_dir[0], s.drive_dir[1]) > 0.0,
           "settings.drive_dir must be a finite non-zero vector");
     check(s.record_every >= 1, "settings.record_every must be >= 1");
+    check(s.method == RCD_METHOD_NSGS || s.method == RCD_METHOD_NEWTON,
+          "settings.method must be 0 (nsgs) or 1 (newton)");
+    check(s.max_iterations >= 1, "settings.max_iterations must be >= 1");
+    check(finite(s.compliance) && s.compliance > 0.0 && s.compliance <= 1e-2,
+          "settings.compliance must lie in (0, 1e-2]");
 }
 
 static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
@@ -720,6 +739,21 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
                       std::to_string((k + 1) % b.nv) + ")");
             check((p1 - p0).norm() > 1e-12 * size, at("polygon", i) + " has a zero-length edge");
         }
+    }
+    // the Newton method's unknowns: 3 dofs per free body, 1 for a force-driven platen
+    w.dofs.resize(n);
+    for (int i = 0; i < n; ++i) {
+        BodyDofs& d = w.dofs[i];
+        const Body& b = w.bodies[i];
+        d.first = w.n_dofs;
+        d.mass = b.mass;
+        d.inertia = b.inertia;
+        if (b.kind == RCD_BODY_FREE) d.n = 3;
+        else if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_FORCE) {
+            d.n = 1;
+            d.dir = w.drive_dir;
+        }
+        w.n_dofs += d.n;
     }
     w.movable.resize(n);
     for (int i = 0; i < n; ++i) w.movable[i] = w.bodies[i].kind != RCD_BODY_FIXED;
@@ -823,16 +857,29 @@ extern "C" {
 
 RCD_API int32_t rcd_abi_version(void) { return RCD_ABI_VERSION; }
 
+RCD_API int64_t rcd_sizeof(int32_t which) {
+    switch (which) {
+        case 0: return sizeof(rcd_settings);
+        case 1: return sizeof(rcd_scene);
+        case 2: return sizeof(rcd_step_stats);
+        case 3: return sizeof(rcd_bond_view);
+        case 4: return sizeof(rcd_problem_rows);
+        case 5: return sizeof(rcd_local_settings);
+        case 6: return sizeof(rcd_local_stats);
+        default: return -1;
+    }
+}
+
 RCD_API rcd_settings rcd_default_settings(void) {
     rcd_settings s;
     std::memset(&s, 0, sizeof s);
-    s.h = 1e-3;
+    s.h = 4e-3;
     s.theta = 0.5;
-    s.tol = 1e-4;
-    s.max_sweeps = 2000;
+    s.tol = 3e-5;
+    s.max_sweeps = 5000;
     s.min_sweeps = 1;
     s.omega = 1.0;
-    s.warm_start = 1;
+    s.warm_start = 2;
     s.jacobi = 0;
     s.shuffle = 0;
     s.seed = 0;
@@ -853,6 +900,9 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.drive_dir[1] = -1.0;
     s.record_every = 1;
     s.symmetric = 0;
+    s.method = RCD_METHOD_NSGS;
+    s.max_iterations = 50;
+    s.compliance = 1e-8;
     return s;
 }
 

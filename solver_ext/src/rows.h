@@ -1,0 +1,77 @@
+// rows.h: the records one step works on (internal to the solver).
+//
+// Shared by the step phases of solver.cpp and the active-set method of
+// active_set.cpp: the bodies' hot state, their cold data, the bond points and
+// the contact rows of a step. Not part of the C surface.
+#ifndef ROCKCD_ROWS_H
+#define ROCKCD_ROWS_H
+
+#include <cstdint>
+
+#include "collide.h"
+#include "rockcd_solver.h"
+
+namespace rcd {
+
+// Hot per-body state the sweep touches: velocity and inverse mass.
+struct BodyState {
+    Vec2 v;
+    double w;
+    double axx, axy, ayy;  // translational inverse mass (2x2 symmetric)
+    double inv_i;          // rotational inverse inertia
+};
+
+// Cold per-body data.
+struct Body {
+    int kind;
+    double mass, inertia;
+    Vec2 x;
+    double phi;
+    int v0, nv;  // polygon in body frame: local_verts[v0 .. v0+nv)
+};
+
+// One bonded contact point (two per interface).
+struct BondPoint {
+    int a, b;
+    int iface;
+    Vec2 la, lb;    // material point in a's and b's frames
+    Vec2 na, nb;    // edge normal in a's frame (a->b) and in b's frame (b->a)
+    double share;   // s = l/2 [m]
+    double g_ref = 0.0, s_ref = 0.0;  // plastic reference of gap and slip
+    double g_n = 0.0, g_t = 0.0;      // accumulated opening and slip
+    int state = RCD_BOND_INTACT;
+    int break_step = -1;
+    double rn = 0.0, rt = 0.0;        // last impulses (warm start)
+    int8_t set_n = 2, set_t = 2;      // last step's active set (Newton; 2 = none yet)
+    double rn_prev = 0.0, rt_prev = 0.0;  // the step before
+};
+
+// Contact row the sweep works on. The first nb rows are bond points.
+struct Contact {
+    int a, b;
+    int bond;            // index of the bond point, -1 for a frictional contact
+    Vec2 n, t;
+    double cna, cta, cnb, ctb;  // r x n, r x t for a and b
+    // velocity change per unit impulse of a and b: (dvx, dvy, dw) for n and t
+    double ja_n[3], ja_t[3], jb_n[3], jb_t[3];
+    double wnn, wnt, wtt;       // local Delassus block
+    double idet;                // 1 / det W
+    double A, T0, muT;          // law parameters (impulses)
+    double bn, bt;              // velocity targets
+    double rn, rt;              // impulse
+    double un0, ut0;            // u- (start of step), for u^theta
+    double gap;
+    Vec2 p;                     // contact point at the start of the step [m]
+    uint64_t key;               // warm-start key of a frictional contact
+    int status;                 // 1 open (at tensile limit), 2 sliding
+    int8_t set_n, set_t;        // Newton active set: -1 at lo, 0 inside, 1 at hi; 2 unknown
+    double rn0, rt0;            // impulse the sweep started from (warm start), for rcd_world_get_problem
+};
+
+struct StepContext {
+    double h, theta, t_mid;
+};
+
+}  // namespace rcd
+
+#endif  // ROCKCD_ROWS_H
