@@ -98,6 +98,8 @@ solver:
   alert: null
   # fraction of a penetration corrected per step. Allowed: float in [0.0, 1.0]
   gap_correction: 0.2
+  # method for each step's contact problem: 'nsgs' (nonsmooth Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md). Allowed: one of 'nsgs', 'newton'
+  method: nsgs
 
 # What is recorded and shown.
 output:

@@ -38,6 +38,9 @@ from typing import Any, ClassVar
 import numpy as np
 import yaml
 
+from rockcd.solver_ext.binding import METHODS as _SOLVER_METHODS
+from rockcd.solver_ext.binding import default_settings as _solver_defaults
+
 __all__ = [
     "PROVISIONAL_DEFAULTS",
     "CASE_SECTIONS",
@@ -72,12 +75,16 @@ __all__ = [
 # live here, in one place; the schema below reads them from this table and the
 # docs mark them "provisional".
 # ---------------------------------------------------------------------------
+# The solver's defaults have one source, the C library's rcd_default_settings.
+_C = _solver_defaults()
+_C_METHOD = {v: k for k, v in _SOLVER_METHODS.items()}[_C["method"]]
+
 PROVISIONAL_DEFAULTS: dict[str, Any] = {
     "loading.force_rate": 2e4,  # N/m/s
     "loading.velocity": 0.04,  # m/s
     "loading.velocity_ramp": 0.1,  # s
     "loading.platen_mass": None,  # kg/m; None = the sample's mass
-    "solver.h": 4e-3,  # s
+    "solver.h": _C["h"],  # s
 }
 
 
@@ -452,18 +459,18 @@ class SolverConfig(_Section):
     """Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2)."""
 
     h: float = _spec("float", _prov("solver.h"), "time step", unit="s", lo=0.0, lo_open=True)
-    theta: float = _spec("float", 0.5, "Moreau-Jean theta: positions advance with (1-theta) v- + theta v+",
+    theta: float = _spec("float", _C["theta"], "Moreau-Jean theta: positions advance with (1-theta) v- + theta v+",
                          lo=0.5, hi=1.0)
-    tol: float = _spec("float", 3e-5, "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
-    max_sweeps: int = _spec("int", 5000, "cap on NSGS sweeps per step", lo=1)
-    min_sweeps: int = _spec("int", 1, "NSGS sweeps done before convergence is tested", lo=1)
+    tol: float = _spec("float", _C["tol"], "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
+    max_sweeps: int = _spec("int", _C["max_sweeps"], "cap on NSGS sweeps per step", lo=1)
+    min_sweeps: int = _spec("int", _C["min_sweeps"], "NSGS sweeps done before convergence is tested", lo=1)
     post_failure_sweeps: int | None = _spec(
         "int", 300, "cap on NSGS sweeps per step once the collapse is detected (F_c is known by then)",
         lo=1, nullable=True, null_doc="max_sweeps")
-    omega: float = _spec("float", 1.0, "relaxation of the local solutions", lo=0.0, hi=2.0,
+    omega: float = _spec("float", _C["omega"], "relaxation of the local solutions", lo=0.0, hi=2.0,
                          lo_open=True, hi_open=True)
-    warm_start: bool = _spec("bool", True, "start each step from the previous step's impulses")
-    extrapolate: bool = _spec("bool", True, "warm start bond points from a linear extrapolation of the last two "
+    warm_start: bool = _spec("bool", _C["warm_start"] > 0, "start each step from the previous step's impulses")
+    extrapolate: bool = _spec("bool", _C["warm_start"] == 2, "warm start bond points from a linear extrapolation of the last two "
                               "steps' impulses (needs warm_start)")
     jacobi: bool = _spec("bool", False, "Jacobi (parallel) updates instead of Gauss-Seidel")
     symmetric: bool = _spec("bool", False, "symmetric Gauss-Seidel: alternate forward and backward sweeps")
@@ -472,7 +479,10 @@ class SolverConfig(_Section):
     alert: float | None = _spec(
         "float", None, "contact detection distance: gaps below it become contacts", unit="m", lo=0.0,
         nullable=True, null_doc="a fraction of the mean cell size")
-    gap_correction: float = _spec("float", 0.2, "fraction of a penetration corrected per step", lo=0.0, hi=1.0)
+    gap_correction: float = _spec("float", _C["gap_correction"], "fraction of a penetration corrected per step", lo=0.0, hi=1.0)
+    method: str = _spec("choice", _C_METHOD, "method for each step's contact problem: 'nsgs' (nonsmooth "
+                        "Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md)",
+                        choices=("nsgs", "newton"))
 
 
 @_register("output", _CASE_FIELDS)
