@@ -309,7 +309,9 @@ ActiveSetResult ActiveSetSolver::solve(std::vector<Contact>& contacts, const std
         for (int i = 0; i < n_dofs; ++i) gm = std::max(gm, std::fabs(g[i]));
         res.residual = gm / h;
     }
-    if (!ok) return res;  // the rows and state keep the warm start: the caller falls back
+    // not terminated: the rows and state keep the warm start, from which the
+    // caller's NSGS fallback starts (a cycling iterate is a worse start)
+    if (!ok || !res.converged) return res;
     // write the impulses and v+ = v_free + M^-1 H r (force balance exact)
     state = free_state;
     for (int k = 0; k < nc; ++k) {

@@ -37,8 +37,9 @@ public:
     // warm-start impulses rn, rt); free_state: v_free; state: in, the
     // warm-started velocities (the Newton start), out, v+ = v_free + M^-1 H r
     // of the impulses found (written only on success). On success the rows'
-    // rn, rt, status hold the result. compliance: kappa, the relative
-    // compliance of equality rows; max_iter: cap on Newton iterations.
+    // rn, rt, status hold the result; otherwise rows and state are untouched.
+    // compliance: kappa, the relative compliance of equality rows; max_iter:
+    // cap on Newton iterations.
     ActiveSetResult solve(std::vector<Contact>& contacts, const std::vector<BodyDofs>& dofs, int n_dofs,
                           const std::vector<BodyState>& free_state, std::vector<BodyState>& state, double h,
                           double compliance, int max_iter);

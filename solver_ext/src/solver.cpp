@@ -391,7 +391,7 @@ struct World {
                 last_error = 0.0;
                 return;
             }
-            // not terminated: NSGS finishes the step from the iterate (or the warm start)
+            // not terminated: NSGS does the step from the warm start
             st.fallback = 1;
             for (Contact& c : contacts) c.set_n = c.set_t = 2;  // no set to start the next step from
             nsgs(st);
@@ -901,7 +901,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.record_every = 1;
     s.symmetric = 0;
     s.method = RCD_METHOD_NSGS;
-    s.max_iterations = 50;
+    s.max_iterations = 25;
     s.compliance = 1e-8;
     return s;
 }
