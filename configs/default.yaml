@@ -98,6 +98,8 @@ solver:
   alert: null
   # fraction of a penetration corrected per step. Allowed: float in [0.0, 1.0]
   gap_correction: 0.2
+  # NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also below this share of C_n d. Allowed: float > 0.0, or null; null: off (the Quad norm alone)
+  balance_tol: null
   # method for each step's contact problem: 'nsgs' (nonsmooth Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md). Allowed: one of 'nsgs', 'newton'
   method: nsgs
 

@@ -480,6 +480,9 @@ class SolverConfig(_Section):
         "float", None, "contact detection distance: gaps below it become contacts", unit="m", lo=0.0,
         nullable=True, null_doc="a fraction of the mean cell size")
     gap_correction: float = _spec("float", _C["gap_correction"], "fraction of a penetration corrected per step", lo=0.0, hi=1.0)
+    balance_tol: float | None = _spec(
+        "float", None, "NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also "
+        "below this share of C_n d", lo=0.0, lo_open=True, nullable=True, null_doc="off (the Quad norm alone)")
     method: str = _spec("choice", _C_METHOD, "method for each step's contact problem: 'nsgs' (nonsmooth "
                         "Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md)",
                         choices=("nsgs", "newton"))

@@ -82,6 +82,7 @@ class Settings(C.Structure):
         ("method", C.c_int32),
         ("max_iterations", C.c_int32),
         ("compliance", C.c_double),
+        ("balance_tol", C.c_double),
     ]
 
 

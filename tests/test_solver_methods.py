@@ -16,7 +16,7 @@ COL = {name: k for k, name in enumerate(series_columns())}
 CN, CT, DC = 1.0e4, 2.0e4, 0.01
 
 
-def _column(method, n_blocks=4, rate=1e5, shuffle=0, tol=1e-10, **kw):
+def _column(method, n_blocks=4, rate=1e5, shuffle=0, tol=1e-10, max_sweeps=2000, **kw):
     """A column of bonded square blocks between a fixed base and a force-driven platen."""
     b = SceneBuilder()
     size = 0.1
@@ -27,7 +27,7 @@ def _column(method, n_blocks=4, rate=1e5, shuffle=0, tol=1e-10, **kw):
         y = size * (k + 1)
         b.add_bond(ids[k], ids[k + 1], (-size / 2, y), (size / 2, y))
     s = make_settings(h=1e-3, drive_mode=DRIVE_FORCE, drive_rate=rate, cn=CN, ct=CN, delta_c=DC,
-                      tol=tol, max_sweeps=2000, alert=1e-3, shuffle=shuffle, seed=7, method=method, **kw)
+                      tol=tol, max_sweeps=max_sweeps, alert=1e-3, shuffle=shuffle, seed=7, method=method, **kw)
     return World(s, b.arrays())
 
 
@@ -127,3 +127,28 @@ GOLDEN = "1795506dfc07f86d0064edf7e658209e16a18da48156092a6d872a79bf916a3f"
 
 def test_golden_hash_of_a_small_run():
     assert _golden_run() == GOLDEN
+
+
+def test_balance_tol_stops_nsgs_only_once_the_platens_forces_balance():
+    # a loose Quad tolerance alone leaves the column's two platen reactions
+    # apart; with balance_tol every step goes on until they agree within it
+    loose = _column("nsgs", tol=1e-2, rate=1e6)
+    s_loose, st_loose = loose.advance(50)
+    gap_loose = np.abs(s_loose[:, COL["F_driven"]] - s_loose[:, COL["F_fixed"]])
+    tol_n = 0.05 * gap_loose.max()
+    tight = _column("nsgs", tol=1e-2, rate=1e6, balance_tol=tol_n)
+    s_tight, st_tight = tight.advance(50)
+    gap = np.abs(s_tight[:, COL["F_driven"]] - s_tight[:, COL["F_fixed"]])
+    # a step whose cells really accelerate (the gap correction moves them) has
+    # an imbalance no sweep removes: it hits the cap and counts as not converged
+    conv = st_tight["converged"] == 1
+    assert conv.mean() > 0.8
+    assert gap[conv].max() <= tol_n * (1 + 1e-9)
+    assert np.all(st_tight["sweeps"][~conv] == 2000)
+    np.testing.assert_allclose(st_tight["residual"], gap, rtol=1e-9, atol=1e-12 * tol_n)
+    assert st_tight["sweeps"].sum() > st_loose["sweeps"].sum()
+
+
+def test_negative_balance_tol_is_refused():
+    with pytest.raises(ValueError, match="balance_tol"):
+        World(make_settings(balance_tol=-1.0), _column("nsgs")._scene)

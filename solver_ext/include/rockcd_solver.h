@@ -112,6 +112,9 @@ typedef struct rcd_settings {
     int32_t max_iterations; /* Newton: cap on iterations (linear solves) per step */
     double compliance;   /* Newton: relative compliance kappa of the equality rows,
                             eps_c = kappa (w_nn + w_tt) / 2, in (0, 1e-2] */
+    double balance_tol;  /* NSGS: a step converges only once also the platens' force
+                            balance |F_driven - F_fixed + sum m g.d| <= balance_tol
+                            [N/m]; 0: off (the Quad norm alone) */
 } rcd_settings;
 
 /* Scene description. All arrays are read during rcd_world_create only.
@@ -143,8 +146,9 @@ typedef struct rcd_step_stats {
     int32_t n_contacts;/* contact points solved this step (bond + frictional) */
     int32_t n_broken;  /* bond points that broke this step */
     int32_t fallback;  /* 1 if the Newton method failed and NSGS finished the step */
-    double residual;   /* max force-balance residual over the dofs at the Newton
-                          result, |M z - H r| / h [N/m] (0 for NSGS) */
+    double residual;   /* Newton: max force-balance residual over the dofs,
+                          |M z - H r| / h [N/m]; NSGS: the platens' force balance
+                          |F_driven - F_fixed + sum m g.d| at the last sweep [N/m] */
 } rcd_step_stats;
 
 /* Columns of one time-series row (rcd_world_advance, series[]). */

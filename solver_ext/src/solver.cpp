@@ -127,6 +127,8 @@ struct World {
     BroadPhase broad;
     SplitMix64 rng;
     std::vector<BodyDofs> dofs;            // velocity unknowns per body (Newton method)
+    std::vector<std::pair<int, double>> platen_rows;  // rows on a platen, sign in F_driven - F_fixed
+    double weight_along_drive = 0.0;       // sum of m g.d over free bodies [N/m]
     int n_dofs = 0;
     ActiveSetSolver newton;
     int driven = -1;
@@ -435,8 +437,25 @@ struct World {
         const double omega = cfg.omega;
         std::vector<double> dr;  // Jacobi: impulse changes of the sweep
         if (cfg.jacobi) dr.assign(2 * static_cast<size_t>(nc), 0.0);
+        // the platens' force balance: rows on a driven or fixed body, with the
+        // sign of their share of F_driven - F_fixed (see update_bonds_and_store)
+        platen_rows.clear();
+        for (int k = 0; k < nc; ++k) {
+            const int ka = bodies[contacts[k].a].kind, kb = bodies[contacts[k].b].kind;
+            const double s = (kb == RCD_BODY_DRIVEN ? -1.0 : 0.0) + (ka == RCD_BODY_DRIVEN ? 1.0 : 0.0) -
+                             (kb == RCD_BODY_FIXED ? 1.0 : 0.0) + (ka == RCD_BODY_FIXED ? 1.0 : 0.0);
+            if (s != 0.0) platen_rows.push_back({k, s});
+        }
+        auto imbalance = [&]() {
+            double f = weight_along_drive;
+            for (const auto& pr : platen_rows) {
+                const Contact& c = contacts[pr.first];
+                f += pr.second * (c.rn * c.n + c.rt * c.t).dot(drive_dir) / cfg.h;
+            }
+            return std::fabs(f);
+        };
         int sweep = 0;
-        double err = 0.0;
+        double err = 0.0, bal = 0.0;
         bool conv = nc == 0;
         while (!conv && sweep < cfg.max_sweeps) {
             double num = 0.0, den = 0.0;
@@ -469,10 +488,12 @@ struct World {
             ++sweep;
             err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
             conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
+            if (conv && cfg.balance_tol > 0.0) conv = (bal = imbalance()) <= cfg.balance_tol;
         }
         st.sweeps = sweep;
         st.converged = conv ? 1 : 0;
         st.error = err;
+        st.residual = cfg.balance_tol > 0.0 ? bal : imbalance();
         st.n_contacts = nc;
         last_sweeps = sweep;
         last_error = err;
@@ -660,6 +681,7 @@ void validate_settings(const rcd_settings& s) {
     check(s.max_iterations >= 1, "settings.max_iterations must be >= 1");
     check(finite(s.compliance) && s.compliance > 0.0 && s.compliance <= 1e-2,
           "settings.compliance must lie in (0, 1e-2]");
+    check(finite(s.balance_tol) && s.balance_tol >= 0.0, "settings.balance_tol must be >= 0 N/m (0: off)");
 }
 
 static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
@@ -755,6 +777,9 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
         }
         w.n_dofs += d.n;
     }
+    for (int i = 0; i < n; ++i)
+        if (w.bodies[i].kind == RCD_BODY_FREE)
+            w.weight_along_drive += w.bodies[i].mass * Vec2(cfg.gravity[0], cfg.gravity[1]).dot(w.drive_dir);
     w.movable.resize(n);
     for (int i = 0; i < n; ++i) w.movable[i] = w.bodies[i].kind != RCD_BODY_FIXED;
     w.boxes.resize(n);
@@ -903,6 +928,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.method = RCD_METHOD_NSGS;
     s.max_iterations = 25;
     s.compliance = 1e-8;
+    s.balance_tol = 0.0;
     return s;
 }
 
