@@ -68,6 +68,17 @@ struct Contact {
     double rn0, rt0;            // impulse the sweep started from (warm start), for rcd_world_get_problem
 };
 
+// The fields of a contact row the NSGS sweep reads and writes, compact
+// (152 bytes against the full record's ~330) and laid out in visiting order.
+struct HotRow {
+    int32_t a, b, status, pad_;
+    double nx, ny;              // normal (the tangent is perp(n) = (-ny, nx))
+    double cna, cta, cnb, ctb;  // r x n, r x t for a and b
+    double wnn, wnt, wtt, idet; // local Delassus block (with its shift) and 1 / det
+    double A, T0, muT, bn, bt;  // law
+    double rn, rt;              // impulse
+};
+
 struct StepContext {
     double h, theta, t_mid;
 };

@@ -121,7 +121,8 @@ struct World {
     std::vector<std::pair<int, int>> iface_bodies;
     std::vector<uint64_t> bonded_pairs;    // sorted keys of pairs with a live interface
     std::vector<Contact> contacts;         // this step's rows
-    std::vector<Contact> scratch;          // reordering buffer
+    std::vector<int> order, scratch;       // the sweep's visiting order (indices into contacts)
+    std::vector<HotRow> hot;               // what the sweep reads and writes, in visiting order
     std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start
     std::vector<std::pair<int, int>> pairs;
     BroadPhase broad;
@@ -404,10 +405,12 @@ struct World {
         nsgs(st);
     }
 
-    // the visiting order: a seeded shuffle, then the interleave
+    // the visiting order: a seeded shuffle, then the interleave (an index
+    // permutation: the records stay where prepare_contacts put them)
     void order_rows() {
         const int nc = static_cast<int>(contacts.size());
-        // a seeded shuffle reorders the rows themselves: the sweep stays a linear walk
+        order.resize(nc);
+        for (int k = 0; k < nc; ++k) order[k] = k;
         if (cfg.shuffle) shuffle_rows();
         // visit rows as 0, m, 1, m+1, ... (m = half): consecutive local solves
         // then rarely share a body, so one solve's velocity update does not
@@ -416,24 +419,50 @@ struct World {
             const int m = (nc + 1) / 2;
             scratch.clear();
             for (int i = 0; i < m; ++i) {
-                scratch.push_back(contacts[i]);
-                if (i + m < nc) scratch.push_back(contacts[i + m]);
+                scratch.push_back(order[i]);
+                if (i + m < nc) scratch.push_back(order[i + m]);
             }
-            contacts.swap(scratch);
+            order.swap(scratch);
         }
     }
 
     // Fisher–Yates on splitmix64: the same order on every platform and
     // standard library (std::shuffle's algorithm is unspecified)
     void shuffle_rows() {
-        for (size_t i = contacts.size(); i > 1; --i) {
+        for (size_t i = order.size(); i > 1; --i) {
             const size_t j = static_cast<size_t>(rng.below(i));
-            std::swap(contacts[i - 1], contacts[j]);
+            std::swap(order[i - 1], order[j]);
         }
     }
 
     void nsgs(rcd_step_stats& st) {
         const int nc = static_cast<int>(contacts.size());
+        // the hot fields, compact and in visiting order
+        hot.resize(nc);
+        for (int i = 0; i < nc; ++i) {
+            const Contact& c = contacts[order[i]];
+            HotRow& r = hot[i];
+            r.a = c.a;
+            r.b = c.b;
+            r.status = 0;
+            r.nx = c.n.x();
+            r.ny = c.n.y();
+            r.cna = c.cna;
+            r.cta = c.cta;
+            r.cnb = c.cnb;
+            r.ctb = c.ctb;
+            r.wnn = c.wnn;
+            r.wnt = c.wnt;
+            r.wtt = c.wtt;
+            r.idet = c.idet;
+            r.A = c.A;
+            r.T0 = c.T0;
+            r.muT = c.muT;
+            r.bn = c.bn;
+            r.bt = c.bt;
+            r.rn = c.rn;
+            r.rt = c.rt;
+        }
         const double omega = cfg.omega;
         std::vector<double> dr;  // Jacobi: impulse changes of the sweep
         if (cfg.jacobi) dr.assign(2 * static_cast<size_t>(nc), 0.0);
@@ -441,7 +470,7 @@ struct World {
         // sign of their share of F_driven - F_fixed (see update_bonds_and_store)
         platen_rows.clear();
         for (int k = 0; k < nc; ++k) {
-            const int ka = bodies[contacts[k].a].kind, kb = bodies[contacts[k].b].kind;
+            const int ka = bodies[hot[k].a].kind, kb = bodies[hot[k].b].kind;
             const double s = (kb == RCD_BODY_DRIVEN ? -1.0 : 0.0) + (ka == RCD_BODY_DRIVEN ? 1.0 : 0.0) -
                              (kb == RCD_BODY_FIXED ? 1.0 : 0.0) + (ka == RCD_BODY_FIXED ? 1.0 : 0.0);
             if (s != 0.0) platen_rows.push_back({k, s});
@@ -449,8 +478,9 @@ struct World {
         auto imbalance = [&]() {
             double f = weight_along_drive;
             for (const auto& pr : platen_rows) {
-                const Contact& c = contacts[pr.first];
-                f += pr.second * (c.rn * c.n + c.rt * c.t).dot(drive_dir) / cfg.h;
+                const HotRow& c = hot[pr.first];
+                const Vec2 n(c.nx, c.ny);
+                f += pr.second * (c.rn * n + c.rt * perp(n)).dot(drive_dir) / cfg.h;
             }
             return std::fabs(f);
         };
@@ -463,9 +493,9 @@ struct World {
             const bool back = cfg.symmetric && (sweep & 1);
             for (int i = 0; i < nc; ++i) {
                 const int k = back ? nc - 1 - i : i;
-                Contact& c = contacts[k];
+                HotRow& c = hot[k];
                 double un, ut;
-                rel_vel(c, un, ut);
+                hot_rel_vel(c, un, ut);
                 // q = u - W r : the contact's velocity without its own impulse
                 const double qn = un - c.wnn * c.rn - c.wnt * c.rt;
                 const double qt = ut - c.wnt * c.rn - c.wtt * c.rt;
@@ -476,7 +506,7 @@ struct World {
                     dr[2 * k] = drn;
                     dr[2 * k + 1] = drt;
                 } else {
-                    apply(c, drn, drt);
+                    hot_apply(c, drn, drt);
                 }
                 c.rn += drn;
                 c.rt += drt;
@@ -484,11 +514,17 @@ struct World {
                 den += c.rn * (c.wnn * c.rn + c.wnt * c.rt) + c.rt * (c.wnt * c.rn + c.wtt * c.rt);
             }
             if (cfg.jacobi)
-                for (int k = 0; k < nc; ++k) apply(contacts[k], dr[2 * k], dr[2 * k + 1]);
+                for (int k = 0; k < nc; ++k) hot_apply(hot[k], dr[2 * k], dr[2 * k + 1]);
             ++sweep;
             err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
             conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
             if (conv && cfg.balance_tol > 0.0) conv = (bal = imbalance()) <= cfg.balance_tol;
+        }
+        for (int i = 0; i < nc; ++i) {
+            Contact& c = contacts[order[i]];
+            c.rn = hot[i].rn;
+            c.rt = hot[i].rt;
+            c.status = hot[i].status;
         }
         st.sweeps = sweep;
         st.converged = conv ? 1 : 0;
@@ -499,6 +535,34 @@ struct World {
         last_error = err;
     }
 
+    // relative velocity of a hot row from the bodies' velocities (as rel_vel)
+    inline void hot_rel_vel(const HotRow& c, double& un, double& ut) const {
+        const BodyState& sa = state[c.a];
+        const BodyState& sb = state[c.b];
+        const double dx = sb.v.x() - sa.v.x(), dy = sb.v.y() - sa.v.y();
+        un = (c.nx * dx + c.ny * dy) + c.cnb * sb.w - c.cna * sa.w;
+        ut = (-c.ny * dx + c.nx * dy) + c.ctb * sb.w - c.cta * sa.w;
+    }
+
+    // v += M^-1 H r for a hot row: the Jacobian columns are formed from the
+    // bodies' inverse masses with the same arithmetic as fill_row, so the
+    // result is the same to the bit as with the stored ja/jb columns
+    inline void hot_apply(const HotRow& c, double drn, double drt) {
+        BodyState& sa = state[c.a];
+        BodyState& sb = state[c.b];
+        const double tx = -c.ny, ty = c.nx;
+        const double bn0 = sb.axx * c.nx + sb.axy * c.ny, bn1 = sb.axy * c.nx + sb.ayy * c.ny, bn2 = sb.inv_i * c.cnb;
+        const double bt0 = sb.axx * tx + sb.axy * ty, bt1 = sb.axy * tx + sb.ayy * ty, bt2 = sb.inv_i * c.ctb;
+        const double an0 = sa.axx * c.nx + sa.axy * c.ny, an1 = sa.axy * c.nx + sa.ayy * c.ny, an2 = sa.inv_i * c.cna;
+        const double at0 = sa.axx * tx + sa.axy * ty, at1 = sa.axy * tx + sa.ayy * ty, at2 = sa.inv_i * c.cta;
+        sb.v.x() += bn0 * drn + bt0 * drt;
+        sb.v.y() += bn1 * drn + bt1 * drt;
+        sb.w += bn2 * drn + bt2 * drt;
+        sa.v.x() -= an0 * drn + at0 * drt;
+        sa.v.y() -= an1 * drn + at1 * drt;
+        sa.w -= an2 * drn + at2 * drt;
+    }
+
     // ---- phase 5: energies, bond states, stored impulses ------------------
     int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before) {
         const double h = ctx.h, th = ctx.theta;
@@ -506,7 +570,8 @@ struct World {
         warm.clear();
         f_driven = f_fixed = 0.0;
         n_active = 0;
-        for (Contact& c : contacts) {
+        for (const int idx : order) {  // in visiting order (the sums' order)
+            Contact& c = contacts[idx];
             double un1, ut1;
             rel_vel(c, un1, ut1);
             const double un = (1.0 - th) * c.un0 + th * un1;  // u^theta
@@ -1052,7 +1117,8 @@ RCD_API rcd_status rcd_world_get_contacts(const rcd_world* world, int32_t cap, i
         rcd::check(world != nullptr, "world is NULL");
         const rcd::World& w = world->impl;
         int m = 0;
-        for (const rcd::Contact& c : w.contacts) {
+        for (const int idx : w.order) {  // in the last sweep's visiting order
+            const rcd::Contact& c = w.contacts[idx];
             if (c.bond >= 0 && w.bonds[c.bond].state == RCD_BOND_INTACT) continue;
             if (m < cap) {
                 if (bodies) {
@@ -1097,7 +1163,7 @@ RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, co
         const int m = static_cast<int>(w.contacts.size());
         const int nw = std::min(m, static_cast<int>(cap));
         for (int k = 0; rows && k < nw; ++k) {
-            const rcd::Contact& c = w.contacts[k];
+            const rcd::Contact& c = w.contacts[w.order[k]];
             if (rows->bodies) {
                 rows->bodies[2 * k] = c.a;
                 rows->bodies[2 * k + 1] = c.b;
