@@ -20,18 +20,13 @@
 #include <string>
 #include <vector>
 
+#include "c_edge.h"
 #include "local_law.h"
 
 namespace rcd {
 namespace {
 
-struct BadInput : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
-
-void require(bool ok, const std::string& msg) {
-    if (!ok) throw BadInput(msg);
-}
+void require(bool ok, const std::string& msg) { check(ok, msg); }
 
 // What solve_local reads (see local_law.h).
 struct LocalRow {
@@ -40,9 +35,6 @@ struct LocalRow {
     double bn, bt;
 };
 
-void write_message(char* err, size_t len, const char* msg) {
-    if (err && len > 0) std::snprintf(err, len, "%s", msg);
-}
 
 std::string at(const char* what, long i) { return std::string(what) + "[" + std::to_string(i) + "]"; }
 
@@ -148,7 +140,7 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
         err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
         conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
         if (!std::isfinite(num) || !std::isfinite(den))
-            throw std::runtime_error("non-finite impulse at sweep " + std::to_string(sweep));
+            throw NumericalFailure("non-finite impulse at sweep " + std::to_string(sweep));
     }
     if (u)
         for (int i = 0; i < m; ++i) u[i] = row_dot(row_ptr, col_idx, values, r, i) + q[i];
@@ -169,24 +161,11 @@ RCD_API rcd_status rcd_solve_local_problem(int32_t n_contacts, const int32_t* ro
                                            const double* target, const double* mu,
                                            const rcd_local_settings* settings, double* r, double* u,
                                            rcd_local_stats* stats, char* err, size_t err_len) {
-    try {
-        rcd::write_message(err, err_len, "");
-        rcd::require(settings != nullptr, "settings must not be NULL");
+    return rcd::guarded(err, err_len, [&]() {
+        rcd::check(settings != nullptr, "settings must not be NULL");
         rcd::solve(n_contacts, row_ptr, col_idx, values, q, law, target, mu, *settings, r, u, stats);
         return RCD_OK;
-    } catch (const rcd::BadInput& e) {
-        rcd::write_message(err, err_len, e.what());
-        return RCD_INVALID_ARGUMENT;
-    } catch (const std::bad_alloc&) {
-        rcd::write_message(err, err_len, "out of memory");
-        return RCD_INTERNAL_ERROR;
-    } catch (const std::runtime_error& e) {
-        rcd::write_message(err, err_len, e.what());
-        return RCD_NUMERICAL_ERROR;
-    } catch (...) {
-        rcd::write_message(err, err_len, "internal error: unknown exception");
-        return RCD_INTERNAL_ERROR;
-    }
+    });
 }
 
 }  // extern "C"

@@ -1,0 +1,119 @@
+// integrate.cpp: the phases after the solve: energies, bond states and the
+// stored impulses, positions, and the step that runs every phase in order.
+#include "world.h"
+
+namespace rcd {
+
+// ---- phase 5: energies, bond states, stored impulses ------------------
+int World::update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before) {
+    const double h = ctx.h, th = ctx.theta;
+    int broken_now = 0;
+    warm.clear();
+    f_driven = f_fixed = 0.0;
+    n_active = 0;
+    for (const int idx : order) {  // in visiting order (the sums' order)
+        Contact& c = contacts[idx];
+        double un1, ut1;
+        rel_vel(c, un1, ut1);
+        const double un = (1.0 - th) * c.un0 + th * un1;  // u^theta
+        const double ut = (1.0 - th) * c.ut0 + th * ut1;
+        // reactions on the platens (impulse on b is +r, on a is -r)
+        const Vec2 P = c.rn * c.n + c.rt * c.t;
+        const int kb = bodies[c.b].kind, ka = bodies[c.a].kind;
+        if (kb == RCD_BODY_DRIVEN) f_driven -= P.dot(drive_dir) / h;
+        if (ka == RCD_BODY_DRIVEN) f_driven += P.dot(drive_dir) / h;
+        if (kb == RCD_BODY_FIXED) f_fixed += P.dot(drive_dir) / h;
+        if (ka == RCD_BODY_FIXED) f_fixed -= P.dot(drive_dir) / h;
+        if (c.bond < 0) {
+            W_fric -= c.rn * un + c.rt * ut;
+            if (c.rn > 0.0) ++n_active;
+            warm[c.key] = {c.rn, c.rt};
+            continue;
+        }
+        BondPoint& bp = bonds[c.bond];
+        bp.rn_prev = bp.rn;
+        bp.rt_prev = bp.rt;
+        bp.rn = c.rn;
+        bp.rt = c.rt;
+        bp.set_n = c.set_n;
+        bp.set_t = c.set_t;
+        if (bp.state != RCD_BOND_INTACT) {
+            W_fric -= c.rn * un + c.rt * ut;
+            if (c.rn > 0.0) ++n_active;
+            continue;
+        }
+        W_n -= c.rn * un;
+        W_t -= c.rt * ut;
+        if (c.status & 1) {  // at the tensile limit: irreversible opening
+            const double dg = std::max(0.0, h * un);
+            bp.g_n += dg;
+            bp.g_ref += dg;
+        }
+        if (c.status & 2) {  // at the shear limit: irreversible slip
+            bp.g_t += h * std::fabs(ut);
+            bp.s_ref += h * ut;
+        }
+        const double fn = bp.g_n / cfg.delta_c, ft = bp.g_t / cfg.delta_c;
+        if (fn >= 1.0 || ft >= 1.0) {
+            bp.state = fn >= ft ? RCD_BOND_BROKEN_TRACTION : RCD_BOND_BROKEN_SHEAR;
+            bp.break_step = static_cast<int>(step);
+            if (bp.state == RCD_BOND_BROKEN_TRACTION)
+                E_n += cfg.cn * cfg.delta_c * bp.share;
+            else
+                E_t += cfg.ct * cfg.delta_c * bp.share;
+            ++broken_now;
+            --n_intact_points;
+            if (--iface_alive[bp.iface] == 0) --n_intact_ifaces;
+        }
+    }
+    // external work h f . v^theta
+    for (size_t i = 0; i < bodies.size(); ++i) {
+        const Body& b = bodies[i];
+        if (b.kind == RCD_BODY_FIXED) continue;
+        const Vec2 vth = (1.0 - th) * before[i].v + th * state[i].v;
+        if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_VELOCITY) {
+            W_ext += f_driven * h * vth.dot(drive_dir);  // the drive balances the contacts
+            continue;
+        }
+        Vec2 f = b.mass * Vec2(cfg.gravity[0], cfg.gravity[1]);
+        if (b.kind == RCD_BODY_DRIVEN) f += drive_dir * applied_force(ctx.t_mid);
+        W_ext += h * f.dot(vth);
+    }
+    if (broken_now) rebuild_bonded_pairs();
+    return broken_now;
+}
+
+// ---- phase 6: positions --------------------------------------------------
+void World::integrate_positions(const StepContext& ctx, const std::vector<BodyState>& before) {
+    const double h = ctx.h, th = ctx.theta;
+    for (size_t i = 0; i < bodies.size(); ++i) {
+        Body& b = bodies[i];
+        if (b.kind == RCD_BODY_FIXED) continue;
+        b.x += h * ((1.0 - th) * before[i].v + th * state[i].v);
+        b.phi += h * ((1.0 - th) * before[i].w + th * state[i].w);
+    }
+}
+
+// one Moreau–Jean step; false on a numerical failure (state restored)
+bool World::do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved) {
+    const StepContext ctx{cfg.h, cfg.theta, time + cfg.theta * cfg.h};
+    f_applied = applied_force(ctx.t_mid);
+    before = state;
+    saved = bodies;
+    update_geometry();
+    prepare_contacts(ctx);
+    free_velocities(ctx);
+    solve(st);
+    if (!finite_state()) {
+        state = before;
+        bodies = saved;
+        return false;
+    }
+    st.n_broken = update_bonds_and_store(ctx, before);
+    integrate_positions(ctx, before);
+    ++step;
+    time += cfg.h;
+    return true;
+}
+
+}  // namespace rcd

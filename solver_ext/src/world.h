@@ -1,0 +1,233 @@
+// world.h: the solver's world and the step context its phases share (internal).
+//
+// A step (World::do_step, integrate.cpp) runs the phases in order, each in
+// its own file: geometry, detection (broad and narrow phase: collide.cpp) and
+// contact preparation with the free velocities (prepare.cpp); the contact
+// problem, NSGS or the Newton method (step_solve.cpp, active_set.cpp); bond
+// states, energies and positions (integrate.cpp). Validation, construction
+// and the C edge are in solver.cpp. The physics is derived at the top of
+// solver.cpp.
+#ifndef ROCKCD_WORLD_H
+#define ROCKCD_WORLD_H
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "active_set.h"
+#include "c_edge.h"
+#include "collide.h"
+#include "rockcd_solver.h"
+#include "rows.h"
+
+namespace rcd {
+
+inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+inline Vec2 perp(const Vec2& a) { return Vec2(-a.y(), a.x()); }
+inline Vec2 rot(double c, double s, const Vec2& x) {
+    return Vec2(c * x.x() - s * x.y(), s * x.x() + c * x.y());
+}
+
+// splitmix64 (Steele, Lea & Flood 2014): a specified generator, so that a
+// seeded order is the same everywhere
+struct SplitMix64 {
+    uint64_t x = 0;
+    void seed(uint64_t s) { x = s; }
+    uint64_t next() {
+        uint64_t z = (x += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return z ^ (z >> 31);
+    }
+    // uniform in [0, n) by rejection (no modulo bias)
+    uint64_t below(uint64_t n) {
+        const uint64_t lim = UINT64_MAX - UINT64_MAX % n;
+        uint64_t v;
+        do v = next(); while (v >= lim);
+        return v % n;
+    }
+};
+
+struct World {
+    rcd_settings cfg;
+    std::vector<Body> bodies;
+    std::vector<BodyState> state;
+    // free velocities of the last step, v- + h M^-1 f, before the warm start
+    // is applied (filled in free_velocities; read by rcd_world_get_problem)
+    std::vector<BodyState> free_state;
+    std::vector<Vec2> local_verts, world_verts;
+    std::vector<Aabb> boxes;
+    std::vector<uint8_t> movable;
+    std::vector<BondPoint> bonds;
+    std::vector<int> iface_alive;          // per interface: intact points left
+    std::vector<std::pair<int, int>> iface_bodies;
+    std::vector<uint64_t> bonded_pairs;    // sorted keys of pairs with a live interface
+    std::vector<Contact> contacts;         // this step's rows
+    std::vector<int> order, scratch;       // the sweep's visiting order (indices into contacts)
+    std::vector<HotRow> hot;               // what the sweep reads and writes, in visiting order
+    std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start
+    std::vector<std::pair<int, int>> pairs;
+    BroadPhase broad;
+    SplitMix64 rng;
+    std::vector<BodyDofs> dofs;            // velocity unknowns per body (Newton method)
+    std::vector<std::pair<int, double>> platen_rows;  // rows on a platen, sign in F_driven - F_fixed
+    double weight_along_drive = 0.0;       // sum of m g.d over free bodies [N/m]
+    int n_dofs = 0;
+    ActiveSetSolver newton;
+    int driven = -1;
+    Vec2 drive_dir{0.0, -1.0};
+    double driven_x0 = 0.0;  // initial position along drive_dir
+    int64_t step = 0;
+    double time = 0.0;
+    // energies and counters [J/m]
+    double E_n = 0.0, E_t = 0.0, W_n = 0.0, W_t = 0.0, W_fric = 0.0, W_ext = 0.0;
+    int n_intact_ifaces = 0, n_intact_points = 0;
+    // last step's results
+    double f_driven = 0.0, f_fixed = 0.0, f_applied = 0.0;
+    int last_sweeps = 0;
+    double last_error = 0.0;
+    int n_active = 0;
+
+    static uint64_t pair_key(int i, int j) {
+        if (i > j) std::swap(i, j);
+        return (static_cast<uint64_t>(i) << 32) | static_cast<uint32_t>(j);
+    }
+    bool is_bonded(int i, int j) const {
+        return std::binary_search(bonded_pairs.begin(), bonded_pairs.end(), pair_key(i, j));
+    }
+
+    void rebuild_bonded_pairs() {
+        bonded_pairs.clear();
+        for (size_t k = 0; k < iface_alive.size(); ++k)
+            if (iface_alive[k] > 0)
+                bonded_pairs.push_back(pair_key(iface_bodies[k].first, iface_bodies[k].second));
+        std::sort(bonded_pairs.begin(), bonded_pairs.end());
+        bonded_pairs.erase(std::unique(bonded_pairs.begin(), bonded_pairs.end()), bonded_pairs.end());
+    }
+
+    double applied_force(double t) const {
+        return cfg.drive_mode == RCD_DRIVE_FORCE ? cfg.drive_rate * t : 0.0;
+    }
+    double drive_speed(double t) const {
+        if (cfg.drive_mode != RCD_DRIVE_VELOCITY) return 0.0;
+        const double ramp = cfg.drive_ramp > 0.0 ? std::min(1.0, t / cfg.drive_ramp) : 1.0;
+        return cfg.drive_rate * ramp;
+    }
+
+    double kinetic() const {
+        double k = 0.0;
+        for (size_t i = 0; i < bodies.size(); ++i) {
+            const Body& b = bodies[i];
+            if (b.kind == RCD_BODY_FIXED) continue;
+            if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_VELOCITY) continue;
+            const BodyState& s = state[i];
+            k += 0.5 * b.mass * s.v.squaredNorm() + 0.5 * b.inertia * s.w * s.w;
+        }
+        return k;
+    }
+
+    // ---- phase 1: geometry at the start of the step -------------------------
+    void update_geometry();
+
+    // fill the kinematic rows of a contact from its point, normal and bodies
+    void fill_row(Contact& c, const Vec2& p) const;
+
+    // a row whose local Delassus block is singular (no free body) is dropped
+    static bool usable(const Contact& c) {
+        return c.wnn + c.wtt > 0.0;
+    }
+
+    inline void rel_vel(const Contact& c, double& un, double& ut) const {
+        const BodyState& sa = state[c.a];
+        const BodyState& sb = state[c.b];
+        const Vec2 dv = sb.v - sa.v;
+        un = c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w;
+        ut = c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
+    }
+
+    inline void apply(const Contact& c, double drn, double drt) {
+        BodyState& sa = state[c.a];
+        BodyState& sb = state[c.b];
+        sb.v.x() += c.jb_n[0] * drn + c.jb_t[0] * drt;
+        sb.v.y() += c.jb_n[1] * drn + c.jb_t[1] * drt;
+        sb.w += c.jb_n[2] * drn + c.jb_t[2] * drt;
+        sa.v.x() -= c.ja_n[0] * drn + c.ja_t[0] * drt;
+        sa.v.y() -= c.ja_n[1] * drn + c.ja_t[1] * drt;
+        sa.w -= c.ja_n[2] * drn + c.ja_t[2] * drt;
+    }
+
+    // ---- phase 2: prepare contacts (bond points, then detected contacts) -----
+    void prepare_contacts(const StepContext& ctx);
+
+    void set_unilateral(Contact& c, double g, double mu, const StepContext& ctx) const;
+
+    // ---- phase 3: free velocities and warm start --------------------------
+    void free_velocities(const StepContext& ctx);
+
+    // ---- phase 4: the contact problem (NSGS or the Newton method) ------------
+    void solve(rcd_step_stats& st);
+
+    // the visiting order: a seeded shuffle, then the interleave (an index
+    // permutation: the records stay where prepare_contacts put them)
+    void order_rows();
+
+    // Fisher–Yates on splitmix64: the same order on every platform and
+    // standard library (std::shuffle's algorithm is unspecified)
+    void shuffle_rows();
+
+    void nsgs(rcd_step_stats& st);
+
+    // relative velocity of a hot row from the bodies' velocities (as rel_vel)
+    void hot_rel_vel(const HotRow& c, double& un, double& ut) const;
+
+    // v += M^-1 H r for a hot row: the Jacobian columns are formed from the
+    // bodies' inverse masses with the same arithmetic as fill_row, so the
+    // result is the same to the bit as with the stored ja/jb columns
+    void hot_apply(const HotRow& c, double drn, double drt);
+
+    // ---- phase 5: energies, bond states, stored impulses ------------------
+    int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before);
+
+    // ---- phase 6: positions --------------------------------------------------
+    void integrate_positions(const StepContext& ctx, const std::vector<BodyState>& before);
+
+    bool finite_state() const {
+        for (const BodyState& s : state)
+            if (!std::isfinite(s.v.x()) || !std::isfinite(s.v.y()) || !std::isfinite(s.w)) return false;
+        return true;
+    }
+
+    void record(double* row) const {
+        row[RCD_COL_TIME] = time;
+        row[RCD_COL_F_APPLIED] = f_applied;
+        row[RCD_COL_F_DRIVEN] = f_driven;
+        row[RCD_COL_F_FIXED] = f_fixed;
+        row[RCD_COL_DISP] = driven >= 0 ? bodies[driven].x.dot(drive_dir) - driven_x0 : 0.0;
+        row[RCD_COL_VEL] = driven >= 0 ? state[driven].v.dot(drive_dir) : 0.0;
+        row[RCD_COL_E_N] = E_n;
+        row[RCD_COL_E_T] = E_t;
+        row[RCD_COL_W_N] = W_n;
+        row[RCD_COL_W_T] = W_t;
+        row[RCD_COL_W_FRIC] = W_fric;
+        row[RCD_COL_KINETIC] = kinetic();
+        row[RCD_COL_W_EXT] = W_ext;
+        row[RCD_COL_N_INTACT_BONDS] = n_intact_ifaces;
+        row[RCD_COL_N_INTACT_POINTS] = n_intact_points;
+        row[RCD_COL_N_CONTACTS] = n_active;
+        row[RCD_COL_SWEEPS] = last_sweeps;
+        row[RCD_COL_ERROR] = last_error;
+    }
+
+    // one Moreau–Jean step; false on a numerical failure (state restored)
+    bool do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved);
+};
+
+void validate_settings(const rcd_settings& s);
+
+}  // namespace rcd
+
+#endif  // ROCKCD_WORLD_H
