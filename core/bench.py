@@ -69,7 +69,7 @@ RESULT_KEYS = ("F_c", "sigma_c_over_Cn", "Ec_over_2gamma_d", "Z_star", "t_c", "s
                "contact_updates", "wall_s", "nonconverged_fraction", "kinetic_ratio_at_Fc")
 SETTING_KEYS = ("solver.h", "loading.mode", "loading.velocity", "loading.force_rate", "solver.tol",
                 "solver.max_sweeps", "solver.omega", "solver.warm_start", "solver.extrapolate", "solver.jacobi",
-                "solver.shuffle", "solver.order_seed", "sample.seed")
+                "solver.shuffle", "solver.order_seed", "sample.seed", "solver.method")
 
 
 # ---------------------------------------------------------------------------
