@@ -621,13 +621,38 @@ def law_residual(r, u, law=None, target=None, mu=None, wdiag=None) -> np.ndarray
     return np.column_stack([en, et])
 
 
+def natural_map_error(r, u, q, mu) -> float:
+    """Siconos' fc2d error of an FCLIB (Signorini-Coulomb) solution, rho = 1:
+
+    ||r - P_K(r - (u + mu |u_t| e_n))|| / max(||r||, ||u||, ||q||), K the
+    Coulomb cones |r_t| <= mu r_n (de Saxce's modified velocity), so that the
+    number compares with Siconos' directly. r, u, q (2n,); mu (n,).
+    """
+    r = np.asarray(r, float).reshape(-1, 2)
+    u = np.asarray(u, float).reshape(-1, 2)
+    mu = np.asarray(mu, float)
+    x = r - np.column_stack([u[:, 0] + mu * np.abs(u[:, 1]), u[:, 1]])
+    xn, at = x[:, 0], np.abs(x[:, 1])
+    inside = at <= mu * xn
+    polar = mu * at <= -xn
+    t = (xn + mu * at) / (1.0 + mu * mu)          # the projection onto the cone's edge
+    pn = np.where(inside, xn, np.where(polar, 0.0, t))
+    pt = np.where(inside, x[:, 1], np.where(polar, 0.0, mu * t * np.sign(x[:, 1])))
+    num = float(np.linalg.norm(r - np.column_stack([pn, pt])))
+    den = max(float(np.linalg.norm(r)), float(np.linalg.norm(u)), float(np.linalg.norm(q)), 1e-300)
+    return num / den
+
+
 def _rel(a, b) -> float:
     scale = max(float(np.linalg.norm(b)), 1e-300)
     return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / scale)
 
 
+NATURAL_CHUNK = 10  # sweeps between two tests of the natural-map error (natural_tol)
+
+
 def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float = 1.0, laws: str = "fclib",
-                start: str = "zero") -> "SolveResult":
+                start: str = "zero", natural_tol: float | None = None) -> "SolveResult":
     """Solve an FCLIB file with rockcd's NSGS on the assembled W (rcd_solve_local_problem).
 
     laws: 'fclib' solves /fclib_local (Signorini-Coulomb, mu); 'rockcd' solves
@@ -635,7 +660,13 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
     included). start: 'zero' or 'warm' (rockcd's warm start of that step, from
     /rockcd). The report names the error norm and, when the file holds
     rockcd's solution, gives the distance to it (relative Euclidean, r and u).
+    natural_tol (laws 'fclib' only): stop on Siconos' natural-map error
+    instead of the Quad norm, tested every NATURAL_CHUNK sweeps.
     """
+    if natural_tol is not None and not (natural_tol > 0):
+        raise FclibError(f"natural_tol must be > 0, got {natural_tol!r}")
+    if natural_tol is not None and laws != "fclib":
+        raise FclibError("natural_tol: the natural-map error is defined for the FCLIB laws only (laws='fclib')")
     if laws not in ("fclib", "rockcd"):
         raise FclibError(f"laws must be 'fclib' or 'rockcd', got {laws!r}")
     if start not in ("zero", "warm"):
@@ -664,7 +695,18 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
         ref = {"r": r_ref, "u": W @ r_ref + q}
         r0 = x["start"].astype(float).reshape(-1) if start == "warm" else None
     t0 = time.perf_counter()
-    r, u, st = B.solve_local_problem(W, q, r0=r0, tol=tol, max_sweeps=max_sweeps, omega=omega, **kw)
+    if natural_tol is None:
+        r, u, st = B.solve_local_problem(W, q, r0=r0, tol=tol, max_sweeps=max_sweeps, omega=omega, **kw)
+    else:  # the same iterates in chunks (the sweep's state is r alone), tested between them
+        r, done = (np.zeros(len(q)) if r0 is None else r0), 0
+        while True:
+            n = min(NATURAL_CHUNK, max_sweeps - done)
+            r, u, st = B.solve_local_problem(W, q, r0=r, tol=1e-300, max_sweeps=n, min_sweeps=n, omega=omega, **kw)
+            done += n
+            nat = natural_map_error(r, u, q, p.mu)
+            if nat <= natural_tol or done >= max_sweeps:
+                break
+        st = {"sweeps": done, "converged": nat <= natural_tol, "error": st["error"]}
     wall = time.perf_counter() - t0
     d = W.diagonal()
     res = law_residual(r, u, law=law_, target=tgt, mu=None if law_ is not None else p.mu,
@@ -676,7 +718,13 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
         "norm": QUAD_NORM, "time_s": wall,
         "law_residual": float(np.abs(res).max() / scale) if r.size else 0.0,
         "law_residual_norm": "max_c |natural-map residual of the law| / max |r| (0 when every law holds)",
+        "stop": "quad" if natural_tol is None else "natural",
     }
+    if laws == "fclib":
+        rep["natural_error"] = natural_map_error(r, u, q, p.mu)
+        rep["natural_norm"] = "||r - P_K(r - (u + mu|u_t| e_n))|| / max(||r||, ||u||, ||q||) (Siconos fc2d)"
+        if natural_tol is not None:
+            rep["natural_tol"] = float(natural_tol)
     if ref is not None and "r" in ref:
         rep["dist_r"] = _rel(r, ref["r"])
         rep["dist_u"] = _rel(u, ref["u"]) if "u" in ref else None
@@ -704,6 +752,9 @@ def format_report(rep: dict) -> str:
         f"  error norm: {rep['norm']}",
         f"  law residual {rep['law_residual']:.2e} ({rep['law_residual_norm']})",
     ]
+    if "natural_error" in rep:
+        stop = f", the stopping test (tol {rep['natural_tol']:.1e})" if rep.get("stop") == "natural" else ""
+        lines.append(f"  natural-map error {rep['natural_error']:.3e}{stop} ({rep['natural_norm']})")
     if "dist_r" in rep:
         du = rep.get("dist_u")
         lines.append(f"  distance to rockcd's solution: r {rep['dist_r']:.3e}, u "
