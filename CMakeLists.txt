@@ -24,8 +24,8 @@ target_include_directories(rockcd_solver PRIVATE solver_ext/include solver_ext/s
 target_link_libraries(rockcd_solver PRIVATE Eigen3::Eigen)
 set_target_properties(rockcd_solver PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib")
 target_compile_definitions(rockcd_solver PRIVATE ROCKCD_BUILDING_DLL EIGEN_NO_DEBUG)
-# no fused multiply-add contraction: the same results on every x86-64 and
-# aarch64 build (tests/test_solver_methods.py holds a golden hash of a run)
+# no fused multiply-add contraction, so that the instructions a compiler picks
+# do not change the results (tests/test_solver_methods.py holds a golden hash)
 target_compile_options(rockcd_solver PRIVATE -ffp-contract=off)
 if(ROCKCD_SANITIZE)
   target_compile_options(rockcd_solver PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g)

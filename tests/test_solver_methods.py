@@ -119,9 +119,11 @@ def _golden_run():
 # The outputs of _golden_run, hashed. It changes only when the numerics change
 # on purpose (a new law, order or norm): then re-derive it with
 #   python -c "import test_solver_methods as t; print(t._golden_run())"
-# and say why in the commit. It is the same on every x86-64 build of this
-# library (no FMA contraction, -ffp-contract=off; the seeded order is our own
-# splitmix64 Fisher-Yates, not std::shuffle); another libm's sin/cos may differ.
+# and say why in the commit. It is meant not to depend on the compiler or the
+# standard library (no FMA contraction, -ffp-contract=off; the seeded order
+# is our own splitmix64 Fisher-Yates, not std::shuffle); it was checked on
+# x86-64 with GCC 12 (optimised and sanitizer builds); another libm's sin/cos
+# may differ.
 GOLDEN = "1795506dfc07f86d0064edf7e658209e16a18da48156092a6d872a79bf916a3f"
 
 
