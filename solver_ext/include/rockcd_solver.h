@@ -18,12 +18,14 @@
  *   input order, then new contacts sorted by body pair and feature, the list
  *   then interleaved as 0, m, 1, m+1, ... with m its half, so that
  *   consecutive local solves rarely share a body), or in an order shuffled by
- *   a seeded generator when settings.shuffle is set. Same inputs, same
- *   outputs, bit for bit.
+ *   a seeded generator when settings.shuffle is set (Fisher–Yates on
+ *   splitmix64, written out in the library). Same inputs, same outputs, bit
+ *   for bit.
  *
  * Physics (see the derivation at the top of solver.cpp and docs/solver.md):
  * Moreau–Jean theta-method, nonsmooth Gauss–Seidel with exact 2x2 local
- * solves, bonded-cell law (tension cut-off C_n s, Tresca C_t s, rectangular
+ * solves (or a primal–dual active-set method on the velocity form,
+ * settings.method), bonded-cell law (tension cut-off C_n s, Tresca C_t s, rectangular
  * debonding to delta_c), Signorini–Coulomb for broken bonds, walls and new
  * contacts between cells.
  */
