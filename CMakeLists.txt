@@ -17,11 +17,16 @@ if(Python_Interpreter_FOUND)
 endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
-add_library(rockcd_solver SHARED solver_ext/src/solver.cpp solver_ext/src/collide.cpp solver_ext/src/local_nsgs.cpp)
+add_library(rockcd_solver SHARED solver_ext/src/solver.cpp solver_ext/src/prepare.cpp solver_ext/src/step_solve.cpp
+  solver_ext/src/integrate.cpp solver_ext/src/collide.cpp solver_ext/src/local_nsgs.cpp
+  solver_ext/src/active_set.cpp)
 target_include_directories(rockcd_solver PRIVATE solver_ext/include solver_ext/src)
 target_link_libraries(rockcd_solver PRIVATE Eigen3::Eigen)
 set_target_properties(rockcd_solver PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib")
 target_compile_definitions(rockcd_solver PRIVATE ROCKCD_BUILDING_DLL EIGEN_NO_DEBUG)
+# no fused multiply-add contraction, so that the instructions a compiler picks
+# do not change the results (tests/test_solver_methods.py holds a golden hash)
+target_compile_options(rockcd_solver PRIVATE -ffp-contract=off)
 if(ROCKCD_SANITIZE)
   target_compile_options(rockcd_solver PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g)
   target_link_options(rockcd_solver PRIVATE -fsanitize=address,undefined)

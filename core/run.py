@@ -35,7 +35,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
         sample = load_or_generate_sample(cfg)
     sample = sample.rotated(cfg.loading.theta)
     scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
-    settings = solver_settings(cfg, scene.cell_size)
+    settings = solver_settings(cfg, scene.cell_size, sample.diameter)
     L = cfg.loading
     force = L.mode == "force"
     d = sample.diameter

@@ -8,8 +8,13 @@ from rockcd.solver_ext import binding as B
 ALERT_FRACTION = 0.02    # auto alert distance / cell size
 
 
-def solver_settings(cfg: CaseConfig, cell_size: float) -> B.Settings:
-    """The solver settings of a case; ``cell_size`` (sqrt of the mean cell area) sets the auto alert distance."""
+def solver_settings(cfg: CaseConfig, cell_size: float, diameter: float | None = None) -> B.Settings:
+    """The solver settings of a case; ``cell_size`` (sqrt of the mean cell area) sets the auto alert distance.
+
+    ``diameter`` is the sample's (a sample read from a file has its own); it
+    scales ``solver.balance_tol`` (a share of C_n d) to N/m.
+    """
+    d = cfg.sample.diameter if diameter is None else diameter
     m, L, S = cfg.material, cfg.loading, cfg.solver
     force = L.mode == "force"
     return B.make_settings(
@@ -23,5 +28,6 @@ def solver_settings(cfg: CaseConfig, cell_size: float) -> B.Settings:
         drive_mode=B.DRIVE_FORCE if force else B.DRIVE_VELOCITY,
         drive_rate=L.force_rate if force else L.velocity,
         drive_ramp=0.0 if force else L.velocity_ramp, drive_dir=(0.0, -1.0),
-        record_every=cfg.output.record_every,
+        record_every=cfg.output.record_every, method=S.method,
+        balance_tol=0.0 if S.balance_tol is None else S.balance_tol * m.cn * d,
     )

@@ -17,6 +17,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 from rockcd.core.config.errors import ConfigError, Issue, _Bad, _fmt_num, _show, _suggest, _typename
+from rockcd.solver_ext.binding import METHODS as _SOLVER_METHODS
+from rockcd.solver_ext.binding import default_settings as _solver_defaults
+
+# The solver's defaults have one source, the C library's rcd_default_settings():
+# the solver section of the schema reads them from here.
+_C = _solver_defaults()
+_C_METHOD = {v: k for k, v in _SOLVER_METHODS.items()}[_C["method"]]
 
 
 # ---------------------------------------------------------------------------
@@ -30,7 +37,7 @@ PROVISIONAL_DEFAULTS: dict[str, Any] = {
     "loading.velocity": 0.04,  # m/s
     "loading.velocity_ramp": 0.1,  # s
     "loading.platen_mass": None,  # kg/m; None = the sample's mass
-    "solver.h": 4e-3,  # s
+    "solver.h": _C["h"],  # s (the C library's default)
 }
 
 

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 from rockcd.core.config.errors import Issue, _Bad, _show, _suggest, _typename
-from rockcd.core.config.fields import (_CASE_FIELDS, _SWEEP_FIELDS, FieldSpec, _gridmap_items, _prov, _register, _Section,
-                                      _spec)
+from rockcd.core.config.fields import (_C, _C_METHOD, _CASE_FIELDS, _SWEEP_FIELDS, FieldSpec, _gridmap_items, _prov,
+                                      _register, _Section, _spec)
 
 
 # ---------------------------------------------------------------------------
@@ -96,18 +96,18 @@ class SolverConfig(_Section):
     """Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2)."""
 
     h: float = _spec("float", _prov("solver.h"), "time step", unit="s", lo=0.0, lo_open=True)
-    theta: float = _spec("float", 0.5, "Moreau-Jean theta: positions advance with (1-theta) v- + theta v+",
+    theta: float = _spec("float", _C["theta"], "Moreau-Jean theta: positions advance with (1-theta) v- + theta v+",
                          lo=0.5, hi=1.0)
-    tol: float = _spec("float", 3e-5, "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
-    max_sweeps: int = _spec("int", 5000, "cap on NSGS sweeps per step", lo=1)
-    min_sweeps: int = _spec("int", 1, "NSGS sweeps done before convergence is tested", lo=1)
+    tol: float = _spec("float", _C["tol"], "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
+    max_sweeps: int = _spec("int", _C["max_sweeps"], "cap on NSGS sweeps per step", lo=1)
+    min_sweeps: int = _spec("int", _C["min_sweeps"], "NSGS sweeps done before convergence is tested", lo=1)
     post_failure_sweeps: int | None = _spec(
         "int", 300, "cap on NSGS sweeps per step once the collapse is detected (F_c is known by then)",
         lo=1, nullable=True, null_doc="max_sweeps")
-    omega: float = _spec("float", 1.0, "relaxation of the local solutions", lo=0.0, hi=2.0,
+    omega: float = _spec("float", _C["omega"], "relaxation of the local solutions", lo=0.0, hi=2.0,
                          lo_open=True, hi_open=True)
-    warm_start: bool = _spec("bool", True, "start each step from the previous step's impulses")
-    extrapolate: bool = _spec("bool", True, "warm start bond points from a linear extrapolation of the last two "
+    warm_start: bool = _spec("bool", _C["warm_start"] > 0, "start each step from the previous step's impulses")
+    extrapolate: bool = _spec("bool", _C["warm_start"] == 2, "warm start bond points from a linear extrapolation of the last two "
                               "steps' impulses (needs warm_start)")
     jacobi: bool = _spec("bool", False, "Jacobi (parallel) updates instead of Gauss-Seidel")
     symmetric: bool = _spec("bool", False, "symmetric Gauss-Seidel: alternate forward and backward sweeps")
@@ -116,7 +116,14 @@ class SolverConfig(_Section):
     alert: float | None = _spec(
         "float", None, "contact detection distance: gaps below it become contacts", unit="m", lo=0.0,
         nullable=True, null_doc="a fraction of the mean cell size")
-    gap_correction: float = _spec("float", 0.2, "fraction of a penetration corrected per step", lo=0.0, hi=1.0)
+    gap_correction: float = _spec("float", _C["gap_correction"], "fraction of a penetration corrected per step",
+                                  lo=0.0, hi=1.0)
+    balance_tol: float | None = _spec(
+        "float", None, "NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also "
+        "below this share of C_n d", lo=0.0, lo_open=True, nullable=True, null_doc="off (the Quad norm alone)")
+    method: str = _spec("choice", _C_METHOD, "method for each step's contact problem: 'nsgs' (nonsmooth "
+                        "Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md)",
+                        choices=("nsgs", "newton"))
 
 
 @_register("output", _CASE_FIELDS)

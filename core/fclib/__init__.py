@@ -44,8 +44,8 @@ from rockcd.core.fclib.export import ExportInfo, export_fclib, replay, write_pro
 from rockcd.core.fclib.problem import (FORMAT, FORMAT_VERSION, QUAD_NORM, FclibError, contact_matrix, delassus,
                                        inverse_mass_matrix)
 from rockcd.core.fclib.read import FclibProblem, GlobalProblem, read_fclib
-from rockcd.core.fclib.solve import SolveResult, format_report, law_residual, solve_fclib
+from rockcd.core.fclib.solve import SolveResult, format_report, law_residual, natural_map_error, solve_fclib
 
 __all__ = ["ExportInfo", "export_fclib", "replay", "write_problem", "FORMAT", "FORMAT_VERSION", "QUAD_NORM",
            "FclibError", "contact_matrix", "delassus", "inverse_mass_matrix", "FclibProblem", "GlobalProblem",
-           "read_fclib", "SolveResult", "format_report", "law_residual", "solve_fclib"]
+           "read_fclib", "SolveResult", "format_report", "law_residual", "natural_map_error", "solve_fclib"]

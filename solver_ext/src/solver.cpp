@@ -58,559 +58,20 @@
 #include <cstring>
 #include <exception>
 #include <memory>
-#include <random>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
-#include "collide.h"
-#include "local_law.h"  // solve_local: the exact 2x2 solve, shared with local_nsgs.cpp
+#include "world.h"
 
 namespace rcd {
-
-namespace {
-
-inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-inline Vec2 perp(const Vec2& a) { return Vec2(-a.y(), a.x()); }
-inline Vec2 rot(double c, double s, const Vec2& x) {
-    return Vec2(c * x.x() - s * x.y(), s * x.x() + c * x.y());
-}
-
-struct InvalidInput : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
-
-// Hot per-body state the sweep touches: velocity and inverse mass.
-struct BodyState {
-    Vec2 v;
-    double w;
-    double axx, axy, ayy;  // translational inverse mass (2x2 symmetric)
-    double inv_i;          // rotational inverse inertia
-};
-
-// Cold per-body data.
-struct Body {
-    int kind;
-    double mass, inertia;
-    Vec2 x;
-    double phi;
-    int v0, nv;  // polygon in body frame: local_verts[v0 .. v0+nv)
-};
-
-// One bonded contact point (two per interface).
-struct BondPoint {
-    int a, b;
-    int iface;
-    Vec2 la, lb;    // material point in a's and b's frames
-    Vec2 na, nb;    // edge normal in a's frame (a->b) and in b's frame (b->a)
-    double share;   // s = l/2 [m]
-    double g_ref = 0.0, s_ref = 0.0;  // plastic reference of gap and slip
-    double g_n = 0.0, g_t = 0.0;      // accumulated opening and slip
-    int state = RCD_BOND_INTACT;
-    int break_step = -1;
-    double rn = 0.0, rt = 0.0;        // last impulses (warm start)
-    double rn_prev = 0.0, rt_prev = 0.0;  // the step before
-};
-
-// Contact row the sweep works on. The first nb rows are bond points.
-struct Contact {
-    int a, b;
-    int bond;            // index of the bond point, -1 for a frictional contact
-    Vec2 n, t;
-    double cna, cta, cnb, ctb;  // r x n, r x t for a and b
-    // velocity change per unit impulse of a and b: (dvx, dvy, dw) for n and t
-    double ja_n[3], ja_t[3], jb_n[3], jb_t[3];
-    double wnn, wnt, wtt;       // local Delassus block
-    double idet;                // 1 / det W
-    double A, T0, muT;          // law parameters (impulses)
-    double bn, bt;              // velocity targets
-    double rn, rt;              // impulse
-    double un0, ut0;            // u- (start of step), for u^theta
-    double gap;
-    Vec2 p;                     // contact point at the start of the step [m]
-    uint64_t key;               // warm-start key of a frictional contact
-    int status;                 // 1 open (at tensile limit), 2 sliding
-    double rn0, rt0;            // impulse the sweep started from (warm start), for rcd_world_get_problem
-};
-
-struct StepContext {
-    double h, theta, t_mid;
-};
-
-// The exact 2x2 solve of every law, solve_local, lives in local_law.h.
-
-}  // namespace
-
-struct World {
-    rcd_settings cfg;
-    std::vector<Body> bodies;
-    std::vector<BodyState> state;
-    // free velocities of the last step, v- + h M^-1 f, before the warm start
-    // is applied (filled in free_velocities; read by rcd_world_get_problem)
-    std::vector<BodyState> free_state;
-    std::vector<Vec2> local_verts, world_verts;
-    std::vector<Aabb> boxes;
-    std::vector<uint8_t> movable;
-    std::vector<BondPoint> bonds;
-    std::vector<int> iface_alive;          // per interface: intact points left
-    std::vector<std::pair<int, int>> iface_bodies;
-    std::vector<uint64_t> bonded_pairs;    // sorted keys of pairs with a live interface
-    std::vector<Contact> contacts;         // this step's rows
-    std::vector<Contact> scratch;          // reordering buffer
-    std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start
-    std::vector<std::pair<int, int>> pairs;
-    BroadPhase broad;
-    std::mt19937_64 rng;
-    int driven = -1;
-    Vec2 drive_dir{0.0, -1.0};
-    double driven_x0 = 0.0;  // initial position along drive_dir
-    int64_t step = 0;
-    double time = 0.0;
-    // energies and counters [J/m]
-    double E_n = 0.0, E_t = 0.0, W_n = 0.0, W_t = 0.0, W_fric = 0.0, W_ext = 0.0;
-    int n_intact_ifaces = 0, n_intact_points = 0;
-    // last step's results
-    double f_driven = 0.0, f_fixed = 0.0, f_applied = 0.0;
-    int last_sweeps = 0;
-    double last_error = 0.0;
-    int n_active = 0;
-
-    static uint64_t pair_key(int i, int j) {
-        if (i > j) std::swap(i, j);
-        return (static_cast<uint64_t>(i) << 32) | static_cast<uint32_t>(j);
-    }
-    bool is_bonded(int i, int j) const {
-        return std::binary_search(bonded_pairs.begin(), bonded_pairs.end(), pair_key(i, j));
-    }
-
-    void rebuild_bonded_pairs() {
-        bonded_pairs.clear();
-        for (size_t k = 0; k < iface_alive.size(); ++k)
-            if (iface_alive[k] > 0)
-                bonded_pairs.push_back(pair_key(iface_bodies[k].first, iface_bodies[k].second));
-        std::sort(bonded_pairs.begin(), bonded_pairs.end());
-        bonded_pairs.erase(std::unique(bonded_pairs.begin(), bonded_pairs.end()), bonded_pairs.end());
-    }
-
-    double applied_force(double t) const {
-        return cfg.drive_mode == RCD_DRIVE_FORCE ? cfg.drive_rate * t : 0.0;
-    }
-    double drive_speed(double t) const {
-        if (cfg.drive_mode != RCD_DRIVE_VELOCITY) return 0.0;
-        const double ramp = cfg.drive_ramp > 0.0 ? std::min(1.0, t / cfg.drive_ramp) : 1.0;
-        return cfg.drive_rate * ramp;
-    }
-
-    double kinetic() const {
-        double k = 0.0;
-        for (size_t i = 0; i < bodies.size(); ++i) {
-            const Body& b = bodies[i];
-            if (b.kind == RCD_BODY_FIXED) continue;
-            if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_VELOCITY) continue;
-            const BodyState& s = state[i];
-            k += 0.5 * b.mass * s.v.squaredNorm() + 0.5 * b.inertia * s.w * s.w;
-        }
-        return k;
-    }
-
-    // ---- phase 1: geometry at the start of the step -------------------------
-    void update_geometry() {
-        for (size_t i = 0; i < bodies.size(); ++i) {
-            const Body& b = bodies[i];
-            const double c = std::cos(b.phi), s = std::sin(b.phi);
-            Aabb box{Vec2(1e300, 1e300), Vec2(-1e300, -1e300)};
-            for (int k = 0; k < b.nv; ++k) {
-                const Vec2 p = b.x + rot(c, s, local_verts[b.v0 + k]);
-                world_verts[b.v0 + k] = p;
-                box.lo = box.lo.cwiseMin(p);
-                box.hi = box.hi.cwiseMax(p);
-            }
-            box.lo.array() -= cfg.alert;
-            box.hi.array() += cfg.alert;
-            boxes[i] = box;
-        }
-    }
-
-    // fill the kinematic rows of a contact from its point, normal and bodies
-    void fill_row(Contact& c, const Vec2& p) const {
-        const Body& A = bodies[c.a];
-        const Body& B = bodies[c.b];
-        const BodyState& sa = state[c.a];
-        const BodyState& sb = state[c.b];
-        const Vec2 ra = p - A.x, rb = p - B.x;
-        c.t = perp(c.n);
-        c.p = p;
-        c.cna = cross(ra, c.n);
-        c.cta = cross(ra, c.t);
-        c.cnb = cross(rb, c.n);
-        c.ctb = cross(rb, c.t);
-        auto fill = [](const BodyState& s, const Vec2& d, double cr, double* j) {
-            j[0] = s.axx * d.x() + s.axy * d.y();
-            j[1] = s.axy * d.x() + s.ayy * d.y();
-            j[2] = s.inv_i * cr;
-        };
-        fill(sa, c.n, c.cna, c.ja_n);
-        fill(sa, c.t, c.cta, c.ja_t);
-        fill(sb, c.n, c.cnb, c.jb_n);
-        fill(sb, c.t, c.ctb, c.jb_t);
-        // W = J_a M_a^-1 J_a^T + J_b M_b^-1 J_b^T
-        c.wnn = c.n.x() * (c.ja_n[0] + c.jb_n[0]) + c.n.y() * (c.ja_n[1] + c.jb_n[1]) +
-                c.cna * c.ja_n[2] + c.cnb * c.jb_n[2];
-        c.wnt = c.t.x() * (c.ja_n[0] + c.jb_n[0]) + c.t.y() * (c.ja_n[1] + c.jb_n[1]) +
-                c.cta * c.ja_n[2] + c.ctb * c.jb_n[2];
-        c.wtt = c.t.x() * (c.ja_t[0] + c.jb_t[0]) + c.t.y() * (c.ja_t[1] + c.jb_t[1]) +
-                c.cta * c.ja_t[2] + c.ctb * c.jb_t[2];
-        // a body that moves along one axis only (driven) makes W rank 1 with a
-        // fixed partner: a tiny diagonal shift keeps the 2x2 solve regular and
-        // picks the minimum-norm impulse in the blocked direction
-        const double reg = 1e-12 * (c.wnn + c.wtt);
-        c.wnn += reg;
-        c.wtt += reg;
-        c.idet = 1.0 / (c.wnn * c.wtt - c.wnt * c.wnt);
-    }
-
-    // a row whose local Delassus block is singular (no free body) is dropped
-    static bool usable(const Contact& c) {
-        return c.wnn + c.wtt > 0.0;
-    }
-
-    inline void rel_vel(const Contact& c, double& un, double& ut) const {
-        const BodyState& sa = state[c.a];
-        const BodyState& sb = state[c.b];
-        const Vec2 dv = sb.v - sa.v;
-        un = c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w;
-        ut = c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
-    }
-
-    inline void apply(const Contact& c, double drn, double drt) {
-        BodyState& sa = state[c.a];
-        BodyState& sb = state[c.b];
-        sb.v.x() += c.jb_n[0] * drn + c.jb_t[0] * drt;
-        sb.v.y() += c.jb_n[1] * drn + c.jb_t[1] * drt;
-        sb.w += c.jb_n[2] * drn + c.jb_t[2] * drt;
-        sa.v.x() -= c.ja_n[0] * drn + c.ja_t[0] * drt;
-        sa.v.y() -= c.ja_n[1] * drn + c.ja_t[1] * drt;
-        sa.w -= c.ja_n[2] * drn + c.ja_t[2] * drt;
-    }
-
-    // ---- phase 2: prepare contacts (bond points, then detected contacts) -----
-    void prepare_contacts(const StepContext& ctx) {
-        contacts.clear();
-        const double h = ctx.h, beta = cfg.gap_correction;
-        for (size_t k = 0; k < bonds.size(); ++k) {
-            BondPoint& bp = bonds[k];
-            if (iface_alive[bp.iface] == 0) continue;  // retired interface
-            const Body& A = bodies[bp.a];
-            const Body& B = bodies[bp.b];
-            const double ca = std::cos(A.phi), sa = std::sin(A.phi);
-            const double cb = std::cos(B.phi), sb = std::sin(B.phi);
-            const Vec2 xa = A.x + rot(ca, sa, bp.la), xb = B.x + rot(cb, sb, bp.lb);
-            Vec2 n = rot(ca, sa, bp.na) - rot(cb, sb, bp.nb);
-            n.normalize();
-            Contact c{};
-            c.a = bp.a;
-            c.b = bp.b;
-            c.bond = static_cast<int>(k);
-            c.n = n;
-            fill_row(c, 0.5 * (xa + xb));
-            const Vec2 d = xb - xa;
-            const double g = d.dot(n), s = d.dot(perp(n));
-            c.gap = g;
-            if (bp.state == RCD_BOND_INTACT) {
-                c.A = cfg.cn * bp.share * h;
-                c.T0 = cfg.ct * bp.share * h;
-                c.muT = cfg.mohr_coulomb ? cfg.mu : 0.0;
-                c.bn = -beta * (g - bp.g_ref) / h;
-                c.bt = -beta * (s - bp.s_ref) / h;
-            } else {
-                set_unilateral(c, g, cfg.mu, ctx);
-            }
-            // warm start; 2 = linear extrapolation of the last two steps' impulses
-            c.rn = cfg.warm_start ? bp.rn + (cfg.warm_start == 2 ? bp.rn - bp.rn_prev : 0.0) : 0.0;
-            c.rt = cfg.warm_start ? bp.rt + (cfg.warm_start == 2 ? bp.rt - bp.rt_prev : 0.0) : 0.0;
-            c.key = 0;
-            c.status = 0;
-            contacts.push_back(c);
-        }
-        // detected contacts between bodies without a live interface
-        broad.find_pairs(boxes, movable, [this](int i, int j) { return is_bonded(i, j); }, pairs);
-        Manifold m;
-        for (const auto& pr : pairs) {
-            const Body& A = bodies[pr.first];
-            const Body& B = bodies[pr.second];
-            collide_polygons(PolyView{&world_verts[A.v0], A.nv}, PolyView{&world_verts[B.v0], B.nv},
-                             cfg.alert, m);
-            const bool wall = A.kind != RCD_BODY_FREE || B.kind != RCD_BODY_FREE;
-            for (int k = 0; k < m.n; ++k) {
-                Contact c{};
-                c.a = pr.first;
-                c.b = pr.second;
-                c.bond = -1;
-                c.n = m.normal;
-                fill_row(c, m.point[k]);
-                c.gap = m.gap[k];
-                set_unilateral(c, m.gap[k], wall ? cfg.mu_wall : cfg.mu, ctx);
-                c.key = (pair_key(pr.first, pr.second) * 1000003ull) ^ m.id[k];
-                c.rn = c.rt = 0.0;
-                if (cfg.warm_start) {
-                    auto it = warm.find(c.key);
-                    if (it != warm.end()) {
-                        c.rn = it->second.first;
-                        c.rt = it->second.second;
-                    }
-                }
-                c.status = 0;
-                if (usable(c)) contacts.push_back(c);
-            }
-        }
-        for (Contact& c : contacts) rel_vel(c, c.un0, c.ut0);  // u- (before free velocities)
-    }
-
-    void set_unilateral(Contact& c, double g, double mu, const StepContext& ctx) const {
-        double un, ut;
-        rel_vel(c, un, ut);
-        const double g_pred = g + ctx.h * (1.0 - ctx.theta) * un;
-        c.A = 0.0;
-        c.T0 = 0.0;
-        c.muT = mu;
-        c.bn = g_pred > 0.0 ? -g_pred / (ctx.h * ctx.theta) : -cfg.gap_correction * std::min(g, 0.0) / ctx.h;
-        c.bt = 0.0;
-    }
-
-    // ---- phase 3: free velocities and warm start --------------------------
-    void free_velocities(const StepContext& ctx) {
-        const double h = ctx.h;
-        for (size_t i = 0; i < bodies.size(); ++i) {
-            const Body& b = bodies[i];
-            BodyState& s = state[i];
-            if (b.kind == RCD_BODY_FIXED) continue;
-            if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_VELOCITY) {
-                s.v = drive_dir * drive_speed(time + h);
-                s.w = 0.0;
-                continue;
-            }
-            Vec2 f = b.mass * Vec2(cfg.gravity[0], cfg.gravity[1]);
-            if (b.kind == RCD_BODY_DRIVEN) f += drive_dir * applied_force(ctx.t_mid);
-            s.v.x() += h * (s.axx * f.x() + s.axy * f.y());
-            s.v.y() += h * (s.axy * f.x() + s.ayy * f.y());
-        }
-        free_state = state;  // v_free, for rcd_world_get_problem
-        for (Contact& c : contacts) {
-            c.rn0 = c.rn;  // the warm start, for rcd_world_get_problem
-            c.rt0 = c.rt;
-            apply(c, c.rn, c.rt);
-        }
-    }
-
-    // ---- phase 4: NSGS sweeps ------------------------------------------------
-    void solve(rcd_step_stats& st) {
-        const int nc = static_cast<int>(contacts.size());
-        // a seeded shuffle reorders the rows themselves: the sweep stays a linear walk
-        if (cfg.shuffle) std::shuffle(contacts.begin(), contacts.end(), rng);
-        // visit rows as 0, m, 1, m+1, ... (m = half): consecutive local solves
-        // then rarely share a body, so one solve's velocity update does not
-        // stall the next one (measured +18 % updates/s; still a fixed order)
-        if (nc > 2) {
-            const int m = (nc + 1) / 2;
-            scratch.clear();
-            for (int i = 0; i < m; ++i) {
-                scratch.push_back(contacts[i]);
-                if (i + m < nc) scratch.push_back(contacts[i + m]);
-            }
-            contacts.swap(scratch);
-        }
-        const double omega = cfg.omega;
-        std::vector<double> dr;  // Jacobi: impulse changes of the sweep
-        if (cfg.jacobi) dr.assign(2 * static_cast<size_t>(nc), 0.0);
-        int sweep = 0;
-        double err = 0.0;
-        bool conv = nc == 0;
-        while (!conv && sweep < cfg.max_sweeps) {
-            double num = 0.0, den = 0.0;
-            // symmetric Gauss–Seidel: every other sweep walks the rows backwards
-            const bool back = cfg.symmetric && (sweep & 1);
-            for (int i = 0; i < nc; ++i) {
-                const int k = back ? nc - 1 - i : i;
-                Contact& c = contacts[k];
-                double un, ut;
-                rel_vel(c, un, ut);
-                // q = u - W r : the contact's velocity without its own impulse
-                const double qn = un - c.wnn * c.rn - c.wnt * c.rt;
-                const double qt = ut - c.wnt * c.rn - c.wtt * c.rt;
-                double rn = c.rn, rt = c.rt;
-                c.status = solve_local(c, qn, qt, rn, rt);
-                const double drn = omega * (rn - c.rn), drt = omega * (rt - c.rt);
-                if (cfg.jacobi) {
-                    dr[2 * k] = drn;
-                    dr[2 * k + 1] = drt;
-                } else {
-                    apply(c, drn, drt);
-                }
-                c.rn += drn;
-                c.rt += drt;
-                num += drn * (c.wnn * drn + c.wnt * drt) + drt * (c.wnt * drn + c.wtt * drt);
-                den += c.rn * (c.wnn * c.rn + c.wnt * c.rt) + c.rt * (c.wnt * c.rn + c.wtt * c.rt);
-            }
-            if (cfg.jacobi)
-                for (int k = 0; k < nc; ++k) apply(contacts[k], dr[2 * k], dr[2 * k + 1]);
-            ++sweep;
-            err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
-            conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
-        }
-        st.sweeps = sweep;
-        st.converged = conv ? 1 : 0;
-        st.error = err;
-        st.n_contacts = nc;
-        last_sweeps = sweep;
-        last_error = err;
-    }
-
-    // ---- phase 5: energies, bond states, stored impulses ------------------
-    int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before) {
-        const double h = ctx.h, th = ctx.theta;
-        int broken_now = 0;
-        warm.clear();
-        f_driven = f_fixed = 0.0;
-        n_active = 0;
-        for (Contact& c : contacts) {
-            double un1, ut1;
-            rel_vel(c, un1, ut1);
-            const double un = (1.0 - th) * c.un0 + th * un1;  // u^theta
-            const double ut = (1.0 - th) * c.ut0 + th * ut1;
-            // reactions on the platens (impulse on b is +r, on a is -r)
-            const Vec2 P = c.rn * c.n + c.rt * c.t;
-            const int kb = bodies[c.b].kind, ka = bodies[c.a].kind;
-            if (kb == RCD_BODY_DRIVEN) f_driven -= P.dot(drive_dir) / h;
-            if (ka == RCD_BODY_DRIVEN) f_driven += P.dot(drive_dir) / h;
-            if (kb == RCD_BODY_FIXED) f_fixed += P.dot(drive_dir) / h;
-            if (ka == RCD_BODY_FIXED) f_fixed -= P.dot(drive_dir) / h;
-            if (c.bond < 0) {
-                W_fric -= c.rn * un + c.rt * ut;
-                if (c.rn > 0.0) ++n_active;
-                warm[c.key] = {c.rn, c.rt};
-                continue;
-            }
-            BondPoint& bp = bonds[c.bond];
-            bp.rn_prev = bp.rn;
-            bp.rt_prev = bp.rt;
-            bp.rn = c.rn;
-            bp.rt = c.rt;
-            if (bp.state != RCD_BOND_INTACT) {
-                W_fric -= c.rn * un + c.rt * ut;
-                if (c.rn > 0.0) ++n_active;
-                continue;
-            }
-            W_n -= c.rn * un;
-            W_t -= c.rt * ut;
-            if (c.status & 1) {  // at the tensile limit: irreversible opening
-                const double dg = std::max(0.0, h * un);
-                bp.g_n += dg;
-                bp.g_ref += dg;
-            }
-            if (c.status & 2) {  // at the shear limit: irreversible slip
-                bp.g_t += h * std::fabs(ut);
-                bp.s_ref += h * ut;
-            }
-            const double fn = bp.g_n / cfg.delta_c, ft = bp.g_t / cfg.delta_c;
-            if (fn >= 1.0 || ft >= 1.0) {
-                bp.state = fn >= ft ? RCD_BOND_BROKEN_TRACTION : RCD_BOND_BROKEN_SHEAR;
-                bp.break_step = static_cast<int>(step);
-                if (bp.state == RCD_BOND_BROKEN_TRACTION)
-                    E_n += cfg.cn * cfg.delta_c * bp.share;
-                else
-                    E_t += cfg.ct * cfg.delta_c * bp.share;
-                ++broken_now;
-                --n_intact_points;
-                if (--iface_alive[bp.iface] == 0) --n_intact_ifaces;
-            }
-        }
-        // external work h f . v^theta
-        for (size_t i = 0; i < bodies.size(); ++i) {
-            const Body& b = bodies[i];
-            if (b.kind == RCD_BODY_FIXED) continue;
-            const Vec2 vth = (1.0 - th) * before[i].v + th * state[i].v;
-            if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_VELOCITY) {
-                W_ext += f_driven * h * vth.dot(drive_dir);  // the drive balances the contacts
-                continue;
-            }
-            Vec2 f = b.mass * Vec2(cfg.gravity[0], cfg.gravity[1]);
-            if (b.kind == RCD_BODY_DRIVEN) f += drive_dir * applied_force(ctx.t_mid);
-            W_ext += h * f.dot(vth);
-        }
-        if (broken_now) rebuild_bonded_pairs();
-        return broken_now;
-    }
-
-    // ---- phase 6: positions --------------------------------------------------
-    void integrate_positions(const StepContext& ctx, const std::vector<BodyState>& before) {
-        const double h = ctx.h, th = ctx.theta;
-        for (size_t i = 0; i < bodies.size(); ++i) {
-            Body& b = bodies[i];
-            if (b.kind == RCD_BODY_FIXED) continue;
-            b.x += h * ((1.0 - th) * before[i].v + th * state[i].v);
-            b.phi += h * ((1.0 - th) * before[i].w + th * state[i].w);
-        }
-    }
-
-    bool finite_state() const {
-        for (const BodyState& s : state)
-            if (!std::isfinite(s.v.x()) || !std::isfinite(s.v.y()) || !std::isfinite(s.w)) return false;
-        return true;
-    }
-
-    void record(double* row) const {
-        row[RCD_COL_TIME] = time;
-        row[RCD_COL_F_APPLIED] = f_applied;
-        row[RCD_COL_F_DRIVEN] = f_driven;
-        row[RCD_COL_F_FIXED] = f_fixed;
-        row[RCD_COL_DISP] = driven >= 0 ? bodies[driven].x.dot(drive_dir) - driven_x0 : 0.0;
-        row[RCD_COL_VEL] = driven >= 0 ? state[driven].v.dot(drive_dir) : 0.0;
-        row[RCD_COL_E_N] = E_n;
-        row[RCD_COL_E_T] = E_t;
-        row[RCD_COL_W_N] = W_n;
-        row[RCD_COL_W_T] = W_t;
-        row[RCD_COL_W_FRIC] = W_fric;
-        row[RCD_COL_KINETIC] = kinetic();
-        row[RCD_COL_W_EXT] = W_ext;
-        row[RCD_COL_N_INTACT_BONDS] = n_intact_ifaces;
-        row[RCD_COL_N_INTACT_POINTS] = n_intact_points;
-        row[RCD_COL_N_CONTACTS] = n_active;
-        row[RCD_COL_SWEEPS] = last_sweeps;
-        row[RCD_COL_ERROR] = last_error;
-    }
-
-    // one Moreau–Jean step; false on a numerical failure (state restored)
-    bool do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved) {
-        const StepContext ctx{cfg.h, cfg.theta, time + cfg.theta * cfg.h};
-        f_applied = applied_force(ctx.t_mid);
-        before = state;
-        saved = bodies;
-        update_geometry();
-        prepare_contacts(ctx);
-        free_velocities(ctx);
-        solve(st);
-        if (!finite_state()) {
-            state = before;
-            bodies = saved;
-            return false;
-        }
-        st.n_broken = update_bonds_and_store(ctx, before);
-        integrate_positions(ctx, before);
-        ++step;
-        time += cfg.h;
-        return true;
-    }
-};
 
 // ---------------------------------------------------------------------------
 // validation and construction
 
 namespace {
 
-void check(bool ok, const std::string& msg) {
-    if (!ok) throw InvalidInput(msg);
-}
 bool finite(double x) { return std::isfinite(x); }
 
 std::string at(const char* what, int i) { return std::string(what) + "[" + std::to_string(i) + "]"; }
@@ -641,6 +102,12 @@ void validate_settings(const rcd_settings& s) {
               std::hypot(s.drive_dir[0], s.drive_dir[1]) > 0.0,
           "settings.drive_dir must be a finite non-zero vector");
     check(s.record_every >= 1, "settings.record_every must be >= 1");
+    check(s.method == RCD_METHOD_NSGS || s.method == RCD_METHOD_NEWTON,
+          "settings.method must be 0 (nsgs) or 1 (newton)");
+    check(s.max_iterations >= 1, "settings.max_iterations must be >= 1");
+    check(finite(s.compliance) && s.compliance > 0.0 && s.compliance <= 1e-2,
+          "settings.compliance must lie in (0, 1e-2]");
+    check(finite(s.balance_tol) && s.balance_tol >= 0.0, "settings.balance_tol must be >= 0 N/m (0: off)");
 }
 
 static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
@@ -721,6 +188,24 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
             check((p1 - p0).norm() > 1e-12 * size, at("polygon", i) + " has a zero-length edge");
         }
     }
+    // the Newton method's unknowns: 3 dofs per free body, 1 for a force-driven platen
+    w.dofs.resize(n);
+    for (int i = 0; i < n; ++i) {
+        BodyDofs& d = w.dofs[i];
+        const Body& b = w.bodies[i];
+        d.first = w.n_dofs;
+        d.mass = b.mass;
+        d.inertia = b.inertia;
+        if (b.kind == RCD_BODY_FREE) d.n = 3;
+        else if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_FORCE) {
+            d.n = 1;
+            d.dir = w.drive_dir;
+        }
+        w.n_dofs += d.n;
+    }
+    for (int i = 0; i < n; ++i)
+        if (w.bodies[i].kind == RCD_BODY_FREE)
+            w.weight_along_drive += w.bodies[i].mass * Vec2(cfg.gravity[0], cfg.gravity[1]).dot(w.drive_dir);
     w.movable.resize(n);
     for (int i = 0; i < n; ++i) w.movable[i] = w.bodies[i].kind != RCD_BODY_FIXED;
     w.boxes.resize(n);
@@ -787,31 +272,8 @@ struct rcd_world {
 
 namespace {
 
-void write_err(char* err, size_t len, const char* msg) {
-    if (err && len > 0) {
-        std::snprintf(err, len, "%s", msg);
-    }
-}
-
-template <class F>
-rcd_status guarded(char* err, size_t len, F&& f) {
-    try {
-        write_err(err, len, "");
-        return f();
-    } catch (const rcd::InvalidInput& e) {
-        write_err(err, len, e.what());
-        return RCD_INVALID_ARGUMENT;
-    } catch (const std::bad_alloc&) {
-        write_err(err, len, "out of memory");
-        return RCD_INTERNAL_ERROR;
-    } catch (const std::exception& e) {
-        write_err(err, len, (std::string("internal error: ") + e.what()).c_str());
-        return RCD_INTERNAL_ERROR;
-    } catch (...) {
-        write_err(err, len, "internal error: unknown exception");
-        return RCD_INTERNAL_ERROR;
-    }
-}
+using rcd::guarded;
+using rcd::write_err;
 
 const char* kColumnNames =
     "time,F_applied,F_driven,F_fixed,disp,vel,E_n,E_t,W_n,W_t,W_fric,kinetic,W_ext,"
@@ -823,16 +285,29 @@ extern "C" {
 
 RCD_API int32_t rcd_abi_version(void) { return RCD_ABI_VERSION; }
 
+RCD_API int64_t rcd_sizeof(int32_t which) {
+    switch (which) {
+        case 0: return sizeof(rcd_settings);
+        case 1: return sizeof(rcd_scene);
+        case 2: return sizeof(rcd_step_stats);
+        case 3: return sizeof(rcd_bond_view);
+        case 4: return sizeof(rcd_problem_rows);
+        case 5: return sizeof(rcd_local_settings);
+        case 6: return sizeof(rcd_local_stats);
+        default: return -1;
+    }
+}
+
 RCD_API rcd_settings rcd_default_settings(void) {
     rcd_settings s;
     std::memset(&s, 0, sizeof s);
-    s.h = 1e-3;
+    s.h = 4e-3;
     s.theta = 0.5;
-    s.tol = 1e-4;
-    s.max_sweeps = 2000;
+    s.tol = 3e-5;
+    s.max_sweeps = 5000;
     s.min_sweeps = 1;
     s.omega = 1.0;
-    s.warm_start = 1;
+    s.warm_start = 2;
     s.jacobi = 0;
     s.shuffle = 0;
     s.seed = 0;
@@ -853,6 +328,10 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.drive_dir[1] = -1.0;
     s.record_every = 1;
     s.symmetric = 0;
+    s.method = RCD_METHOD_NSGS;
+    s.max_iterations = 25;
+    s.compliance = 1e-8;
+    s.balance_tol = 0.0;
     return s;
 }
 
@@ -976,7 +455,8 @@ RCD_API rcd_status rcd_world_get_contacts(const rcd_world* world, int32_t cap, i
         rcd::check(world != nullptr, "world is NULL");
         const rcd::World& w = world->impl;
         int m = 0;
-        for (const rcd::Contact& c : w.contacts) {
+        for (const int idx : w.order) {  // in the last sweep's visiting order
+            const rcd::Contact& c = w.contacts[idx];
             if (c.bond >= 0 && w.bonds[c.bond].state == RCD_BOND_INTACT) continue;
             if (m < cap) {
                 if (bodies) {
@@ -1021,7 +501,7 @@ RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, co
         const int m = static_cast<int>(w.contacts.size());
         const int nw = std::min(m, static_cast<int>(cap));
         for (int k = 0; rows && k < nw; ++k) {
-            const rcd::Contact& c = w.contacts[k];
+            const rcd::Contact& c = w.contacts[w.order[k]];
             if (rows->bodies) {
                 rows->bodies[2 * k] = c.a;
                 rows->bodies[2 * k + 1] = c.b;
