@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 import contextlib
+import os
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
 
 import click
 
@@ -10,16 +16,51 @@ import click
 @contextlib.contextmanager
 def fail_cleanly():
     """Known errors become one-line messages and a non-zero exit, no traceback."""
+    from rockcd.core.atomic import OutputError
     from rockcd.core.case_io import CaseFileError
     from rockcd.core.config import ConfigError
     from rockcd.solver_ext.binding import SolverError
 
     try:
         yield
-    except (ConfigError, CaseFileError, SolverError) as exc:
+    except (ConfigError, CaseFileError, SolverError, OutputError) as exc:
         raise click.ClickException(str(exc)) from None
     except (ValueError, OSError) as exc:
         raise click.ClickException(f"{type(exc).__name__}: {exc}") from None
+
+
+def crash_log_dir() -> Path:
+    """Where internal-error details go: $ROCKCD_LOG_DIR, else $XDG_STATE_HOME/rockcd
+    (~/.local/state/rockcd), else the temporary folder."""
+    env = os.environ.get("ROCKCD_LOG_DIR")
+    if env:
+        return Path(env)
+    state = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
+    return Path(state) / "rockcd"
+
+
+def internal_error(exc: BaseException, ctx: click.Context | None = None) -> click.ClickException:
+    """Write exc's traceback to a log file; the one-line ClickException that names it."""
+    from rockcd import __version__
+
+    text = (f"rockcd {__version__}, python {sys.version.split()[0]}, "
+            f"{time.strftime('%Y-%m-%dT%H:%M:%S%z')}\ncommand: {' '.join(sys.argv)}\n"
+            f"{ctx.command_path if ctx else ''}\n\n"
+            + "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)))
+    where = None
+    for d in (crash_log_dir(), Path(tempfile.gettempdir())):
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+            fd, where = tempfile.mkstemp(prefix=f"rockcd-error-{time.strftime('%Y%m%d-%H%M%S')}-", suffix=".log",
+                                         dir=d)
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(text)
+            break
+        except OSError:
+            where = None
+    detail = f"details in {where}" if where else "the details could not be written to a log file"
+    return click.ClickException(f"internal error ({type(exc).__name__}: {str(exc)[:200]}); {detail}; "
+                                "please report it")
 
 
 # option name -> the config key it sets

@@ -36,6 +36,21 @@ class _LazyGroup(click.Group):
         mod, _ = _COMMANDS[name]
         return importlib.util.find_spec(mod) is not None
 
+    def invoke(self, ctx):
+        """Run the command; an unexpected exception becomes one line naming the log with its details."""
+        try:
+            return super().invoke(ctx)
+        except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort,
+                SystemExit, KeyboardInterrupt):
+            raise
+        except MemoryError:
+            raise click.ClickException("out of memory (the case or the input is too large for this machine)") \
+                from None
+        except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback for the user
+            from rockcd.cli.common import internal_error
+
+            raise internal_error(exc, ctx) from None
+
     def get_command(self, ctx, name):
         if name not in _COMMANDS or not self._available(name):
             return None

@@ -26,10 +26,17 @@ def run(config_path, overrides, out, as_json, progress, **shortcuts):
         from rockcd.core.run import run_case
 
         result = run_case(cfg, progress=progress)
-        if out:
-            write_case(result, out)
+    write_error = None
+    if out:
+        try:
+            with fail_cleanly():
+                write_case(result, out)
+        except click.ClickException as exc:   # the run is done: print its summary all the same
+            write_error, out = exc, None
     if as_json:
         click.echo(json.dumps(result.summary, sort_keys=True))
     else:
         click.echo(format_summary(result.summary, out))
+    if write_error is not None:
+        raise write_error
     sys.exit(0)

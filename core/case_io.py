@@ -8,8 +8,6 @@ half-written file under the final name.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import h5py
@@ -34,26 +32,15 @@ def _write_bonds(g: h5py.Group, bonds: dict, pose: np.ndarray) -> None:
     g.create_dataset("pose", data=pose)
 
 
-def atomic_h5(path: Path):
-    """Context manager: an h5py.File open on a temporary path, moved to `path` on success."""
+def atomic_h5(path, what: str = "case file"):
+    """Context manager: an h5py.File (assembled in memory), written to `path` atomically on success.
 
-    class _Atomic:
-        def __enter__(self):
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, self.tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            os.close(fd)
-            self.f = h5py.File(self.tmp, "w")
-            return self.f
+    A full disk or a missing permission ends in one OutputError naming the file;
+    no temporary file is left behind and the file follows the umask (see rockcd.core.atomic).
+    """
+    from rockcd.core.atomic import atomic_h5_file
 
-        def __exit__(self, exc_type, exc, tb):
-            self.f.close()
-            if exc_type is None:
-                os.replace(self.tmp, path)
-            else:
-                os.unlink(self.tmp)
-            return False
-
-    return _Atomic()
+    return atomic_h5_file(Path(path), what)
 
 
 def write_case(result, path) -> Path:

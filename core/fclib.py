@@ -343,7 +343,7 @@ def write_problem(rows: dict, n_bodies: int, out_path, *, include_bonds: bool = 
                  "velocity-driven platens removed, their velocities folded into w); /guesses/1 is rockcd's own "
                  "solution (NSGS to its tolerance, not exact).")
 
-    with atomic_h5(out_path) as f:
+    with atomic_h5(out_path, "FCLIB file") as f:
         g = f.create_group("fclib_local")
         _int1(g, "spacedim", 2)
         _write_matrix(g.create_group("W"), W)

@@ -49,8 +49,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from pathlib import Path
@@ -1095,35 +1093,17 @@ def load_json(path) -> Sample:
         raise SampleFileError(f"{p}: {e}") from None
 
 
-def _atomic_write(path: Path, write):
-    """Call write(tmp_path) on a temporary file next to path, then os.replace it into place."""
-    path = Path(path)
-    d = path.parent if str(path.parent) else Path(".")
-    if not d.is_dir():
-        raise SampleFileError(f"{path}: directory {d} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=d)
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save_json(sample: Sample, path) -> None:
     """Write the cells as ``{"cells": [...], "diameter": d}`` (atomic)."""
     data = {"cells": [c.tolist() for c in sample.cells()], "diameter": sample.diameter}
 
-    def write(tmp):
-        with open(tmp, "w") as f:
-            json.dump(data, f)
+    from rockcd.core.atomic import write_bytes_atomic
 
-    _atomic_write(Path(path), write)
+    path = Path(path)
+    d = path.parent if str(path.parent) else Path(".")
+    if not d.is_dir():
+        raise SampleFileError(f"{path}: directory {d} does not exist")
+    write_bytes_atomic(path, json.dumps(data).encode(), "sample file")
 
 
 # ==========================================================================
@@ -1187,11 +1167,14 @@ def save_sample(sample: Sample, target) -> None:
         _write_group(sample, target)
         return
 
-    def write(tmp):
-        with h5py.File(tmp, "w") as f:
-            _write_group(sample, f)
+    from rockcd.core.atomic import atomic_h5_file
 
-    _atomic_write(Path(target), write)
+    path = Path(target)
+    d = path.parent if str(path.parent) else Path(".")
+    if not d.is_dir():
+        raise SampleFileError(f"{path}: directory {d} does not exist")
+    with atomic_h5_file(path, "sample file") as f:   # in memory first: a full disk is a clean error
+        _write_group(sample, f)
 
 
 def _read_group(g, where: str) -> Sample:
