@@ -19,11 +19,12 @@ def fail_cleanly():
     from rockcd.core.atomic import OutputError
     from rockcd.core.case_io import CaseFileError
     from rockcd.core.config import ConfigError
+    from rockcd.core.sweep_guard import SweepError
     from rockcd.solver_ext.binding import SolverError
 
     try:
         yield
-    except (ConfigError, CaseFileError, SolverError, OutputError) as exc:
+    except (ConfigError, CaseFileError, SolverError, OutputError, SweepError) as exc:
         raise click.ClickException(str(exc)) from None
     except (ValueError, OSError) as exc:
         raise click.ClickException(f"{type(exc).__name__}: {exc}") from None

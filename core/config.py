@@ -856,9 +856,12 @@ class CaseConfig:
         """Stable 16-hex-digit sha256 of the canonical JSON of to_dict().
 
         Keys sorted, floats canonical (float fields are floats, so ``1`` and
-        ``1.0`` hash alike), cosmetic fields (``output.progress``) left out.
+        ``1.0`` hash alike), cosmetic fields (``output.progress``) left out,
+        input files (``sample.file``) by the sha256 of their content, not their path.
         """
-        d = self.to_dict()
+        from rockcd.core.inputs import with_input_digests
+
+        d = with_input_digests(self.to_dict())
         for key, spec in _CASE_FIELDS.items():
             if spec.cosmetic:
                 sec, name = key.split(".")
@@ -1182,7 +1185,8 @@ CaseConfig.from_dict(case.to_dict()) == case
 
 `case.hash()` is the first 16 hex digits of the sha256 of the canonical JSON
 of `case.to_dict()` (sorted keys, canonical floats), leaving out the cosmetic
-`output.progress`. It names the case's result file, so a sweep can skip what
+`output.progress`, with `sample.file` replaced by the sha256 of the file's
+content (a sample regenerated under the same name is a new case). It names the case's result file, so a sweep can skip what
 is already done.
 
 ## A sweep

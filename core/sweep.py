@@ -38,6 +38,7 @@ import yaml
 
 from rockcd.core.config import ConfigError, Issue, SweepConfig
 from rockcd.core.h5util import json_safe
+from rockcd.core.sweep_guard import SweepLock, check_writable, sigterm_as_interrupt
 
 __all__ = [
     "CaseStatus",
@@ -347,23 +348,34 @@ def limit_case(cfg):
                       bonds, pose, pose)
 
 
-def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str) -> dict:
+def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, parent_pid: int | None = None) -> dict:
     """Run one case, write its case file (atomically) or its error record; return a small result dict.
 
     Never raises for a failing case: the error is written to ``err_path`` and
-    returned, so the other cases go on.
+    returned, so the other cases go on.  A case whose file is already there
+    with its hash (a task Dask runs again after a worker was lost) is not
+    recomputed.  parent_pid: the sweep process; once it is gone this worker
+    stops (see rockcd.core.sweep_guard) and writes nothing more.
     """
     from rockcd.core.config import CaseConfig
+    from rockcd.core.sweep_guard import ORPHAN_EXIT, parent_alive, watch_parent
 
+    watch_parent(parent_pid)
     t0 = time.perf_counter()
     case_hash = ""
     try:
         cfg = CaseConfig.from_dict(cfg_dict)
         case_hash = cfg.hash()
+        done, _ = _finished_summary(Path(path), case_hash)
+        if done is not None:
+            return {"case_id": case_id, "status": "flagged" if done["flags"] else "ok", "summary": done,
+                    "wall_s": done.get("wall_s"), "reused": True}
         from rockcd.core.case_io import write_case
         from rockcd.core.run import run_case
 
         result = limit_case(cfg) if cfg.method == "limit" else run_case(cfg, progress=False)
+        if not parent_alive(parent_pid):
+            os._exit(ORPHAN_EXIT)   # the sweep is gone: nobody would index this file
         write_case(result, path)
     except Exception as exc:  # noqa: BLE001 - one case's failure must not stop the sweep
         wall = time.perf_counter() - t0
@@ -478,7 +490,27 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
         report.wall_s = time.perf_counter() - t0
         return report
 
-    (out_dir / "cases").mkdir(parents=True, exist_ok=True)
+    if todo and ex.backend == "dask":
+        _require_dask()
+    with SweepLock(out_dir), sigterm_as_interrupt():
+        check_writable(out_dir / "cases", "case files")
+        _run_todo(sweep_cfg, report, statuses, todo, notes, n_workers, progress)
+    report.wall_s = time.perf_counter() - t0
+    return report
+
+
+def _require_dask() -> None:
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise ConfigError(Issue("execution.backend", "invalid", "'dask' needs dask.distributed, which is not "
+                                "installed: pip install 'rockcd[dask]' (or \"dask[distributed]\")")) from None
+
+
+def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseStatus], todo: list, notes: list[str],
+              n_workers: int, progress: bool) -> None:
+    ex = sweep_cfg.execution
+    out_dir = Path(ex.out_dir)
     _atomic_write_text(out_dir / "sweep.yaml", sweep_yaml_text(sweep_cfg))
     _write_index(out_dir, statuses)
     bar = _Progress(progress, len(todo), report)
@@ -496,7 +528,7 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
     def on_result(res: dict) -> None:
         cs = by_id[res["case_id"]]
         cs.status = res["status"]
-        cs.run = "computed"
+        cs.run = "skipped" if res.get("reused") else "computed"
         cs.wall_s = res.get("wall_s")
         cs.error = res.get("error")
         cs.summary = res.get("summary")
@@ -516,8 +548,6 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
     finally:
         bar.close()
         _write_index(out_dir, statuses)
-    report.wall_s = time.perf_counter() - t0
-    return report
 
 
 class _Aborted(RuntimeError):
@@ -529,7 +559,7 @@ def _run_joblib(jobs, n_workers: int, on_result) -> None:
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
     gen = joblib.Parallel(n_jobs=n_workers, return_as="generator_unordered")(
-        joblib.delayed(run_case_worker)(*job) for job in jobs)
+        joblib.delayed(run_case_worker)(*job, parent_pid=os.getpid()) for job in jobs)
     try:
         for res in gen:
             on_result(res)

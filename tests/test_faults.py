@@ -199,3 +199,223 @@ def test_an_unexpected_exception_is_one_line_naming_the_log(tmp_path, monkeypatc
     logs = list((tmp_path / "logs").glob("rockcd-error-*.log"))
     assert len(logs) == 1 and str(logs[0]) in lines[0]
     assert "Traceback" in logs[0].read_text() and "simulated internal fault" in logs[0].read_text()
+
+
+# ---------------------------------------------------------------------------
+# 2. a changed input file is a new case
+# ---------------------------------------------------------------------------
+def test_a_regenerated_sample_file_is_not_served_the_old_result(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert cli("mesh", "--cells", 20, "--out", "samp.h5").exit_code == 0
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"file": "samp.h5"}, "output": {"progress": False},
+                                   "execution": {"n_jobs": 1, "out_dir": "res"}}))
+    first = json.loads(cli("sweep", cfg, "--json", "--no-progress").stdout)
+    assert first["counts"]["computed"] == 1
+    assert cli("mesh", "--cells", 30, "--out", "samp.h5").exit_code == 0     # same name, other cells
+    second = json.loads(cli("sweep", cfg, "--json", "--no-progress").stdout)
+    assert second["counts"]["computed"] == 1 and second["counts"]["skipped"] == 0
+    from rockcd.core.case_io import CaseFile
+    from rockcd.core.sweep import read_index
+
+    rows = read_index("res")
+    assert len(rows) == 1 and rows[0]["n_cells"] == "30"
+    with CaseFile(Path("res") / "cases" / f"{rows[0]['case_id']}.h5") as cf:
+        assert cf.summary["n_cells"] == 30
+    # the same content again is the same case (the identity is the content, not the path or the time)
+    third = json.loads(cli("sweep", cfg, "--json", "--no-progress").stdout)
+    assert third["counts"]["skipped"] == 1 and third["counts"]["computed"] == 0
+
+
+# ---------------------------------------------------------------------------
+# 3. a killed or terminated sweep leaves no worker running
+# ---------------------------------------------------------------------------
+def _children(pid: int) -> list[int]:
+    out = []
+    for p in Path("/proc").iterdir():
+        if p.name.isdigit():
+            try:
+                fields = (p / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(p.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _start_sweep(tmp_path, n_cases=6):
+    cfg = tmp_path / "s.yaml"
+    thetas = [float(t) for t in np.linspace(0, 90, n_cases)]
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 40}, "output": {"progress": False},
+                                   "grid": {"product": {"loading.theta": thetas}},
+                                   "execution": {"n_jobs": 2, "out_dir": str(tmp_path / "res")}}))
+    proc = subprocess.Popen([*ROCKCD, "sweep", str(cfg), "--no-progress"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    cases = tmp_path / "res" / "cases"
+    deadline = time.monotonic() + 120
+    while not list(cases.glob("*.h5")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no case finished within 120 s"
+        time.sleep(0.02)
+    workers = [c for c in _children(proc.pid) if "loky" in Path(f"/proc/{c}/cmdline").read_text(errors="replace")]
+    return proc, workers, cases
+
+
+def _wait_gone(pids, timeout=5.0) -> list[int]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and any(_alive(p) for p in pids):
+        time.sleep(0.05)
+    return [p for p in pids if _alive(p)]
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table from /proc")
+def test_workers_stop_when_the_sweep_process_is_killed(tmp_path):
+    proc, workers, cases = _start_sweep(tmp_path)
+    assert workers, "no loky worker found"
+    proc.kill()                                   # kill -9: no handler runs in the sweep process
+    proc.communicate(timeout=30)
+    left = _wait_gone(workers)
+    try:
+        assert left == [], f"workers {left} still running after their sweep was killed"
+        n = len(list(cases.glob("*.h5")))
+        time.sleep(1.0)
+        assert len(list(cases.glob("*.h5"))) == n < 6         # nobody goes on writing case files
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline and list(Path("/dev/shm").glob(f"*loky-{proc.pid}-*")):
+            time.sleep(0.1)
+        assert not list(Path("/dev/shm").glob(f"*loky-{proc.pid}-*")), "semaphores left in /dev/shm"
+    finally:
+        for p in left:
+            os.kill(p, signal.SIGKILL)
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table from /proc")
+def test_sigterm_stops_a_sweep_like_ctrl_c(tmp_path):
+    from rockcd.core.sweep import read_index
+
+    proc, workers, cases = _start_sweep(tmp_path)
+    proc.terminate()                              # SIGTERM
+    stdout, stderr = proc.communicate(timeout=60)
+    left = _wait_gone(workers)
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    assert proc.returncode == 130, (proc.returncode, stderr[-2000:])
+    assert "interrupted" in stdout and no_traceback(stderr)
+    assert left == []
+    rows = {r["case_id"]: r for r in read_index(tmp_path / "res")}
+    on_disk = {p.stem for p in cases.glob("*.h5")}
+    assert {c for c, r in rows.items() if r["status"] in ("ok", "flagged")} == on_disk   # index agrees with files
+    assert tmp_files(tmp_path / "res") == []
+
+
+# ---------------------------------------------------------------------------
+# 8. two sweeps into one directory; Dask; what is found before the work
+# ---------------------------------------------------------------------------
+def test_a_second_sweep_into_a_busy_directory_is_refused(tmp_path):
+    from rockcd.core.sweep_guard import SweepLock
+
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+                                   "execution": {"n_jobs": 1, "out_dir": str(tmp_path / "res")}}))
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom rockcd.core.sweep_guard import SweepLock\n"
+                               "with SweepLock(sys.argv[1]):\n    print('locked', flush=True)\n    time.sleep(60)",
+                               str(tmp_path / "res")], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        res = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
+        assert res.exit_code == 1
+        assert "another rockcd sweep" in res.stderr and f"pid {holder.pid}" in res.stderr
+        assert not (tmp_path / "res" / "cases").exists() or not list((tmp_path / "res" / "cases").iterdir())
+    finally:
+        holder.kill()
+        holder.wait()
+        holder.stdout.close()
+    # a killed holder leaves no stale lock
+    assert cli("sweep", cfg, "--no-progress").exit_code == 0
+    with SweepLock(tmp_path / "res"):
+        pass
+
+
+def test_an_unwritable_cases_folder_is_found_before_any_work(tmp_path, monkeypatch):
+    import rockcd.core.run as run_mod
+
+    if os.geteuid() == 0:
+        pytest.skip("root writes into a read-only folder")
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+                                   "execution": {"n_jobs": 1, "out_dir": str(tmp_path / "res")}}))
+    (tmp_path / "res" / "cases").mkdir(parents=True)
+    os.chmod(tmp_path / "res" / "cases", 0o555)
+    monkeypatch.setattr(run_mod, "run_case", lambda *a, **k: pytest.fail("a case was run"))
+    res = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
+    assert res.exit_code == 1 and "cannot write the case files" in res.stderr, res.output
+
+
+def test_an_unwritable_cases_folder_is_found_before_any_work_mocked(tmp_path, monkeypatch):
+    """The same without relying on permissions (root ignores them): creating a file in cases/ fails."""
+    import tempfile
+
+    import rockcd.core.run as run_mod
+
+    real = tempfile.mkstemp
+
+    def fake(*a, **k):
+        if Path(str(k.get("dir", ""))).name == "cases":
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))
+        return real(*a, **k)
+
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+                                   "execution": {"n_jobs": 1, "out_dir": str(tmp_path / "res")}}))
+    monkeypatch.setattr(tempfile, "mkstemp", fake)
+    monkeypatch.setattr(run_mod, "run_case", lambda *a, **k: pytest.fail("a case was run"))
+    res = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
+    assert res.exit_code == 1 and "cannot write the case files" in res.stderr, res.output
+    assert str(tmp_path / "res" / "cases") in res.stderr
+
+
+def test_a_missing_dask_is_found_before_any_work(tmp_path, monkeypatch):
+    import builtins
+
+    import rockcd.core.run as run_mod
+
+    real_import = builtins.__import__
+
+    def no_distributed(name, *a, **k):
+        if name == "distributed" or name.startswith("distributed."):
+            raise ImportError("No module named 'distributed'")
+        return real_import(name, *a, **k)
+
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+                                   "execution": {"backend": "dask", "out_dir": str(tmp_path / "res")}}))
+    monkeypatch.setattr(builtins, "__import__", no_distributed)
+    monkeypatch.setattr(run_mod, "run_case", lambda *a, **k: pytest.fail("a case was run"))
+    res = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
+    assert res.exit_code == 1 and "dask.distributed" in res.stderr and "not installed" in res.stderr, res.output
+    assert not (tmp_path / "res").exists()
+
+
+def test_a_task_run_again_after_a_lost_worker_reuses_the_finished_case(tmp_path, monkeypatch):
+    """Dask reruns the tasks a killed worker held, finished or not; a finished case is not computed again."""
+    from rockcd.core.config import load_case
+    from rockcd.core.sweep import run_case_worker
+
+    import rockcd.core.run as run_mod
+
+    cfg = load_case(None, ["sample.n_cells=20", "sample.exact_cells=true", "output.progress=false"])
+    path, err = tmp_path / "c.h5", tmp_path / "c.json"
+    first = run_case_worker("c", cfg.to_dict(), str(path), str(err))
+    assert first["status"] in ("ok", "flagged") and not first.get("reused")
+    mtime = path.stat().st_mtime_ns
+    monkeypatch.setattr(run_mod, "run_case", lambda *a, **k: pytest.fail("the finished case was recomputed"))
+    again = run_case_worker("c", cfg.to_dict(), str(path), str(err))
+    assert again["reused"] and again["summary"]["F_c"] == first["summary"]["F_c"]
+    assert path.stat().st_mtime_ns == mtime
