@@ -16,10 +16,10 @@ import click
 @contextlib.contextmanager
 def fail_cleanly():
     """Known errors become one-line messages and a non-zero exit, no traceback."""
-    from rockcd.core.atomic import OutputError
+    from rockcd.core.files import OutputError
     from rockcd.core.case_io import CaseFileError
     from rockcd.core.config import ConfigError
-    from rockcd.core.sweep_guard import SweepError
+    from rockcd.core.sweep.guard import SweepError
     from rockcd.solver_ext.binding import SolverError
 
     try:

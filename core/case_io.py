@@ -1,7 +1,6 @@
 """The case file: one HDF5 file per Brazilian test (schema in docs/case_format.md).
 
-Written atomically: the file is assembled under a temporary name in the same
-folder and moved into place with ``os.replace``, so a crash never leaves a
+Written atomically (rockcd.core.files.atomic_h5): a crash never leaves a
 half-written file under the final name.
 """
 
@@ -12,8 +11,11 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+import pandas as pd
 
-from rockcd.core.h5util import json_safe, open_h5
+from rockcd import __version__
+from rockcd.core.files import atomic_h5, json_safe, open_h5
+from rockcd.core.sample import load_sample, save_sample
 
 FORMAT = "rockcd-case"
 FORMAT_VERSION = 1
@@ -32,24 +34,10 @@ def _write_bonds(g: h5py.Group, bonds: dict, pose: np.ndarray) -> None:
     g.create_dataset("pose", data=pose)
 
 
-def atomic_h5(path, what: str = "case file"):
-    """Context manager: an h5py.File (assembled in memory), written to `path` atomically on success.
-
-    A full disk or a missing permission ends in one OutputError naming the file;
-    no temporary file is left behind and the file follows the umask (see rockcd.core.atomic).
-    """
-    from rockcd.core.atomic import atomic_h5_file
-
-    return atomic_h5_file(Path(path), what)
-
-
 def write_case(result, path) -> Path:
     """Write a CaseResult to `path` (atomically); returns the path."""
-    from rockcd import __version__
-    from rockcd.core.mesh import save_sample
-
     path = Path(path)
-    with atomic_h5(path) as f:
+    with atomic_h5(path, what="case file") as f:
         f.attrs["format"] = FORMAT
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["rockcd_version"] = __version__
@@ -124,14 +112,10 @@ class CaseFile:
         return self._f
 
     def sample(self):
-        from rockcd.core.mesh import load_sample
-
         return load_sample(self._f["sample"])
 
     def series(self):
         """The time series as a pandas DataFrame."""
-        import pandas as pd
-
         g = self._f["series"]
         cols = g.attrs["columns"].split(",")
         return pd.DataFrame({c: g[c][()] for c in cols})

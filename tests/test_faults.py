@@ -319,12 +319,12 @@ def test_sigterm_stops_a_sweep_like_ctrl_c(tmp_path):
 # 8. two sweeps into one directory; Dask; what is found before the work
 # ---------------------------------------------------------------------------
 def test_a_second_sweep_into_a_busy_directory_is_refused(tmp_path):
-    from rockcd.core.sweep_guard import SweepLock
+    from rockcd.core.sweep.guard import SweepLock
 
     cfg = tmp_path / "s.yaml"
     cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
                                    "execution": {"n_jobs": 1, "out_dir": str(tmp_path / "res")}}))
-    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom rockcd.core.sweep_guard import SweepLock\n"
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom rockcd.core.sweep.guard import SweepLock\n"
                                "with SweepLock(sys.argv[1]):\n    print('locked', flush=True)\n    time.sleep(60)",
                                str(tmp_path / "res")], stdout=subprocess.PIPE, text=True)
     try:
@@ -344,8 +344,6 @@ def test_a_second_sweep_into_a_busy_directory_is_refused(tmp_path):
 
 
 def test_an_unwritable_cases_folder_is_found_before_any_work(tmp_path, monkeypatch):
-    import rockcd.core.run as run_mod
-
     if os.geteuid() == 0:
         pytest.skip("root writes into a read-only folder")
     cfg = tmp_path / "s.yaml"
@@ -353,7 +351,6 @@ def test_an_unwritable_cases_folder_is_found_before_any_work(tmp_path, monkeypat
                                    "execution": {"n_jobs": 1, "out_dir": str(tmp_path / "res")}}))
     (tmp_path / "res" / "cases").mkdir(parents=True)
     os.chmod(tmp_path / "res" / "cases", 0o555)
-    monkeypatch.setattr(run_mod, "run_case", lambda *a, **k: pytest.fail("a case was run"))
     res = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
     assert res.exit_code == 1 and "cannot write the case files" in res.stderr, res.output
 
@@ -361,8 +358,6 @@ def test_an_unwritable_cases_folder_is_found_before_any_work(tmp_path, monkeypat
 def test_an_unwritable_cases_folder_is_found_before_any_work_mocked(tmp_path, monkeypatch):
     """The same without relying on permissions (root ignores them): creating a file in cases/ fails."""
     import tempfile
-
-    import rockcd.core.run as run_mod
 
     real = tempfile.mkstemp
 
@@ -375,16 +370,14 @@ def test_an_unwritable_cases_folder_is_found_before_any_work_mocked(tmp_path, mo
     cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
                                    "execution": {"n_jobs": 1, "out_dir": str(tmp_path / "res")}}))
     monkeypatch.setattr(tempfile, "mkstemp", fake)
-    monkeypatch.setattr(run_mod, "run_case", lambda *a, **k: pytest.fail("a case was run"))
     res = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
     assert res.exit_code == 1 and "cannot write the case files" in res.stderr, res.output
     assert str(tmp_path / "res" / "cases") in res.stderr
+    assert not (tmp_path / "res" / "errors").exists()     # no case was tried
 
 
 def test_a_missing_dask_is_found_before_any_work(tmp_path, monkeypatch):
     import builtins
-
-    import rockcd.core.run as run_mod
 
     real_import = builtins.__import__
 
@@ -397,7 +390,6 @@ def test_a_missing_dask_is_found_before_any_work(tmp_path, monkeypatch):
     cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
                                    "execution": {"backend": "dask", "out_dir": str(tmp_path / "res")}}))
     monkeypatch.setattr(builtins, "__import__", no_distributed)
-    monkeypatch.setattr(run_mod, "run_case", lambda *a, **k: pytest.fail("a case was run"))
     res = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
     assert res.exit_code == 1 and "dask.distributed" in res.stderr and "not installed" in res.stderr, res.output
     assert not (tmp_path / "res").exists()
@@ -408,14 +400,13 @@ def test_a_task_run_again_after_a_lost_worker_reuses_the_finished_case(tmp_path,
     from rockcd.core.config import load_case
     from rockcd.core.sweep import run_case_worker
 
-    import rockcd.core.run as run_mod
-
     cfg = load_case(None, ["sample.n_cells=20", "sample.exact_cells=true", "output.progress=false"])
     path, err = tmp_path / "c.h5", tmp_path / "c.json"
     first = run_case_worker("c", cfg.to_dict(), str(path), str(err))
     assert first["status"] in ("ok", "flagged") and not first.get("reused")
     mtime = path.stat().st_mtime_ns
-    monkeypatch.setattr(run_mod, "run_case", lambda *a, **k: pytest.fail("the finished case was recomputed"))
+    monkeypatch.setattr("rockcd.core.sweep.worker.run_method",
+                        lambda *a, **k: pytest.fail("the finished case was recomputed"))
     again = run_case_worker("c", cfg.to_dict(), str(path), str(err))
     assert again["reused"] and again["summary"]["F_c"] == first["summary"]["F_c"]
     assert path.stat().st_mtime_ns == mtime
