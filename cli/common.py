@@ -19,12 +19,14 @@ def fail_cleanly():
     from rockcd.core.files import OutputError
     from rockcd.core.case_io import CaseFileError
     from rockcd.core.config import ConfigError
+    from rockcd.core.sample.checks import SampleError
+    from rockcd.core.sample.io import SampleFileError
     from rockcd.core.sweep.guard import SweepError
     from rockcd.solver_ext.binding import SolverError
 
     try:
         yield
-    except (ConfigError, CaseFileError, SolverError, OutputError, SweepError) as exc:
+    except (ConfigError, CaseFileError, SolverError, OutputError, SweepError, SampleFileError, SampleError) as exc:
         raise click.ClickException(str(exc)) from None
     except (ValueError, OSError) as exc:
         raise click.ClickException(f"{type(exc).__name__}: {exc}") from None

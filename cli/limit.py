@@ -26,7 +26,7 @@ def limit(config_path, overrides, platen_tol, png, as_json, **shortcuts):
     import time
 
     from rockcd.core.config import load_case
-    from rockcd.core.limit import limit_load, save_mechanism_png
+    from rockcd.core.limit import limit_load_for, save_mechanism_png
     from rockcd.core.sample import load_or_generate_sample
 
     sets = case_overrides(overrides, shortcuts)
@@ -34,9 +34,8 @@ def limit(config_path, overrides, platen_tol, png, as_json, **shortcuts):
     with fail_cleanly():
         cfg = load_case(config_path, sets)
         sample = load_or_generate_sample(cfg)
-        m = cfg.material
         tol = None if platen_tol is None else platen_tol * sample.diameter
-        res = limit_load(sample, m.cn, m.ct, m.mu_wall, theta_deg=cfg.loading.theta, platen_tol=tol)
+        res = limit_load_for(sample, cfg, platen_tol=tol)
         if png:
             save_mechanism_png(res, png)
     total = time.perf_counter() - t0

@@ -37,7 +37,8 @@ def _fail(e: Exception, usage: bool):
     default=None,
     help="Import cells.json or load sample.h5 instead of generating.",
 )
-@click.option("--out", type=click.Path(dir_okay=False), default=None, help="Write the sample (HDF5).")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="Write the sample: .h5 or .hdf5 (every array), .json (the cells only), by the suffix.")
 @click.option("--png", type=click.Path(dir_okay=False), default=None, help="Draw the sample to a PNG.")
 @click.option(
     "--figure1",
@@ -102,7 +103,7 @@ def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png,
 
     try:
         if out is not None:
-            core.save_sample(sample, out)
+            core.save_any(sample, out)
         if png is not None:
             ax = core.plot_sample(sample, colorbar=True, title=core.sample_title(sample))
             ax.figure.savefig(png, dpi=150)

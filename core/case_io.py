@@ -111,22 +111,86 @@ class CaseFile:
     def h5(self) -> h5py.File:
         return self._f
 
+    # -- checked reads: every dataset by name, shape, dtype (and finiteness where it must hold)
+    @property
+    def n_cells(self) -> int:
+        return int(self._shape("sample/cells/offsets", 1)[0]) - 1
+
+    @property
+    def n_bonds(self) -> int:
+        return int(self._shape("sample/bonds/cells", 2)[0])
+
+    def _shape(self, name: str, ndim: int) -> tuple:
+        obj = self._f.get(name)
+        if not isinstance(obj, h5py.Dataset):
+            raise CaseFileError(f"{self.path}: dataset /{name} is missing")
+        if obj.ndim != ndim:
+            raise CaseFileError(f"{self.path}: dataset /{name} has shape {obj.shape}, expected {ndim} dimension(s)")
+        return obj.shape
+
+    def dataset(self, name: str, shape: tuple | None = None, kind: str = "f", finite: bool = False) -> np.ndarray:
+        """The array at /name, checked: present, of this shape (None = any length), numeric of this
+        kind ('f' float, 'i' integer, 'b' boolean or integer), finite if asked; CaseFileError naming it."""
+        obj = self._f.get(name)
+        if not isinstance(obj, h5py.Dataset):
+            raise CaseFileError(f"{self.path}: dataset /{name} is missing")
+        want = "fiu" if kind == "f" else "iu" if kind == "i" else "biu"
+        if obj.dtype.kind not in want:
+            raise CaseFileError(f"{self.path}: dataset /{name} holds {obj.dtype}, expected "
+                                f"{'numbers' if kind == 'f' else 'integers'}")
+        if shape is not None and (obj.ndim != len(shape)
+                                  or any(w is not None and w != g for w, g in zip(shape, obj.shape))):
+            expect = "(" + ", ".join("any" if w is None else str(w) for w in shape) + ")"
+            raise CaseFileError(f"{self.path}: dataset /{name} has shape {obj.shape}, expected {expect}")
+        try:
+            arr = obj[()]
+        except (OSError, ValueError, TypeError) as exc:
+            raise CaseFileError(f"{self.path}: dataset /{name} cannot be read: {exc}") from None
+        if finite and arr.dtype.kind == "f" and not np.isfinite(arr).all():
+            raise CaseFileError(f"{self.path}: dataset /{name} holds NaN or infinite values")
+        return arr
+
     def sample(self):
-        return load_sample(self._f["sample"])
+        from rockcd.core.sample.io import SampleFileError
+
+        try:
+            return load_sample(self._f["sample"])
+        except SampleFileError as exc:
+            raise CaseFileError(str(exc)) from None
 
     def series(self):
         """The time series as a pandas DataFrame."""
         g = self._f["series"]
-        cols = g.attrs["columns"].split(",")
-        return pd.DataFrame({c: g[c][()] for c in cols})
+        raw = g.attrs.get("columns")
+        if not isinstance(raw, str):
+            raise CaseFileError(f"{self.path}: /series has no 'columns' attribute")
+        cols = [c for c in raw.split(",") if c]
+        data = {c: self.dataset(f"series/{c}", (None,)) for c in cols}
+        lengths = {len(v) for v in data.values()}
+        if len(lengths) > 1:
+            raise CaseFileError(f"{self.path}: the /series datasets have different lengths {sorted(lengths)}")
+        return pd.DataFrame(data)
 
     def state(self, which: str) -> dict:
         """'failure' or 'end': pose (n_bodies, 3), bond_state/g_n/g_t (nb, 2), bond_force (nb, 2, 2)."""
-        g = self._f[which]
-        return {k: g[k][()] for k in g}
+        n, nb = self.n_cells, self.n_bonds
+        out = {"pose": self.dataset(f"{which}/pose", (None, 3), finite=True),
+               "bond_state": self.dataset(f"{which}/bond_state", (nb, 2), kind="i"),
+               "break_step": self.dataset(f"{which}/break_step", (nb, 2), kind="i"),
+               "g_n": self.dataset(f"{which}/g_n", (nb, 2)),
+               "g_t": self.dataset(f"{which}/g_t", (nb, 2)),
+               "bond_force": self.dataset(f"{which}/bond_force", (nb, 2, 2))}
+        if out["pose"].shape[0] < n:
+            raise CaseFileError(f"{self.path}: dataset /{which}/pose has {out['pose'].shape[0]} rows, fewer than "
+                                f"the {n} cells")
+        return out
 
     def snapshots(self) -> dict:
         if "snapshots" not in self._f:
             return {}
-        g = self._f["snapshots"]
-        return {k: g[k][()] for k in g}
+        n, nb = self.n_cells, self.n_bonds
+        step = self.dataset("snapshots/step", (None,), kind="i")
+        k = len(step)
+        return {"step": step, "time": self.dataset("snapshots/time", (k,), finite=True),
+                "pose": self.dataset("snapshots/pose", (k, n, 3), finite=True),
+                "bond_state": self.dataset("snapshots/bond_state", (k, nb, 2), kind="i")}

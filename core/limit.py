@@ -58,7 +58,7 @@ from scipy.sparse import coo_matrix, vstack
 
 from rockcd.core.sample import generate_sample
 
-__all__ = ["LimitResult", "LimitAnalysisError", "limit_load", "limit_map", "platen_contacts",
+__all__ = ["LimitResult", "LimitAnalysisError", "limit_load", "limit_load_for", "limit_map", "platen_contacts",
            "bond_frames", "active_points", "draw_mechanism", "save_mechanism_png", "LIMIT_REL_TOL"]
 
 LIMIT_REL_TOL = 1e-6   # a point is "at its limit" within this fraction of its threshold
@@ -416,6 +416,24 @@ def _solve(cost, A_ub, b_ub, A_eq, lo, hi):
 
 # ==========================================================================
 # strength maps
+
+
+def limit_load_for(sample, cfg, platen_tol: float | None = None) -> LimitResult:
+    """limit_load with a case config's material and loading: C_n, C_t, mu_wall, theta, and the bond law.
+
+    With ``material.mohr_coulomb`` the intact bonds in compression carry
+    |f_t| <= C_t s + mu max(f_n, 0) (MODEL.md section 3). That set is not
+    convex; the LP uses its convex hull, |f_t| <= C_t s + mu (f_n + C_n s)
+    (``mu_bond = material.mu``), so F_LA is then the load of the hull: an
+    upper reference for the Mohr-Coulomb sample (docs/limit.md).
+    """
+    from rockcd.core.sample.checks import check_load_path
+
+    m = cfg.material
+    check_load_path(sample.rotated(cfg.loading.theta),
+                    where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
+    return limit_load(sample, m.cn, m.ct, m.mu_wall, theta_deg=cfg.loading.theta, platen_tol=platen_tol,
+                      mu_bond=m.mu if m.mohr_coulomb else None)
 
 
 def limit_map(etas, thetas, n_cells: int = 400, seed: int = 1, cn: float = 1e4, ct: float = 1e4,

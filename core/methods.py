@@ -16,7 +16,7 @@ import numpy as np
 
 from rockcd.core.brazil import brazilian_scene
 from rockcd.core.config import CaseConfig
-from rockcd.core.limit import limit_load
+from rockcd.core.limit import limit_load_for
 from rockcd.core.result import CaseResult
 from rockcd.core.run import run_case
 from rockcd.core.sample import load_or_generate_sample
@@ -38,8 +38,7 @@ def limit_case(cfg: CaseConfig, sample=None) -> CaseResult:
     t0 = time.perf_counter()
     if sample is None:
         sample = load_or_generate_sample(cfg)
-    m = cfg.material
-    r = limit_load(sample, m.cn, m.ct, m.mu_wall, theta_deg=cfg.loading.theta)
+    r = limit_load_for(sample, cfg)
     rotated = r.sample if r.sample is not None else sample.rotated(cfg.loading.theta)
     scene = brazilian_scene(rotated, cfg.sample.density, cfg.loading.platen_mass)
     d = rotated.diameter

@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from rockcd.core.brazil import brazilian_scene
+from rockcd.core.sample.checks import check_load_path
 from rockcd.core.config import CaseConfig
 from rockcd.core.failure import PLATEAU_TOL, FailureDetector, lower_sweep_cap
 from rockcd.core.measure import summarize
@@ -34,6 +35,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     if sample is None:
         sample = load_or_generate_sample(cfg)
     sample = sample.rotated(cfg.loading.theta)
+    check_load_path(sample, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
     scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
     settings = solver_settings(cfg, scene.cell_size)
     L = cfg.loading

@@ -11,7 +11,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from rockcd.core.bench.variants import RATE, _rel, _resolve_key, _resolve_value, run_variants
-from rockcd.core.limit import limit_load
+from rockcd.core.limit import limit_load_for
 from rockcd.core.progress import say
 from rockcd.core.sample import load_or_generate_sample
 
@@ -93,9 +93,7 @@ def accuracy_study(cfg, grid=None, reference=None, n_jobs: int = 2, progress=Tru
     info: dict[str, Any] = {"n_cells": sample.n_cells, "F_LA": math.nan, "limit_error": ""}
     if limit:
         try:
-
-            m = cfg.material
-            lr = limit_load(sample, m.cn, m.ct, m.mu_wall, theta_deg=cfg.loading.theta)
+            lr = limit_load_for(sample, cfg)
             info["F_LA"] = lr.F_LA
             say(progress, f"limit analysis: F_LA = {lr.F_LA:.5g} N/m ({lr.time_s:.2f} s)")
         except Exception as exc:  # noqa: BLE001 - no F_LA column then, the CD study goes on

@@ -37,6 +37,54 @@ _Loader.add_implicit_resolver(
 )
 
 
+MAX_YAML_NODES = 100_000   # a config expanded (aliases followed) beyond this many values is refused
+
+
+class _TooLarge(Exception):
+    pass
+
+
+def _expanded_size(node, memo: dict[int, int]) -> int:
+    """How many values the node stands for once every alias is expanded (counted without expanding)."""
+    got = memo.get(id(node))
+    if got is not None:
+        return got
+    n = 1
+    if isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            n += _expanded_size(k, memo) + _expanded_size(v, memo)
+            if n > MAX_YAML_NODES:
+                raise _TooLarge
+    elif isinstance(node, yaml.SequenceNode):
+        for v in node.value:
+            n += _expanded_size(v, memo)
+            if n > MAX_YAML_NODES:
+                raise _TooLarge
+    memo[id(node)] = n
+    return n
+
+
+def _safe_yaml(text: str) -> Any:
+    """yaml.load with _Loader, after checking the expanded size (an alias bomb is refused, not built)."""
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        try:
+            _expanded_size(node, {})
+        except _TooLarge:
+            raise yaml.YAMLError(f"the document expands (aliases followed) to more than {MAX_YAML_NODES:,} values; "
+                                 "a config is never that large (an alias bomb?)") from None
+        except RecursionError:
+            raise yaml.YAMLError("the document is nested too deeply") from None
+        return loader.construct_document(node)
+    except RecursionError:
+        raise yaml.YAMLError("the document is nested too deeply") from None
+    finally:
+        loader.dispose()
+
+
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML mapping; a missing file, bad YAML or a non-mapping -> ConfigError naming the file."""
     path = Path(path)
@@ -47,7 +95,7 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(Issue("", "invalid", f"cannot read the config file: {exc}"), source=str(path)) from None
     try:
-        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
+        data = _safe_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
@@ -91,7 +139,7 @@ def _set_dotted(raw: dict[str, Any], key: str, value: Any, sweep: bool) -> None:
 
 
 def _yaml_value(text: str) -> Any:
-    return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
+    return _safe_yaml(text)
 
 
 def parse_overrides(overrides: Sequence[str] | Mapping[str, Any] | None) -> list[tuple[str, Any]]:

@@ -37,7 +37,8 @@ class SampleConfig(_Section):
         lo=0.0, lo_open=True, nullable=True, null_doc="L_b of the eta = 1 sample with n_cells cells")
     exact_cells: bool = _spec(
         "bool", False, "use exactly n_cells cells for every eta, without matching the total bond length")
-    diameter: float = _spec("float", 1.0, "disc diameter d", unit="m", lo=0.0, lo_open=True)
+    diameter: float = _spec("float", 1.0, "disc diameter d (1 um to 1000 km: beyond, the numbers overflow)", unit="m",
+                            lo=1e-6, hi=1e6)
     seed: int = _spec("int", 1, "seed of the random generator (same inputs + seed = same sample, bit for bit)",
                       lo=0, hi=_SEED_MAX)
     lloyd_tol: float = _spec(

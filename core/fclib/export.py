@@ -97,7 +97,8 @@ def replay(case_path, step: int):
         try:
             cfg = CaseConfig.from_dict(cf.config)
             sample = cf.sample()
-            stored = {k: cf.h5["solver_stats"][k][()] for k in ("sweeps", "error")}
+            stored = {"sweeps": cf.dataset("solver_stats/sweeps", (None,), kind="i"),
+                      "error": cf.dataset("solver_stats/error", (None,))}
         except KeyError as exc:
             raise CaseFileError(f"{cf.path}: damaged case file: {exc}") from None
         summary = cf.summary

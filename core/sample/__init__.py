@@ -56,7 +56,7 @@ schema), :mod:`~rockcd.core.sample.cvt` (generation),
 from rockcd.core.sample.cells import sample_from_cells
 from rockcd.core.sample.cvt import figure1_samples, generate_sample
 from rockcd.core.sample.from_config import load_or_generate_sample
-from rockcd.core.sample.io import SampleFileError, load_any, load_json, load_sample, save_json, save_sample
+from rockcd.core.sample.io import SampleFileError, load_any, load_json, load_sample, save_any, save_json, save_sample
 from rockcd.core.sample.model import FORMAT_VERSION, Sample
 from rockcd.core.sample.plot import plot_sample, plot_samples_grid, sample_title
 
@@ -70,6 +70,7 @@ __all__ = [
     "load_json",
     "save_json",
     "save_sample",
+    "save_any",
     "load_sample",
     "load_any",
     "plot_sample",

@@ -37,3 +37,38 @@ def check_count(n, name: str) -> int:
     if isinstance(n, np.integer):
         n = int(n)
     return check_value("sample.n_cells", n, name)
+
+
+class SampleError(ValueError):
+    """A sample that cannot be loaded between the platens; the message says why."""
+
+
+def check_load_path(sample, rel_tol: float = 1e-6, where: str = "the sample") -> None:
+    """SampleError unless bonds join a cell touching the top platen to one touching the bottom platen.
+
+    The platens are the lines through the sample's highest and lowest vertices
+    (vertices within rel_tol d of them touch). Without such a bond path the
+    platens press on loose cells, or on one cell alone: whatever load that
+    carries is not the strength of a bonded sample (a one-cell sample gave
+    sigma_c / C_n = 260,764 with no flag).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = sample.n_cells
+    y = sample.vertices[:, 1]
+    tol = rel_tol * sample.diameter
+    owner = np.repeat(np.arange(n), np.diff(sample.offsets))
+    top = np.unique(owner[y >= y.max() - tol])
+    bottom = np.unique(owner[y <= y.min() + tol])
+    if sample.n_bonds == 0:
+        raise SampleError(f"{where} has {n} cell(s) and no bond: there is no bonded path between the platens, "
+                         "so no strength to measure")
+    p = np.asarray(sample.bonds)
+    g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n, n))
+    _, label = connected_components(g, directed=False)
+    size = np.bincount(label)
+    joined = set(label[top][size[label[top]] > 1]) & set(label[bottom][size[label[bottom]] > 1])
+    if not joined:
+        raise SampleError(f"{where}: no chain of bonded cells joins a cell touching the top platen to one touching "
+                          "the bottom platen: the sample falls apart under load, there is no strength to measure")

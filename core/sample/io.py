@@ -11,28 +11,45 @@ import numpy as np
 
 from rockcd.core.files import atomic_h5, json_safe, open_h5, write_bytes_atomic
 from rockcd.core.sample.cells import sample_from_cells
-from rockcd.core.sample.model import FORMAT_VERSION, Sample
+from rockcd.core.sample.model import FORMAT_VERSION, MAX_COORD, Sample
 
 
 class SampleFileError(ValueError):
     """A sample file (HDF5 or JSON) is missing, truncated, corrupt or malformed."""
 
 
+JSON_KEYS = ("cells", "diameter")   # what save_json writes and load_json reads
+
+
 def load_json(path) -> Sample:
     """A sample from ``{"cells": [[[x, y], ...], ...], "diameter": optional}`` (metres)."""
     p = Path(path)
     try:
-        text = p.read_text()
+        raw = p.read_bytes()
     except FileNotFoundError:
         raise SampleFileError(f"{p}: no such file") from None
     except OSError as e:
         raise SampleFileError(f"{p}: cannot read: {e}") from None
     try:
-        data = json.loads(text, parse_constant=lambda c: float("nan"))
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise SampleFileError(f"{p}: not a JSON text file (byte {e.start} is not UTF-8; a binary file?)") from None
+    try:
+        data = json.loads(text, parse_constant=float)   # Infinity / NaN kept as such, refused below by name
     except json.JSONDecodeError as e:
         raise SampleFileError(f"{p}: not valid JSON ({e})") from None
+    except RecursionError:
+        raise SampleFileError(f"{p}: not a sample (JSON nested too deeply)") from None
     if not isinstance(data, dict):
         raise SampleFileError(f'{p}: expected a JSON object {{"cells": [...]}}, got {type(data).__name__}')
+    unknown = [k for k in data if k not in JSON_KEYS]
+    if unknown:
+        import difflib
+
+        k = unknown[0]
+        near = difflib.get_close_matches(str(k), JSON_KEYS, n=1)
+        hint = f"; did you mean '{near[0]}'?" if near else ""
+        raise SampleFileError(f'{p}: unknown key "{k}" (a sample JSON has {", ".join(JSON_KEYS)}){hint}')
     if "cells" not in data:
         raise SampleFileError(f'{p}: missing key "cells" (a list of polygons, each a list of [x, y])')
     cells = data["cells"]
@@ -49,6 +66,8 @@ def load_json(path) -> Sample:
                     raise SampleFileError(f"{p}: cell {k}: coordinates must be numbers, got {v!r}")
                 if not math.isfinite(v):
                     raise SampleFileError(f"{p}: cell {k}: coordinates must be finite, got {v!r}")
+                if abs(v) > MAX_COORD:
+                    raise SampleFileError(f"{p}: cell {k}: coordinate {v!r} m is beyond {MAX_COORD:g} m")
     diameter = data.get("diameter")
     if diameter is not None and (isinstance(diameter, bool) or not isinstance(diameter, (int, float))):
         raise SampleFileError(f'{p}: "diameter" must be a number [m], got {diameter!r}')
@@ -192,6 +211,18 @@ def load_sample(source) -> Sample:
             return _read_group(f, str(p))
     except OSError as e:
         raise SampleFileError(f"{p}: corrupt HDF5 file: {e}") from None
+
+
+def save_any(sample: Sample, path) -> None:
+    """Write the sample by the file's suffix: .h5/.hdf5 (rockcd format, every array) or .json (cells)."""
+    p = Path(path)
+    suf = p.suffix.lower()
+    if suf in (".h5", ".hdf5"):
+        save_sample(sample, p)
+    elif suf == ".json":
+        save_json(sample, p)
+    else:
+        raise SampleFileError(f"{p}: unknown sample file type '{suf}' (use .h5, .hdf5 or .json)")
 
 
 def load_any(path) -> Sample:

@@ -23,6 +23,43 @@ def _readonly(a, dtype):
 # the sample
 
 
+MAX_COORD = 1e6   # [m]: a coordinate beyond this is an error (a disc of a thousand km is not a rock sample)
+
+
+def check_sample_values(s) -> None:
+    """ValueError naming the first nonsense in a sample's arrays: non-finite or absurd numbers,
+    a non-positive diameter, bonds naming cells that do not exist, negative bond lengths."""
+    d = s.diameter
+    if not (math.isfinite(d) and 0.0 < d <= 2 * MAX_COORD):
+        raise ValueError(f"diameter must be a positive finite length [m], got {d!r}")
+    for name, arr in (("vertices", s.vertices), ("bond_ends", s.bond_ends), ("center", s.center)):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            k = int(np.argwhere(bad)[0][0])
+            raise ValueError(f"{name}: non-finite coordinate (NaN or inf) at row {k}")
+        big = np.abs(arr) > MAX_COORD
+        if big.any():
+            k = int(np.argwhere(big)[0][0])
+            raise ValueError(f"{name}: coordinate {float(arr[tuple(np.argwhere(big)[0])]):g} m at row {k} is beyond "
+                             f"{MAX_COORD:g} m")
+    if np.any(np.diff(s.offsets) < 0):
+        raise ValueError("offsets must be non-decreasing")
+    n = s.offsets.size - 1
+    if s.bonds.size:
+        out = (s.bonds < 0) | (s.bonds >= n)
+        if out.any():
+            k = int(np.argwhere(out)[0][0])
+            raise ValueError(f"bond {k} names cell {int(s.bonds[k][out[k]][0])}, but the cells are 0..{n - 1}")
+        same = s.bonds[:, 0] == s.bonds[:, 1]
+        if same.any():
+            raise ValueError(f"bond {int(np.argmax(same))} joins cell {int(s.bonds[same][0, 0])} to itself")
+    bl = s.bond_length
+    bad = ~np.isfinite(bl) | (bl < 0)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ValueError(f"bond {k} has length {float(bl[k])!r}; a bond length is a finite length >= 0 [m]")
+
+
 @dataclass(frozen=True, eq=False)
 class Sample:
     """A disc tessellated into convex cells, with its bonds.
@@ -65,6 +102,7 @@ class Sample:
         nb = self.bonds.shape[0]
         if self.bond_ends.shape[0] != nb or self.bond_length.shape[0] != nb:
             raise ValueError("bonds, bond_ends and bond_length must have the same length")
+        check_sample_values(self)
 
     # --- sizes and cells
     @property

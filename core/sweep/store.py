@@ -57,11 +57,24 @@ def sweep_yaml_text(sweep_cfg: SweepConfig) -> str:
 
 def read_index(out_dir: str | Path) -> list[dict[str, str]]:
     """The rows of out_dir/index.csv (strings), [] if there is none."""
+    from rockcd.core.sweep.guard import SweepError
+
     p = Path(out_dir) / "index.csv"
     if not p.exists():
         return []
-    with p.open(newline="", encoding="utf-8") as f:
-        return list(csv.DictReader(f))
+    fix = "delete it and run the sweep again to rebuild it from the case files"
+    try:
+        with p.open(newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"{p}: not a rockcd index (byte {exc.start} is not UTF-8 text); {fix}") from None
+    except (csv.Error, OSError) as exc:
+        raise SweepError(f"{p}: cannot read the index ({exc}); {fix}") from None
+    if rows and not {"case_id", "status"} <= set(rows[0]):
+        raise SweepError(f"{p}: not a rockcd index (no case_id and status columns); {fix}")
+    if any(None in r for r in rows):
+        raise SweepError(f"{p}: damaged index (a row has more cells than the header); {fix}")
+    return rows
 
 
 def write_index(out_dir: Path, cases: list[CaseStatus]) -> None:
