@@ -410,3 +410,49 @@ def test_a_task_run_again_after_a_lost_worker_reuses_the_finished_case(tmp_path,
     again = run_case_worker("c", cfg.to_dict(), str(path), str(err))
     assert again["reused"] and again["summary"]["F_c"] == first["summary"]["F_c"]
     assert path.stat().st_mtime_ns == mtime
+
+
+# ---------------------------------------------------------------------------
+# every limit-analysis path honours material.mohr_coulomb
+# ---------------------------------------------------------------------------
+def _lever_file(path):
+    """The lever of tests/test_limit.py: a base on the bottom platen, a top cell bonded along
+    A = (0, 1) -- B = (1, 1) (l = 1, s = 1/2), touching the top platen at its apex (3, 2)."""
+    from rockcd.core.sample import Sample, save_sample
+
+    cells = [np.array([(0, 0), (4, 0), (4, 1), (1, 1), (0, 1)], float), np.array([(0, 1), (1, 1), (3, 2), (0, 1.5)],
+                                                                              float)]
+    ends = np.array([[(0.0, 1.0), (1.0, 1.0)]])
+    verts = np.concatenate(cells)
+    save_sample(Sample(vertices=verts, offsets=[0, 5, 9], bonds=[[0, 1]], bond_ends=ends, bond_length=[1.0],
+                       diameter=2.0, center=(2.0, 1.0), params={}), path)
+    return path
+
+
+@pytest.mark.parametrize("mohr_coulomb,expected", [
+    # Tresca: |T| <= C_t l = 1000 caps the apex friction: F = (C_n s + C_t l) / a = 3000 N/m
+    ("false", (1e4 * 0.5 + 1e3 * 1.0) / 2.0),
+    # Mohr-Coulomb (its convex hull): |T| <= C_t l + mu (f_A + f_B + C_n l) = 6000 + P/2 exceeds the friction
+    # mu_w P = P/2, so only the tension cut-off binds: F = C_n s / (a - mu_w) = 3333.3 N/m
+    ("true", 1e4 * 0.5 / (2.0 - 0.5)),
+])
+def test_every_limit_path_honours_mohr_coulomb(tmp_path, mohr_coulomb, expected):
+    lever = _lever_file(tmp_path / "lever.h5")
+    sets = ["--sample", lever, "--set", "material.ct=1000", "--set", "material.mu=0.5", "--set",
+            "material.mu_wall=0.5", "--set", f"material.mohr_coulomb={mohr_coulomb}", "--set", "output.progress=false"]
+    res = cli("limit", *sets, "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["F_LA"] == pytest.approx(expected, rel=1e-7)
+    res = cli("run", *sets, "--set", "method=limit", "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["F_LA"] == pytest.approx(expected, rel=1e-7)
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"method": "limit", "sample": {"file": str(lever)},
+                                   "material": {"ct": 1000.0, "mu": 0.5, "mu_wall": 0.5,
+                                                "mohr_coulomb": mohr_coulomb == "true"},
+                                   "output": {"progress": False},
+                                   "execution": {"n_jobs": 1, "out_dir": str(tmp_path / "res")}}))
+    assert cli("sweep", cfg, "--no-progress").exit_code == 0
+    from rockcd.core.sweep import read_index
+
+    assert float(read_index(tmp_path / "res")[0]["F_c"]) == pytest.approx(expected, rel=1e-5)
