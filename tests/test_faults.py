@@ -456,3 +456,26 @@ def test_every_limit_path_honours_mohr_coulomb(tmp_path, mohr_coulomb, expected)
     from rockcd.core.sweep import read_index
 
     assert float(read_index(tmp_path / "res")[0]["F_c"]) == pytest.approx(expected, rel=1e-5)
+
+
+def test_a_full_disk_that_also_takes_the_error_record_still_reports_the_case(tmp_path, monkeypatch):
+    from rockcd.core.config import load_case
+    from rockcd.core.sweep import run_case_worker
+
+    real = os.write
+
+    def fake(fd, data):     # every temporary file fails: the case file and the error record
+        try:
+            name = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            name = ""
+        if name.endswith(".tmp"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd, data)
+
+    monkeypatch.setattr(os, "write", fake)
+    cfg = load_case(None, ["sample.n_cells=20", "sample.exact_cells=true", "output.progress=false"])
+    res = run_case_worker("c", cfg.to_dict(), str(tmp_path / "c.h5"), str(tmp_path / "errors" / "c.json"))
+    assert res["status"] == "error" and "no space left on device" in res["error"]
+    assert "error record could not be written" in res["error"]
+    assert tmp_files(tmp_path) == [] and not (tmp_path / "c.h5").exists()

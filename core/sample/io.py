@@ -42,6 +42,8 @@ def load_json(path) -> Sample:
         raise SampleFileError(f"{p}: not a sample (JSON nested too deeply)") from None
     if not isinstance(data, dict):
         raise SampleFileError(f'{p}: expected a JSON object {{"cells": [...]}}, got {type(data).__name__}')
+    if "cells" not in data:
+        raise SampleFileError(f'{p}: missing key "cells" (a list of polygons, each a list of [x, y])')
     unknown = [k for k in data if k not in JSON_KEYS]
     if unknown:
         import difflib
@@ -50,8 +52,6 @@ def load_json(path) -> Sample:
         near = difflib.get_close_matches(str(k), JSON_KEYS, n=1)
         hint = f"; did you mean '{near[0]}'?" if near else ""
         raise SampleFileError(f'{p}: unknown key "{k}" (a sample JSON has {", ".join(JSON_KEYS)}){hint}')
-    if "cells" not in data:
-        raise SampleFileError(f'{p}: missing key "cells" (a list of polygons, each a list of [x, y])')
     cells = data["cells"]
     if not isinstance(cells, list) or not cells:
         raise SampleFileError(f'{p}: "cells" must be a non-empty list of polygons')

@@ -52,9 +52,13 @@ def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, pare
         write_case(result, path)
     except Exception as exc:  # noqa: BLE001 - one case's failure must not stop the sweep
         wall = time.perf_counter() - t0
-        write_error(Path(err_path), case_id, case_hash, type(exc).__name__, str(exc), traceback.format_exc(),
-                     wall)
-        return {"case_id": case_id, "status": "error", "error": f"{type(exc).__name__}: {exc}", "wall_s": wall}
+        msg = f"{type(exc).__name__}: {exc}"
+        try:
+            write_error(Path(err_path), case_id, case_hash, type(exc).__name__, str(exc), traceback.format_exc(),
+                        wall)
+        except OSError as exc2:   # a full disk takes the error record too: the message still reaches the index
+            msg += f" (the error record could not be written either: {exc2})"
+        return {"case_id": case_id, "status": "error", "error": msg, "wall_s": wall}
     try:
         os.unlink(err_path)  # a stale record from an earlier failed attempt
     except FileNotFoundError:
