@@ -17,7 +17,7 @@ sample:
   bond_length: null
   # use exactly n_cells cells for every eta, without matching the total bond length. Allowed: true or false
   exact_cells: false
-  # disc diameter d [m]. Allowed: float > 0.0
+  # disc diameter d (1 um to 1000 km: beyond, the numbers overflow) [m]. Allowed: float in [1e-06, 1000000.0]
   diameter: 1.0
   # seed of the random generator (same inputs + seed = same sample, bit for bit). Allowed: int in [0, 4294967295]
   seed: 1

@@ -479,3 +479,17 @@ def test_a_full_disk_that_also_takes_the_error_record_still_reports_the_case(tmp
     assert res["status"] == "error" and "no space left on device" in res["error"]
     assert "error record could not be written" in res["error"]
     assert tmp_files(tmp_path) == [] and not (tmp_path / "c.h5").exists()
+
+
+def test_sweep_into_a_real_full_tmpfs_records_errors_without_a_crash(tiny_fs):
+    cfg = tiny_fs.parent / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+                                   "grid": {"product": {"loading.theta": [0.0, 90.0]}},
+                                   "execution": {"n_jobs": 2, "out_dir": str(tiny_fs / "res")}}))
+    r = subprocess.run([*ROCKCD, "sweep", str(cfg), "--json", "--no-progress"], capture_output=True, text=True,
+                       timeout=300)
+    assert no_traceback(r.stderr), r.stderr[-2000:]
+    rep = json.loads(r.stdout)
+    assert r.returncode == rep["counts"]["failed"] == 2, (r.returncode, r.stdout)   # not a worker crash (101)
+    assert all("no space left on device" in e["error"] for e in rep["errors"])
+    assert tmp_files(tiny_fs) == []

@@ -242,3 +242,36 @@ def test_a_case_config_that_is_binary_names_the_file(tmp_path):
     p = tmp_path / "c.yaml"
     p.write_bytes(bytes(range(256)))
     clean_error(cli("run", "--config", p), "c.yaml")
+
+
+# ---------------------------------------------------------------------------
+# no traceback from any command on any input file
+# ---------------------------------------------------------------------------
+GARBAGE = {"binary": bytes(range(256)) * 16, "empty": b"", "text": b"hello: [1, 2\n", "json": b'{"a": 1}'}
+
+
+@pytest.mark.parametrize("kind", sorted(GARBAGE))
+def test_every_command_given_a_garbage_file_gives_a_clean_error(tmp_path, kind):
+    data = GARBAGE[kind]
+    paths = {}
+    for suffix in (".h5", ".json", ".yaml", ".hdf5"):
+        p = tmp_path / f"garbage{suffix}"
+        p.write_bytes(data)
+        paths[suffix] = p
+    results_dir = tmp_path / "res"
+    (results_dir / "cases").mkdir(parents=True)
+    (results_dir / "index.csv").write_bytes(data)
+    (results_dir / "cases" / "x.h5").write_bytes(data)
+    commands = [
+        ["show", paths[".h5"]], ["export", paths[".h5"], "--vtk", tmp_path / "v"],
+        ["export-fclib", paths[".h5"], "--step", 1, "--out", tmp_path / "p.h5"], ["solve-fclib", paths[".hdf5"]],
+        ["mesh", "--from", paths[".h5"]], ["mesh", "--from", paths[".json"]],
+        ["run", "--config", paths[".yaml"]], ["run", *TINY, "--sample", paths[".h5"]],
+        ["run", *TINY, "--sample", paths[".json"]], ["limit", "--sample", paths[".h5"]],
+        ["sweep", paths[".yaml"]], ["report", results_dir], ["bench", "accuracy", paths[".yaml"]],
+    ]
+    for args in commands:
+        res = cli(*args)
+        assert res.exit_code in (1, 2), (args, res.output)
+        assert "Traceback" not in res.output and "internal error" not in res.output, (args, res.output)
+        assert "garbage" in res.stderr or "res" in res.stderr, (args, res.stderr)

@@ -65,12 +65,14 @@ def read_index(out_dir: str | Path) -> list[dict[str, str]]:
     fix = "delete it and run the sweep again to rebuild it from the case files"
     try:
         with p.open(newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
+            reader = csv.DictReader(f)
+            rows = list(reader)
+            header = reader.fieldnames or []
     except UnicodeDecodeError as exc:
         raise SweepError(f"{p}: not a rockcd index (byte {exc.start} is not UTF-8 text); {fix}") from None
     except (csv.Error, OSError) as exc:
         raise SweepError(f"{p}: cannot read the index ({exc}); {fix}") from None
-    if rows and not {"case_id", "status"} <= set(rows[0]):
+    if not {"case_id", "status"} <= set(header):
         raise SweepError(f"{p}: not a rockcd index (no case_id and status columns); {fix}")
     if any(None in r for r in rows):
         raise SweepError(f"{p}: damaged index (a row has more cells than the header); {fix}")
