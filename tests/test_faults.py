@@ -377,19 +377,19 @@ def test_an_unwritable_cases_folder_is_found_before_any_work_mocked(tmp_path, mo
 
 
 def test_a_missing_dask_is_found_before_any_work(tmp_path, monkeypatch):
-    import builtins
+    import importlib.util
 
-    real_import = builtins.__import__
+    real_find_spec = importlib.util.find_spec
 
-    def no_distributed(name, *a, **k):
+    def no_distributed(name, *a, **k):      # dask.distributed is not installed
         if name == "distributed" or name.startswith("distributed."):
-            raise ImportError("No module named 'distributed'")
-        return real_import(name, *a, **k)
+            return None
+        return real_find_spec(name, *a, **k)
 
     cfg = tmp_path / "s.yaml"
     cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
                                    "execution": {"backend": "dask", "out_dir": str(tmp_path / "res")}}))
-    monkeypatch.setattr(builtins, "__import__", no_distributed)
+    monkeypatch.setattr(importlib.util, "find_spec", no_distributed)
     res = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
     assert res.exit_code == 1 and "dask.distributed" in res.stderr and "not installed" in res.stderr, res.output
     assert not (tmp_path / "res").exists()

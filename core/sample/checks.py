@@ -52,8 +52,8 @@ def check_load_path(sample, rel_tol: float = 1e-6, where: str = "the sample") ->
     carries is not the strength of a bonded sample (a one-cell sample gave
     sigma_c / C_n = 260,764 with no flag).
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    from rockcd.core.failure import fragments
+    from rockcd.solver_ext.binding import BOND_INTACT
 
     n = sample.n_cells
     y = sample.vertices[:, 1]
@@ -63,10 +63,8 @@ def check_load_path(sample, rel_tol: float = 1e-6, where: str = "the sample") ->
     bottom = np.unique(owner[y <= y.min() + tol])
     if sample.n_bonds == 0:
         raise SampleError(f"{where} has {n} cell(s) and no bond: there is no bonded path between the platens, "
-                         "so no strength to measure")
-    p = np.asarray(sample.bonds)
-    g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n, n))
-    _, label = connected_components(g, directed=False)
+                          "so no strength to measure")
+    label = fragments(n, sample.bonds, np.full((sample.n_bonds, 2), BOND_INTACT))
     size = np.bincount(label)
     joined = set(label[top][size[label[top]] > 1]) & set(label[bottom][size[label[bottom]] > 1])
     if not joined:

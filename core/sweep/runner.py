@@ -67,11 +67,11 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
 
 def _require_dask() -> None:
     """ConfigError now, before any work, when the dask backend is asked for and not installed."""
-    try:
-        import distributed  # noqa: F401
-    except ImportError:
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is None:
         raise ConfigError(Issue("execution.backend", "invalid", "'dask' needs dask.distributed, which is not "
-                                "installed: pip install 'rockcd[dask]' (or \"dask[distributed]\")")) from None
+                                "installed: pip install 'rockcd[dask]' (or \"dask[distributed]\")"))
 
 
 def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseStatus], todo: list, notes: list[str],
