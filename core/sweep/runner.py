@@ -116,7 +116,21 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
         report.aborted = str(exc)
     finally:
         bar.close()
+        if report.interrupted or report.aborted:
+            _collect_unreported(todo, out_dir)
         write_index(out_dir, statuses)
+
+
+def _collect_unreported(todo, out_dir: Path) -> None:
+    """After a stop: a case a worker finished and wrote while the sweep was stopping (its result
+    never arrived) is recorded from its file, so index.csv agrees with cases/."""
+    for cs, _ in todo:
+        if cs.run == "todo":
+            summary, _ = finished_summary(case_path(out_dir, cs.case_id), cs.hash)
+            if summary is not None:
+                cs.summary, cs.run = summary, "computed"
+                cs.status = "flagged" if summary["flags"] else "ok"
+                cs.wall_s = summary.get("wall_s")
 
 
 class _Aborted(RuntimeError):
