@@ -120,9 +120,12 @@ class CaseConfig:
         """Stable 16-hex-digit sha256 of the canonical JSON of to_dict().
 
         Keys sorted, floats canonical (float fields are floats, so ``1`` and
-        ``1.0`` hash alike), cosmetic fields (``output.progress``) left out.
+        ``1.0`` hash alike), cosmetic fields (``output.progress``) left out,
+        input files (``sample.file``) by the sha256 of their content, not their path.
         """
-        d = self.to_dict()
+        from rockcd.core.config.inputs import with_input_digests
+
+        d = with_input_digests(self.to_dict())
         for key, spec in _CASE_FIELDS.items():
             if spec.cosmetic:
                 sec, name = key.split(".")

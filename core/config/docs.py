@@ -126,7 +126,8 @@ CaseConfig.from_dict(case.to_dict()) == case
 
 `case.hash()` is the first 16 hex digits of the sha256 of the canonical JSON
 of `case.to_dict()` (sorted keys, canonical floats), leaving out the cosmetic
-`output.progress`. It names the case's result file, so a sweep can skip what
+`output.progress`, with `sample.file` replaced by the sha256 of the file's
+content (a sample regenerated under the same name is a new case). It names the case's result file, so a sweep can skip what
 is already done.
 
 ## A sweep

@@ -97,7 +97,8 @@ def replay(case_path, step: int):
         try:
             cfg = CaseConfig.from_dict(cf.config)
             sample = cf.sample()
-            stored = {k: cf.h5["solver_stats"][k][()] for k in ("sweeps", "error")}
+            stored = {"sweeps": cf.dataset("solver_stats/sweeps", (None,), kind="i"),
+                      "error": cf.dataset("solver_stats/error", (None,))}
         except KeyError as exc:
             raise CaseFileError(f"{cf.path}: damaged case file: {exc}") from None
         summary = cf.summary
@@ -229,7 +230,7 @@ def write_problem(rows: dict, n_bodies: int, out_path, *, include_bonds: bool = 
                  "velocity-driven platens removed, their velocities folded into w); /guesses/1 is rockcd's own "
                  "solution (NSGS to its tolerance, not exact).")
 
-    with atomic_h5(out_path) as f:
+    with atomic_h5(out_path, what="FCLIB file") as f:
         g = f.create_group("fclib_local")
         _int1(g, "spacedim", 2)
         _write_matrix(g.create_group("W"), W)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 import traceback
 from pathlib import Path
@@ -16,6 +17,7 @@ from rockcd.core.sweep.status import CaseStatus, SweepReport
 from rockcd.core.sweep.store import (case_path, error_path, finished_summary, resolved_n_jobs, sweep_yaml_text,
                                      with_execution, write_index)
 from rockcd.core.sweep.worker import run_case_worker, write_error
+from rockcd.core.sweep.guard import SweepLock, check_writable, sigterm_as_interrupt
 
 
 def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = None, progress: bool = True,
@@ -54,7 +56,28 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
         report.wall_s = time.perf_counter() - t0
         return report
 
-    (out_dir / "cases").mkdir(parents=True, exist_ok=True)
+    if todo and ex.backend == "dask":
+        _require_dask()
+    with SweepLock(out_dir), sigterm_as_interrupt():   # one sweep per directory; SIGTERM stops like Ctrl-C
+        check_writable(out_dir / "cases", "case files")
+        _run_todo(sweep_cfg, report, statuses, todo, notes, n_workers, progress)
+    report.wall_s = time.perf_counter() - t0
+    return report
+
+
+def _require_dask() -> None:
+    """ConfigError now, before any work, when the dask backend is asked for and not installed."""
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is None:
+        raise ConfigError(Issue("execution.backend", "invalid", "'dask' needs dask.distributed, which is not "
+                                "installed: pip install 'rockcd[dask]' (or \"dask[distributed]\")"))
+
+
+def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseStatus], todo: list, notes: list[str],
+              n_workers: int, progress: bool) -> None:
+    ex = sweep_cfg.execution
+    out_dir = Path(ex.out_dir)
     atomic_write_text(out_dir / "sweep.yaml", sweep_yaml_text(sweep_cfg))
     write_index(out_dir, statuses)
     bar = Progress(progress, f"sweep {report.name}", len(todo), counts=True, line_every=None,
@@ -74,7 +97,7 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
     def on_result(res: dict) -> None:
         cs = by_id[res["case_id"]]
         cs.status = res["status"]
-        cs.run = "computed"
+        cs.run = "skipped" if res.get("reused") else "computed"
         cs.wall_s = res.get("wall_s")
         cs.error = res.get("error")
         cs.summary = res.get("summary")
@@ -93,9 +116,21 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
         report.aborted = str(exc)
     finally:
         bar.close()
+        if report.interrupted or report.aborted:
+            _collect_unreported(todo, out_dir)
         write_index(out_dir, statuses)
-    report.wall_s = time.perf_counter() - t0
-    return report
+
+
+def _collect_unreported(todo, out_dir: Path) -> None:
+    """After a stop: a case a worker finished and wrote while the sweep was stopping (its result
+    never arrived) is recorded from its file, so index.csv agrees with cases/."""
+    for cs, _ in todo:
+        if cs.run == "todo":
+            summary, _ = finished_summary(case_path(out_dir, cs.case_id), cs.hash)
+            if summary is not None:
+                cs.summary, cs.run = summary, "computed"
+                cs.status = "flagged" if summary["flags"] else "ok"
+                cs.wall_s = summary.get("wall_s")
 
 
 class _Aborted(RuntimeError):
@@ -104,7 +139,7 @@ class _Aborted(RuntimeError):
 
 def _run_joblib(jobs, n_workers: int, on_result) -> None:
     gen = joblib.Parallel(n_jobs=n_workers, return_as="generator_unordered")(
-        joblib.delayed(run_case_worker)(*job) for job in jobs)
+        joblib.delayed(run_case_worker)(*job, parent_pid=os.getpid()) for job in jobs)
     try:
         for res in gen:
             on_result(res)
