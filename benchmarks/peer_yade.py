@@ -137,7 +137,9 @@ def main(argv=None):
                              "bonds": d.get("bonds", d.get("n_bonds")), "steps": d["steps"],
                              "sigma_c_over_Cn": round(d["sigma_c_over_Cn"], 4), "run_s": round(d["run_s"], 3),
                              "total_s": round(d["total_s"], 3), "cpu_s": round(d["cpu_s"], 3),
-                             "load1": round(os.getloadavg()[0], 2)})
+                             "load1": round(os.getloadavg()[0], 2),
+                             "largest_fragment": d.get("largest_fragment", ""),
+                             "flags": ",".join(d.get("flags", [])) or d.get("stopped", "")})
 
         def med(ds, key):
             return statistics.median(d[key] for d in ds)
@@ -148,6 +150,7 @@ def main(argv=None):
                "yade_sigma_c_over_Cn": round(med(ys, "sigma_c_over_Cn"), 4),
                "yade_run_s": round(med(ys, "run_s"), 3), "yade_total_s": round(med(ys, "total_s"), 3),
                "yade_cpu_s": round(med(ys, "cpu_s"), 3),
+               "yade_largest_fragment": round(med(ys, "largest_fragment"), 3),
                "rockcd_cells": rs[0]["n_cells"], "rockcd_bonds": rs[0]["n_bonds"],
                "rockcd_steps": int(med(rs, "steps")),
                "rockcd_sigma_c_over_Cn": round(med(rs, "sigma_c_over_Cn"), 4),

@@ -38,9 +38,11 @@ The model
   check: the peak against halving and doubling v.
 - dt = 0.5 PWaveTimeStep(), local (Cundall) damping 0.2, no gravity.
 - The run stops when the platen force has fallen below --drop (default
-  0.5) times its peak, after the peak (the disc has split; later the
-  platens would crush the halves and the force would rise again), or when
-  the platen travel exceeds --max-travel d (then "stopped": "travel").
+  0.2) times its peak, after the peak, or when the platen travel exceeds
+  --max-travel d (then "stopped": "travel"). At 0.2 the disc has split
+  ("largest_fragment", the largest bonded group over all spheres, is about
+  0.6 at 1,000 spheres); at 0.5 it has not yet (0.97). Later the platens
+  would crush the halves and the force would rise again.
 """
 
 import argparse
@@ -70,7 +72,7 @@ def parse(argv):
                     help="platen speed in units of c * C_n / E (c = sqrt(E/rho))")
     ap.add_argument("--damping", type=float, default=0.2, help="NewtonIntegrator local damping")
     ap.add_argument("--safety", type=float, default=0.5, help="dt = safety * PWaveTimeStep()")
-    ap.add_argument("--drop", type=float, default=0.5, help="stop when F < drop * F_peak after the peak")
+    ap.add_argument("--drop", type=float, default=0.2, help="stop when F < drop * F_peak after the peak")
     ap.add_argument("--max-travel", type=float, default=0.05,
                     help="stop anyway when the platen travel exceeds this fraction of d")
     ap.add_argument("--check-every", type=int, default=20, help="iterations between force checks")
@@ -106,6 +108,27 @@ def lattice(n_target, diameter):
             return pts, r
         a *= 0.995
     return pts, r
+
+
+def largest_group(ids, pairs):
+    """Size of the largest set of spheres held together by intact bonds (union-find)."""
+    parent = {i: i for i in ids}
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in pairs:
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[ra] = rb
+    sizes = {}
+    for i in ids:
+        r = root(i)
+        sizes[r] = sizes.get(r, 0) + 1
+    return max(sizes.values()) if sizes else 0
 
 
 def main(argv):
@@ -192,11 +215,14 @@ def main(argv):
 
     t = 2 * r
     F_line = state["peak"] / t  # per metre of thickness, as rockcd reports
-    left = sum(1 for i in O.interactions if i.isReal and i.id1 in set(ids) and i.id2 in set(ids)
-               and getattr(i.phys, "cohesionBroken", True) is False)
+    idset = set(ids)
+    intact = [(i.id1, i.id2) for i in O.interactions if i.isReal and i.id1 in idset and i.id2 in idset
+              and getattr(i.phys, "cohesionBroken", True) is False]
+    left = len(intact)
+    largest = largest_group(ids, intact) / len(ids)
     out = {
         "code": "yade", "version": O.version if hasattr(O, "version") else None,
-        "particles": len(ids), "radius": r, "bonds": n_bonds0, "bonds_left": left,
+        "particles": len(ids), "radius": r, "bonds": n_bonds0, "bonds_left": left, "largest_fragment": round(largest, 3),
         "adhesion_ratio": round(adh_ratio, 4),
         "velocity": v, "vel_factor": args.vel_factor, "dt": O.dt, "steps": O.iter,
         "peak_iter": state["peak_iter"], "peak_travel": state["peak_travel"],
