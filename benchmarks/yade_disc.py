@@ -2,7 +2,7 @@
 
 Run with Debian's YADE (2023.02a), one thread, no GUI:
 
-    yade -n -j1 -x benchmarks/yade_disc.py --n 300 [--vel-factor 0.05] [--seed 1]
+    yade -n -j1 -x benchmarks/yade_disc.py --n 300 [--vel-factor 0.2] [--drop 0.2]
 
 It prints one JSON line (prefixed "YADE_DISC_JSON ") with the peak force,
 particles, bonds, steps and wall times. This file runs inside YADE's own
@@ -15,9 +15,8 @@ The model
   only move in x, y and rotate about z (blockedDOFs 'zXY'), so the test is
   2D, of thickness t = 2 r. The lattice spacing is 2 r, so neighbours touch
   exactly at the start (no initial force) and every touching pair becomes
-  a bond. A small, seeded jitter of the lattice spacing along each axis is
-  not used: the lattice stays regular, like the interior of a centroidal
-  Voronoi disc, and the particle count is chosen by the spacing.
+  a bond. The lattice is regular, like the interior of a centroidal
+  Voronoi disc; the spacing is chosen for the first count >= --n.
 - CohFrictMat + Ip2_CohFrictMat_CohFrictMat_CohFrictPhys +
   Law2_ScGeom6D_CohFrictPhys_CohesionMoment: YADE's standard cohesive
   frictional contact (linear springs k_n = E r, k_s = nu k_n, brittle
@@ -34,7 +33,8 @@ The model
   v = vel_factor * c * C_n / E, c = sqrt(E/rho) the P-wave speed: the
   strain the platen adds while a wave crosses the disc is vel_factor times
   the strain scale of failure, C_n/E. The steps to failure then do not
-  depend on E (about d / (vel_factor r) / safety). docs/peers.md gives the
+  depend on E: they are P d / (vel_factor r safety), P the platen travel
+  at the peak in units of d C_n/E (P is about 6 here). docs/peers.md gives the
   check: the peak against halving and doubling v.
 - dt = 0.5 PWaveTimeStep(), local (Cundall) damping 0.2, no gravity.
 - The run stops when the platen force has fallen below --drop (default
