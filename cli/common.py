@@ -66,15 +66,6 @@ def internal_error(exc: BaseException, ctx: click.Context | None = None) -> clic
                                 "please report it")
 
 
-# option name -> the config key it sets
-SHORTCUTS = {
-    "eta": "sample.eta",
-    "theta": "loading.theta",
-    "seed": "sample.seed",
-    "cells": "sample.n_cells",
-    "sample": "sample.file",
-    "mode": "loading.mode",
-}
 
 _SHORTCUT_OPTIONS = {
     "eta": dict(type=float, help="cell aspect ratio (sample.eta)"),
@@ -102,4 +93,6 @@ def case_options(*names):
 
 def case_overrides(overrides, shortcuts: dict) -> list[str]:
     """The --set strings followed by those the shortcut options stand for."""
+    from rockcd.core.config.overrides import SHORTCUTS  # core loads lazily: `rockcd --help` stays light
+
     return list(overrides) + [f"{SHORTCUTS[k]}={v}" for k, v in shortcuts.items() if v is not None]

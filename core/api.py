@@ -24,21 +24,13 @@ import pandas as pd
 
 from rockcd.core.case_io import CaseFile, write_case
 from rockcd.core.config import ConfigError, Issue, load_case, load_sweep
+from rockcd.core.config.overrides import SHORTCUTS
 from rockcd.core.methods import run_method
 from rockcd.core.result import CaseResult
 from rockcd.core.sweep import run_sweep, with_execution
 
 __all__ = ["Result", "run", "sweep", "load", "overrides_from_kwargs"]
 
-# keyword -> the config key it sets (the same shortcuts as `rockcd run`)
-SHORTCUTS = {
-    "eta": "sample.eta",
-    "theta": "loading.theta",
-    "seed": "sample.seed",
-    "cells": "sample.n_cells",
-    "sample": "sample.file",
-    "mode": "loading.mode",
-}
 
 
 @dataclass

@@ -126,7 +126,11 @@ def test_block_on_incline_slides_with_coulomb_acceleration(alpha):
     assert abs(vel1[1, 1]) < small
 
 
-def _column(n_blocks=4, rate=1e5, shuffle=0):
+def _column(method=None, n_blocks=4, rate=1e5, shuffle=0, tol=1e-10, max_sweeps=2000, **kw):
+    """A column of bonded square blocks between a fixed base and a force-driven platen
+    (method None: the method this module's tests are parametrized over)."""
+    if method is not None:
+        kw["method"] = method
     b = SceneBuilder()
     size = 0.1
     b.add_box((0.0, -0.05), 1.0, 0.1, kind="fixed")
@@ -136,7 +140,7 @@ def _column(n_blocks=4, rate=1e5, shuffle=0):
         y = size * (k + 1)
         b.add_bond(ids[k], ids[k + 1], (-size / 2, y), (size / 2, y))
     s = make_settings(h=1e-3, drive_mode=DRIVE_FORCE, drive_rate=rate, cn=CN, ct=CN, delta_c=DC,
-                      tol=1e-10, max_sweeps=2000, alert=1e-3, shuffle=shuffle, seed=7)
+                      tol=tol, max_sweeps=max_sweeps, alert=1e-3, shuffle=shuffle, seed=7, **kw)
     return World(s, b.arrays())
 
 

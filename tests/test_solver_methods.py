@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from rockcd.core.config import field_spec
+from test_solver import _column
+
 from rockcd.core.scene import SceneBuilder
 from rockcd.solver_ext import DRIVE_FORCE, DRIVE_VELOCITY, World, binding, default_settings, make_settings, series_columns
 
@@ -16,19 +18,6 @@ COL = {name: k for k, name in enumerate(series_columns())}
 CN, CT, DC = 1.0e4, 2.0e4, 0.01
 
 
-def _column(method, n_blocks=4, rate=1e5, shuffle=0, tol=1e-10, max_sweeps=2000, **kw):
-    """A column of bonded square blocks between a fixed base and a force-driven platen."""
-    b = SceneBuilder()
-    size = 0.1
-    b.add_box((0.0, -0.05), 1.0, 0.1, kind="fixed")
-    ids = [b.add_box((0.0, size * (k + 0.5)), size, size) for k in range(n_blocks)]
-    b.add_box((0.0, n_blocks * size + 0.05), 1.0, 0.1, kind="driven", mass=10.0)
-    for k in range(n_blocks - 1):
-        y = size * (k + 1)
-        b.add_bond(ids[k], ids[k + 1], (-size / 2, y), (size / 2, y))
-    s = make_settings(h=1e-3, drive_mode=DRIVE_FORCE, drive_rate=rate, cn=CN, ct=CN, delta_c=DC,
-                      tol=tol, max_sweeps=max_sweeps, alert=1e-3, shuffle=shuffle, seed=7, method=method, **kw)
-    return World(s, b.arrays())
 
 
 def test_both_methods_carry_a_centred_load_through_every_interface():

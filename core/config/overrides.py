@@ -37,6 +37,16 @@ _Loader.add_implicit_resolver(
 )
 
 
+# the shortcuts of `rockcd run` and of rockcd.run(): name -> the config key it sets
+SHORTCUTS = {
+    "eta": "sample.eta",
+    "theta": "loading.theta",
+    "seed": "sample.seed",
+    "cells": "sample.n_cells",
+    "sample": "sample.file",
+    "mode": "loading.mode",
+}
+
 MAX_YAML_NODES = 100_000   # a config expanded (aliases followed) beyond this many values is refused
 
 

@@ -93,17 +93,6 @@ inline double rel_vel(const std::vector<BodyState>& st, const Contact& c, bool n
     return normal ? c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w : c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
 }
 
-// v += M^-1 H_c r_c, as the NSGS applies an impulse
-inline void apply(std::vector<BodyState>& st, const Contact& c, double rn, double rt) {
-    BodyState& sa = st[c.a];
-    BodyState& sb = st[c.b];
-    sb.v.x() += c.jb_n[0] * rn + c.jb_t[0] * rt;
-    sb.v.y() += c.jb_n[1] * rn + c.jb_t[1] * rt;
-    sb.w += c.jb_n[2] * rn + c.jb_t[2] * rt;
-    sa.v.x() -= c.ja_n[0] * rn + c.ja_t[0] * rt;
-    sa.v.y() -= c.ja_n[1] * rn + c.ja_t[1] * rt;
-    sa.w -= c.ja_n[2] * rn + c.ja_t[2] * rt;
-}
 
 }  // namespace
 
@@ -321,7 +310,7 @@ ActiveSetResult ActiveSetSolver::solve(std::vector<Contact>& contacts, const std
         c.status = (set_[2 * k] < 0 ? 1 : 0) | (set_[2 * k + 1] != 0 ? 2 : 0);
         c.set_n = set_[2 * k];
         c.set_t = set_[2 * k + 1];
-        apply(state, c, c.rn, c.rt);
+        apply_impulse(state.data(), c, c.rn, c.rt);
     }
     return res;
 }

@@ -79,6 +79,19 @@ struct HotRow {
     double rn, rt;              // impulse
 };
 
+// v += M^-1 H_c (rn, rt): the velocity change of contact c's impulse on its two
+// bodies (the NSGS's preparation and the Newton method's reconstruction).
+inline void apply_impulse(BodyState* st, const Contact& c, double rn, double rt) {
+    BodyState& sa = st[c.a];
+    BodyState& sb = st[c.b];
+    sb.v.x() += c.jb_n[0] * rn + c.jb_t[0] * rt;
+    sb.v.y() += c.jb_n[1] * rn + c.jb_t[1] * rt;
+    sb.w += c.jb_n[2] * rn + c.jb_t[2] * rt;
+    sa.v.x() -= c.ja_n[0] * rn + c.ja_t[0] * rt;
+    sa.v.y() -= c.ja_n[1] * rn + c.ja_t[1] * rt;
+    sa.w -= c.ja_n[2] * rn + c.ja_t[2] * rt;
+}
+
 struct StepContext {
     double h, theta, t_mid;
 };

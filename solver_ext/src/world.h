@@ -149,16 +149,7 @@ struct World {
         ut = c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
     }
 
-    inline void apply(const Contact& c, double drn, double drt) {
-        BodyState& sa = state[c.a];
-        BodyState& sb = state[c.b];
-        sb.v.x() += c.jb_n[0] * drn + c.jb_t[0] * drt;
-        sb.v.y() += c.jb_n[1] * drn + c.jb_t[1] * drt;
-        sb.w += c.jb_n[2] * drn + c.jb_t[2] * drt;
-        sa.v.x() -= c.ja_n[0] * drn + c.ja_t[0] * drt;
-        sa.v.y() -= c.ja_n[1] * drn + c.ja_t[1] * drt;
-        sa.w -= c.ja_n[2] * drn + c.ja_t[2] * drt;
-    }
+    inline void apply(const Contact& c, double drn, double drt) { apply_impulse(state.data(), c, drn, drt); }
 
     // ---- phase 2: prepare contacts (bond points, then detected contacts) -----
     void prepare_contacts(const StepContext& ctx);
