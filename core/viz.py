@@ -30,6 +30,9 @@ import numpy as np
 from rockcd.core.brazil import PLATEN_THICKNESS, PLATEN_WIDTH
 from rockcd.core.case_io import CaseFile
 from rockcd.core.failure import fragments  # noqa: F401 - drawn here, computed with the failure rules
+from rockcd.solver_ext.binding import BOND_BROKEN_SHEAR as BOND_SHEAR
+from rockcd.solver_ext.binding import BOND_BROKEN_TRACTION as BOND_TRACTION
+from rockcd.solver_ext.binding import BOND_INTACT
 
 __all__ = [
     "displaced_points",
@@ -45,7 +48,6 @@ __all__ = [
     "save_series_png",
 ]
 
-BOND_INTACT, BOND_TRACTION, BOND_SHEAR = 0, 1, 2
 TRACTION_COLOR = "#d62728"   # red
 SHEAR_COLOR = "#1f77b4"      # blue
 PLATEN_COLOR = "0.45"
