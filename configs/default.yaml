@@ -63,6 +63,8 @@ loading:
   post_failure: 0.05
   # stop the run at this simulated time [s]. Allowed: float > 0.0, or null; null: 20 times the expected failure time
   max_time: null
+  # yield strength sigma_y: the offset rule's platen-travel offset, as a share of delta_c (docs/run.md, 'Two strengths'). Allowed: float in (0.0, 3.0]
+  yield_offset: 0.3
   # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: the reaction-drop rule only
   failure_speed: null
 

@@ -25,6 +25,7 @@ FLAG_TEXT = {
                      "hit the sweep cap with an error above 3 tol",
     "inertial": f"kinetic energy above {MAX_KINETIC_RATIO:.0%} of the external work at F_c (not quasi-static)",
     "energy_balance": f"energy balance residual above {MAX_BALANCE_RATIO:.0%} of the external work",
+    "no_yield": "the reaction never crossed the yield rule's offset line before the collapse: sigma_y is NaN",
     "travel_limit": "no collapse or split within 3 delta_c of platen travel: F_c is the largest load carried "
                     "over that travel (the disc is sliding or jamming, not splitting)",
 }

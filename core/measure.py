@@ -12,6 +12,7 @@ from rockcd.solver_ext import binding as B
 
 SMOOTH_TRAVEL = 0.2       # F_c window, velocity mode: platen travel / delta_c
 SMOOTH_TIME = 0.02        # F_c window, force mode: share of the time to failure
+YIELD_SECANT = 0.5        # yield rule: the loading line is the secant to the first reach of this share of F_c
 
 
 def window_mean(p: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
@@ -26,6 +27,43 @@ def window_mean(p: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
     lo = np.searchsorted(p, p - width / 2, side="right")
     hi = np.searchsorted(p, p + width / 2, side="right")
     return (c[hi] - c[lo]) / np.maximum(hi - lo, 1)
+
+
+def yield_point(disp: np.ndarray, force: np.ndarray, offset: float, upto: int | None = None) -> int | None:
+    """The offset rule of materials testing on a reaction-against-platen-travel curve: the row of the yield point.
+
+    disp: platen travel (made non-decreasing), force: the reaction, rows in time
+    order; offset: the travel offset u_off [m] (> 0); upto: rows after this one
+    are ignored (the collapse). The reaction is first averaged over a window of
+    travel of width u_off (so the rule reads a mean over the offset, not one
+    jittering step). The loading line is the secant from the origin to the
+    first row where that mean reaches YIELD_SECANT of its maximum (slope K);
+    the yield point is the first row, at or past that one, where the mean lies
+    at or below the offset line K (u - u_off). With rigid cells the loading
+    line is nearly vertical and the yield point is the mean reaction just past
+    u_off of travel; a compliant response (a loose solver, a soft contact)
+    moves it by F/K, as the rule intends. Returns None when the curve never
+    crosses the offset line.
+    """
+    u = np.maximum.accumulate(np.asarray(disp, dtype=np.float64))
+    f = np.asarray(force, dtype=np.float64)
+    if not offset > 0:
+        raise ValueError(f"the yield offset must be a positive travel [m], got {offset!r}")
+    n = len(u) if upto is None else min(len(u), upto + 1)
+    if n == 0:
+        return None
+    fm = window_mean(u, f, offset)[:n]
+    u = u[:n]
+    fmax = float(fm.max())
+    if not fmax > 0:
+        return None
+    k0 = int(np.argmax(fm >= YIELD_SECANT * fmax))
+    slope = fm[k0] / u[k0] if u[k0] > 0 else np.inf
+    with np.errstate(invalid="ignore"):
+        line = slope * (u - offset)                   # inf * 0 and inf * (-x) are handled below
+    line = np.where(u > offset, line, -np.inf) if np.isinf(slope) else line
+    hit = np.nonzero((np.arange(n) >= k0) & (fm <= line))[0]
+    return int(hit[0]) if len(hit) else None
 
 
 def energy_residual(row: np.ndarray, col: dict) -> float:
@@ -65,6 +103,16 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     k_c = int(np.nonzero(upto & (reaction >= (1.0 - plateau_tol) * F_c))[0][-1])
     t_c = float(time_[k_c])
     row_c, last = series[k_c], series[-1]
+    # the yield strength: the offset rule on the reaction against platen travel (docs/run.md, "Two strengths")
+    u_off = cfg.loading.yield_offset * cfg.delta_c
+    k_up = int(np.nonzero(upto)[0][-1])
+    k_y = yield_point(series[:, col["disp"]], raw, u_off, upto=k_up)
+    if k_y is not None:
+        F_y = float(window_mean(series[: k_up + 1, col["disp"]], raw[: k_up + 1], u_off)[k_y])
+        row_y = series[k_y]
+    else:
+        flags.append("no_yield")
+        F_y, row_y = math.nan, None
     # energies of the failure: when the crack split the sample (else the end)
     k_f = int(np.nonzero(time_ <= t_split)[0][-1]) if t_split is not None else len(series) - 1
     row_f = series[k_f]
@@ -101,12 +149,25 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         flags.append("energy_balance")
     bt, bs = broken_points(bonds_split)
     E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])
+    def at_y(name):
+        return float(row_y[col[name]]) if row_y is not None else math.nan
+
     return {
+        "F_y": F_y,
+        "sigma_y": 2.0 * F_y / (math.pi * d),
+        "sigma_y_over_Cn": 2.0 * F_y / (math.pi * d) / cn,
+        "t_y": at_y("time"),
+        "disp_y": at_y("disp"),
+        "E_n_at_y": at_y("E_n"),
+        "E_t_at_y": at_y("E_t"),
+        "Z_y": 2.0 * at_y("n_intact_bonds") / n_cells,
+        "yield_offset": u_off,
         "F_c": F_c,
         "F_peak_raw": float(np.max(np.where(upto, raw, -np.inf))),
         "sigma_c": 2.0 * F_c / (math.pi * d),
         "sigma_c_over_Cn": 2.0 * F_c / (math.pi * d) / cn,
         "t_c": t_c,
+        "disp_c": float(row_c[col["disp"]]),
         "E_n": E_n,
         "E_t": E_t,
         "Ec_over_2gamma_d": (E_n + E_t) / (2.0 * gamma * d),
@@ -150,8 +211,11 @@ def format_summary(s: dict, out=None) -> str:
     lines = [
         f"sample    eta={s['eta']:g} (measured {s['eta_measured']:.2f})  theta={s['theta']:g} deg  "
         f"seed={s['seed']}  {s['n_cells']} cells, {s['n_bonds']} bonds",
-        f"strength  F_c = {s['F_c']:.5g} N/m   sigma_c = {s['sigma_c']:.5g} Pa   "
-        f"sigma_c/C_n = {s['sigma_c_over_Cn']:.4f}   (t_c = {s['t_c']:.4g} s)",
+        f"yield     F_y = {s['F_y']:.5g} N/m   sigma_y = {s['sigma_y']:.5g} Pa   "
+        f"sigma_y/C_n = {s['sigma_y_over_Cn']:.4f}   (t_y = {s['t_y']:.4g} s, travel {1e3 * s['disp_y']:.3g} mm, "
+        f"Z = {s['Z_y']:.3f})",
+        f"peak      F_c = {s['F_c']:.5g} N/m   sigma_c = {s['sigma_c']:.5g} Pa   "
+        f"sigma_c/C_n = {s['sigma_c_over_Cn']:.4f}   (t_c = {s['t_c']:.4g} s, travel {1e3 * s['disp_c']:.3g} mm)",
         f"energy    E_n = {s['E_n']:.4g} J/m   E_t = {s['E_t']:.4g} J/m   "
         f"E_c/(2 gamma d) = {s['Ec_over_2gamma_d']:.3f}   broken points: {s['broken_traction']} traction, "
         f"{s['broken_shear']} shear",

@@ -16,7 +16,8 @@ from rockcd.core.run import run_case
 from rockcd.solver_ext import BOND_BROKEN_SHEAR, BOND_BROKEN_TRACTION
 
 SMALL = ["sample.n_cells=100", "sample.exact_cells=true", "output.progress=false"]
-REQUIRED_KEYS = {"F_c", "sigma_c", "sigma_c_over_Cn", "E_n", "E_t", "Ec_over_2gamma_d", "Z0", "Z_star",
+REQUIRED_KEYS = {"F_y", "sigma_y", "sigma_y_over_Cn", "t_y", "disp_y", "E_n_at_y", "E_t_at_y", "Z_y", "disp_c",
+                 "F_c", "sigma_c", "sigma_c_over_Cn", "E_n", "E_t", "Ec_over_2gamma_d", "Z0", "Z_star",
                  "broken_traction", "broken_shear", "n_cells", "n_bonds", "steps", "sweeps", "wall_s", "flags"}
 
 

@@ -86,6 +86,9 @@ class LoadingConfig(_Section):
         "float", 0.05, "keep running after failure for this fraction of the failure time t_c", lo=0.0)
     max_time: float | None = _spec("float", None, "stop the run at this simulated time", unit="s",
                                    lo=0.0, lo_open=True, nullable=True, null_doc="20 times the expected failure time")
+    yield_offset: float = _spec(
+        "float", 0.3, "yield strength sigma_y: the offset rule's platen-travel offset, as a share of delta_c "
+        "(docs/run.md, 'Two strengths')", lo=0.0, hi=3.0, lo_open=True)
     failure_speed: float | None = _spec(
         "float", None, "top-platen speed that also counts as collapse (besides the reaction drop)", unit="m/s",
         lo=0.0, lo_open=True, nullable=True, null_doc="the reaction-drop rule only")
