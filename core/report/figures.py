@@ -22,7 +22,8 @@ from rockcd.core.viz import SHEAR_COLOR, TRACTION_COLOR, draw_failure
 SAMPLE_ETAS = (1, 2, 3, 4, 5, 6)
 PATTERN_WANTS = [(2.0, 0.0), (2.0, 30.0), (2.0, 60.0), (2.0, 90.0)]
 ENERGY_WANTS = [(1.0, 0.0), (3.0, 0.0), (6.0, 0.0)]
-FIGURES = ("samples", "strength", "failure_patterns", "energy_evolution", "energy_totals", "coordination")
+FIGURES = ("samples", "strength", "replicates", "failure_patterns", "energy_evolution", "energy_totals",
+           "coordination")
 
 
 # ---------------------------------------------------------------------------
@@ -106,28 +107,65 @@ def fig_samples(res: Results):
     return fig, source + notes
 
 
-def fig_strength(df: pd.DataFrame, sm: pd.DataFrame):
-    fig = _figure((6.4, 4.4))
-    ax = fig.add_subplot()
-    if sm.empty:
-        _no_data(ax)
-        return fig, []
-    colors = _eta_colors(sm["eta"].unique())
-    for e, g in sm.groupby("eta"):
+def _interval_panel(ax, iv: pd.DataFrame, col: str, colors, label: str):
+    """mean of col per (eta, theta) against theta, one line per eta, with the 95 % interval as error bars."""
+    has_err = False
+    if f"{col}_mean" not in iv or not np.isfinite(iv[f"{col}_mean"].to_numpy(float)).any():
+        _no_data(ax, f"no {label}")
+        return False
+    for e, g in iv.groupby("eta"):
         g = g.sort_values("theta")
-        yerr = g["sigma_c_over_Cn_std"].to_numpy(float)
-        has_err = np.isfinite(yerr).any()
-        ax.errorbar(g["theta"], g["sigma_c_over_Cn_mean"], yerr=np.nan_to_num(yerr) if has_err else None,
+        yerr = g[f"{col}_ci"].to_numpy(float)
+        err = np.isfinite(yerr).any()
+        has_err |= bool(err)
+        ax.errorbar(g["theta"], g[f"{col}_mean"], yerr=np.nan_to_num(yerr) if err else None,
                     marker="o", ms=4, capsize=3, color=colors[e], label=f"η = {e:g}")
-    ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
     ax.set_xlabel("θ [°]")
-    ax.set_ylabel("σ_c / C_n")
+    ax.set_ylabel(label)
     ax.set_xlim(-3, 93)
     ax.set_xticks([0, 15, 30, 45, 60, 75, 90])
-    ax.legend(fontsize=8, ncols=2)
-    n_rep = int(sm["n"].max())
-    notes = [f"error bars: std over {n_rep} replicates" if n_rep > 1 else "one replicate per point: no error bars"]
-    return fig, notes
+    return has_err
+
+
+def _interval_note(iv: pd.DataFrame, col: str, has_err: bool) -> str:
+    n = iv[f"{col}_n"].to_numpy(int) if f"{col}_n" in iv else np.zeros(0, int)
+    if not has_err or not len(n):
+        return "one replicate per point: no error bars"
+    return f"error bars: 95 % t interval of the mean over {n.min()}–{n.max()} replicates (sample seeds)"
+
+
+def fig_strength(df: pd.DataFrame, iv: pd.DataFrame):
+    """Yield strength sigma_y and peak strength sigma_c against theta, side by side, with 95 % intervals."""
+    fig = _figure((10.0, 4.2))
+    a1, a2 = fig.subplots(1, 2, sharey=True)
+    if iv.empty:
+        _no_data(a1)
+        _no_data(a2)
+        return fig, []
+    colors = _eta_colors(iv["eta"].unique())
+    e1 = _interval_panel(a1, iv, "sigma_y_over_Cn", colors, "σ_y / C_n (yield: first flow)")
+    e2 = _interval_panel(a2, iv, "sigma_c_over_Cn", colors, "σ_c / C_n (peak)")
+    for ax, t in ((a1, "yield strength σ_y"), (a2, "peak strength σ_c")):
+        ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
+        ax.set_title(t, fontsize=10)
+    a2.yaxis.set_tick_params(labelleft=True)
+    a2.legend(fontsize=8, ncols=2)
+    return fig, [_interval_note(iv, "sigma_c_over_Cn", e1 or e2)]
+
+
+def fig_replicates(df: pd.DataFrame, iv: pd.DataFrame):
+    """E_c/(2 gamma d) and Z* against theta with 95 % intervals over the replicates."""
+    fig = _figure((10.0, 4.0))
+    a1, a2 = fig.subplots(1, 2)
+    if iv.empty:
+        _no_data(a1)
+        _no_data(a2)
+        return fig, []
+    colors = _eta_colors(iv["eta"].unique())
+    e1 = _interval_panel(a1, iv, "Ec_over_2gamma_d", colors, "E_c / (2γd)")
+    _interval_panel(a2, iv, "Z_star", colors, "Z* (at F_c)")
+    a2.legend(fontsize=8, ncols=2)
+    return fig, [_interval_note(iv, "Ec_over_2gamma_d", e1)]
 
 
 def _draw_failure(cf, ax):

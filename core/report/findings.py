@@ -346,3 +346,58 @@ FINDINGS: dict[int, Callable[[pd.DataFrame], Finding]] = {
 }
 
 
+
+
+# ---------------------------------------------------------------------------
+# The two strengths (docs/sweeps.md, "Verdicts on both strengths")
+# ---------------------------------------------------------------------------
+STRENGTHS = ("peak", "yield")
+# what each rule reads at "failure", per strength: the peak's columns are the rules' own;
+# for the yield strength the yield point's columns take their place, the rules are unchanged
+_YIELD_VIEW = {"sigma_c_over_Cn": "sigma_y_over_Cn", "Z_star": "Z_y", "E_n_at_Fc": "E_n_at_y",
+               "E_t_at_Fc": "E_t_at_y"}
+# the quantity whose replicate spread is shown beside each finding's verdict
+SPREAD_OF = {1: "sigma_c_over_Cn", 2: "sigma_c_over_Cn", 3: "sigma_c_over_Cn", 4: "sigma_c_over_Cn",
+             5: "shear_share", 6: "Ec_over_2gamma_d", 7: "share_before_tc", 8: "Z_star"}
+
+
+def strength_view(df: pd.DataFrame, strength: str) -> pd.DataFrame:
+    """The per-case table as the rules see it for one strength ('peak': as is; 'yield': the yield point's
+    sigma, Z and energies in the columns of the peak's)."""
+    if strength not in STRENGTHS:
+        raise ValueError(f"strength must be one of {STRENGTHS}, got {strength!r}")
+    if strength == "peak" or df.empty:
+        return df
+    d = df.copy()
+    for peak_col, yield_col in _YIELD_VIEW.items():
+        d[peak_col] = d[yield_col] if yield_col in d else np.nan
+    return d
+
+
+def spread_text(df: pd.DataFrame, number: int) -> str:
+    """The replicate spread of the quantity that decides a finding: the 95 % interval half-widths of its
+    mean over the (eta, theta) points (median and largest), and the replicates per point."""
+    from rockcd.core.report.stats import intervals
+
+    col = SPREAD_OF[number]
+    d = _energy_shares(df) if col == "share_before_tc" else df
+    if col not in d or d.empty:
+        return "n/a"
+    iv = intervals(d, (col,))
+    h = iv[f"{col}_ci"].to_numpy(float)
+    n = iv[f"{col}_n"].to_numpy(int)
+    if not np.isfinite(h).any():
+        return f"one case per point ({len(iv)} points): no interval"
+    h = h[np.isfinite(h)]
+    return (f"±{np.median(h):.3g} (median), ±{h.max():.3g} (largest) 95 % interval of the mean of {col}; "
+            f"{n.min()}–{n.max()} replicates per point")
+
+
+def evaluate(df: pd.DataFrame) -> dict[str, list[Finding]]:
+    """Every finding judged on both strengths: {'peak': [...], 'yield': [...]} (empty table: no cases)."""
+    out = {}
+    for strength in STRENGTHS:
+        view = strength_view(df, strength)
+        out[strength] = [rule(view) if len(view) else _finding(n, [], "no readable cases")
+                         for n, rule in FINDINGS.items()]
+    return out

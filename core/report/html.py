@@ -12,7 +12,7 @@ import pandas as pd
 
 from rockcd.core.flags import flag_text
 from rockcd.core.report.figures import FIGURES
-from rockcd.core.report.findings import NOT_ENOUGH, NOT_SUPPORTED, SUPPORTED, Finding
+from rockcd.core.report.findings import NOT_ENOUGH, NOT_SUPPORTED, SUPPORTED, Finding, spread_text, strength_view
 from rockcd.core.report.load import Results
 from rockcd.core.report.tables import TABLES
 
@@ -41,29 +41,47 @@ def _df_html(df: pd.DataFrame, max_rows: int | None = None) -> str:
     return d.to_html(index=False, border=0, float_format=lambda v: f"{v:.4g}", na_rep="", escape=True)
 
 
-def _findings_html(findings: list[Finding], n_cases: int, n_flagged: int) -> str:
+def _parts_html(f: Finding) -> str:
+    return "<br>".join(
+        f"{_e(lbl)}: <b>{'✔' if ok else ('✘' if ok is False else '?')}</b> {_e(txt)}" for lbl, ok, txt in f.parts) \
+        or _e(f.value)
+
+
+def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -> str:
+    peak, yld = both["peak"], both["yield"]
     rows = []
-    for f in findings:
-        cls = f.verdict.replace(" ", "-")
-        parts = "<br>".join(
-            f"{_e(lbl)}: <b>{'✔' if ok else ('✘' if ok is False else '?')}</b> {_e(txt)}" for lbl, ok, txt in f.parts)
-        rows.append(f"<tr><td>{f.number}</td><td class='l'><b>Finding {f.number}.</b> {_e(f.claim)}</td>"
-                    f"<td class='l {cls}'><b>{_e(f.verdict)}</b></td><td class='l'>{parts or _e(f.value)}</td>"
-                    f"<td class='l note'>{_e(f.rule)}</td></tr>")
-    counts = {v: sum(f.verdict == v for f in findings) for v in (SUPPORTED, NOT_SUPPORTED, NOT_ENOUGH)}
-    head = (f"<p>From the {n_cases} readable cases ({n_flagged} of them flagged, included): "
-            f"{counts[SUPPORTED]} supported, {counts[NOT_SUPPORTED]} not supported, {counts[NOT_ENOUGH]} not "
-            "enough data. Each verdict comes from one rule on the per-case table (means over replicates), with the "
-            "threshold in the last column: ✔ passed, ✘ failed, ? could not be decided from these data. A finding is "
-            "supported when every check passes, not supported when one fails.</p>")
-    return (head + "<table><tr><th>#</th><th class='l'>finding (MODEL.md §6)</th><th class='l'>verdict</th>"
-            "<th class='l'>the numbers that decide</th><th class='l'>rule and threshold</th></tr>"
-            + "".join(rows) + "</table>")
+    for fp, fy in zip(peak, yld):
+        cp, cy = fp.verdict.replace(" ", "-"), fy.verdict.replace(" ", "-")
+        spread = spread_text(strength_view(df, "peak"), fp.number)
+        spread_y = spread_text(strength_view(df, "yield"), fy.number)
+        rows.append(f"<tr><td>{fp.number}</td><td class='l'><b>Finding {fp.number}.</b> {_e(fp.claim)}</td>"
+                    f"<td class='l {cy}'><b>{_e(fy.verdict)}</b></td><td class='l'>{_parts_html(fy)}"
+                    f"<br><span class='note'>spread: {_e(spread_y)}</span></td>"
+                    f"<td class='l {cp}'><b>{_e(fp.verdict)}</b></td><td class='l'>{_parts_html(fp)}"
+                    f"<br><span class='note'>spread: {_e(spread)}</span></td>"
+                    f"<td class='l note'>{_e(fp.rule)}</td></tr>")
+
+    def count(fs):
+        c = {v: sum(f.verdict == v for f in fs) for v in (SUPPORTED, NOT_SUPPORTED, NOT_ENOUGH)}
+        return f"{c[SUPPORTED]} supported, {c[NOT_SUPPORTED]} not supported, {c[NOT_ENOUGH]} not enough data"
+
+    head = (f"<p>From the {n_cases} readable cases ({n_flagged} of them flagged, included). "
+            f"On the yield strength σ_y: {count(yld)}; on the peak strength σ_c: {count(peak)}. "
+            "Each verdict comes from one rule on the per-case table (means over replicates), with the threshold in "
+            "the last column; the yield column applies the same rule to the yield point's σ_y, Z and energies in "
+            "place of the peak's (docs/sweeps.md). ✔ passed, ✘ failed, ? could not be decided from these data. A "
+            "finding is supported when every check passes, not supported when one fails. Beside each verdict: the "
+            "95 % interval of the deciding quantity's mean over the replicates.</p>")
+    return (head + "<table><tr><th>#</th><th class='l'>finding (MODEL.md §6)</th><th class='l'>on σ_y</th>"
+            "<th class='l'>the numbers (yield)</th><th class='l'>on σ_c</th><th class='l'>the numbers (peak)</th>"
+            "<th class='l'>rule and threshold</th></tr>" + "".join(rows) + "</table>")
 
 
 _CAPTIONS = {
     "samples": "The samples, η = 1..6 (colour: per-cell aspect ratio; titles: target η, measured mean η, cells).",
-    "strength": "Strength σ_c/C_n against θ, one line per η (dashed: C_n).",
+    "strength": "Yield strength σ_y/C_n (left) and peak strength σ_c/C_n (right) against θ, one line per η "
+                "(dashed: C_n).",
+    "replicates": "E_c/(2γd) and Z* (at F_c) against θ, one line per η, mean over the replicates.",
     "failure_patterns": "Failure patterns of η = 2 at θ = 0, 30, 60, 90°.",
     "energy_evolution": "E_n(t) and E_t(t) / 2γd against t/t_c for η = 1, 3, 6 at θ = 0.",
     "energy_totals": "Total E_n and E_t / 2γd against θ for each η.",
@@ -71,7 +89,7 @@ _CAPTIONS = {
 }
 
 
-def page(res: Results, findings, figs: dict, tables: dict, report_dir: Path) -> str:
+def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -> str:
     df = res.df
     n_flagged = int((df["flags"].fillna("") != "").sum()) if "flags" in df else 0
     now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
@@ -85,7 +103,7 @@ def page(res: Results, findings, figs: dict, tables: dict, report_dir: Path) -> 
     for note in res.notes:
         out.append(f"<p class='note'>{_e(note)}</p>")
     out.append("<h2 id='findings'>Findings of the paper (MODEL.md §6)</h2>")
-    out.append(_findings_html(findings, len(df), n_flagged))
+    out.append(_findings_html(both, df, len(df), n_flagged))
     out.append("<h2>Figures</h2>")
     for name in FIGURES:
         png, notes = figs[name]
@@ -101,7 +119,30 @@ def page(res: Results, findings, figs: dict, tables: dict, report_dir: Path) -> 
         piv.columns = [f"θ={c:g}°" for c in piv.columns]
         piv = piv.reset_index().rename(columns={"eta": "η"})
         out.append("<h3>σ_c/C_n, mean over replicates (η × θ)</h3>" + _df_html(piv))
-    for name in (*TABLES, "cracks"):
+    iv = tables["intervals"]
+    if not iv.empty:
+        show = iv[["eta", "theta"]].copy()
+        for c, lab in (("sigma_y_over_Cn", "σ_y/C_n"), ("sigma_c_over_Cn", "σ_c/C_n"),
+                       ("Ec_over_2gamma_d", "E_c/2γd"), ("Z_star", "Z*")):
+            if f"{c}_mean" in iv:
+                show[lab] = [f"{m:.3f} ± {h:.3f}" if pd.notna(h) else f"{m:.3f}"
+                             for m, h in zip(iv[f"{c}_mean"], iv[f"{c}_ci"])]
+        if "sigma_c_over_Cn_n" in iv:
+            show["n"] = iv["sigma_c_over_Cn_n"]
+        out.append("<h3>Mean ± 95 % interval over the replicates (η, θ)</h3>" + _df_html(show))
+    wb = tables["weibull"]
+    if not wb.empty and wb["modulus"].notna().any():
+        w = wb.dropna(subset=["modulus"])
+        show = pd.DataFrame({"η": w["eta"], "θ": w["theta"], "strength": w["strength"], "n": w["n"],
+                             "modulus m": [f"{m:.3g} [{a:.3g}, {b:.3g}]" for m, a, b in
+                                           zip(w["modulus"], w["modulus_lo"], w["modulus_hi"])],
+                             "scale σ_0/C_n": [f"{m:.3g} [{a:.3g}, {b:.3g}]" for m, a, b in
+                                               zip(w["scale"], w["scale_lo"], w["scale_hi"])]})
+        out.append("<h3>Weibull fits of the strength per (η, θ): modulus and scale with 95 % intervals</h3>"
+                   "<p class='note'>Maximum likelihood (scipy.stats.weibull_min, location 0); intervals ± 1.96 "
+                   "asymptotic standard errors. With few replicates the fitted modulus is biased high (about "
+                   "×1.4 at n = 5; docs/sweeps.md).</p>" + _df_html(show))
+    for name in (*TABLES, "cracks", "intervals", "weibull"):
         out.append(f"<details><summary><b>{name}.csv</b> ({len(tables[name])} rows)</summary>"
                    f"{_df_html(tables[name])}</details>")
     out.append("<h2>Missing, unreadable and flagged cases</h2>")

@@ -9,8 +9,8 @@ from pathlib import Path
 import pandas as pd
 
 from rockcd.core.report.figures import (fig_coordination, fig_energy_evolution, fig_energy_totals,
-                                        fig_failure_patterns, fig_samples, fig_strength)
-from rockcd.core.report.findings import FINDINGS, _finding
+                                        fig_failure_patterns, fig_replicates, fig_samples, fig_strength)
+from rockcd.core.report.findings import evaluate
 from rockcd.core.report.html import page
 from rockcd.core.report.load import load_results
 from rockcd.core.report.tables import tables as make_tables
@@ -41,10 +41,12 @@ def make_report(results_dir: str | Path) -> Path:
     tables = make_tables(df)
     for name, t in tables.items():
         _csv(t, report_dir / f"{name}.csv")
-    findings = [rule(df) if len(df) else _finding(n, [], "no readable cases") for n, rule in FINDINGS.items()]
+    both = evaluate(df)                 # every finding on the peak and on the yield strength
+    findings = both["peak"]
     makers = {
         "samples": lambda: fig_samples(res),
-        "strength": lambda: fig_strength(df, tables["strength_mean"]),
+        "strength": lambda: fig_strength(df, tables["intervals"]),
+        "replicates": lambda: fig_replicates(df, tables["intervals"]),
         "failure_patterns": lambda: fig_failure_patterns(res),
         "energy_evolution": lambda: fig_energy_evolution(res),
         "energy_totals": lambda: fig_energy_totals(df),
@@ -61,10 +63,11 @@ def make_report(results_dir: str | Path) -> Path:
         "n_read": int(len(df)),
         "problems": res.problems,
         "findings": [f.to_dict() for f in findings],
+        "findings_yield": [f.to_dict() for f in both["yield"]],
         "figure_notes": {k: v[1] for k, v in figs.items()},
     }
     (report_dir / "findings.json").write_text(json.dumps(summary, indent=2, default=str) + "\n", encoding="utf-8")
     index = report_dir / "index.html"
-    index.write_text(page(res, findings, figs, tables, report_dir), encoding="utf-8")
+    index.write_text(page(res, both, figs, tables, report_dir), encoding="utf-8")
     return index
 

@@ -1,4 +1,5 @@
-"""The report's tables (CSV): strength, energy, coordination, runs, cracks, strength_mean."""
+"""The report's tables (CSV): strength, energy, coordination, runs, cracks, strength_mean, and the replicate
+statistics: intervals (mean and 95 % interval per eta, theta) and weibull (rockcd.core.report.stats)."""
 
 from __future__ import annotations
 
@@ -6,16 +7,18 @@ import numpy as np
 import pandas as pd
 
 from rockcd.core.report.findings import _energy_shares
+from rockcd.core.report.stats import intervals, weibull_table
 
 TABLES = ("strength", "energy", "coordination", "runs")
 # ---------------------------------------------------------------------------
 # Tables
 # ---------------------------------------------------------------------------
 _TABLE_COLS = {
-    "strength": ["case_id", "eta", "theta", "seed", "n_cells", "F_c", "sigma_c", "sigma_c_over_Cn", "flags"],
-    "energy": ["case_id", "eta", "theta", "seed", "E_n", "E_t", "Ec_over_2gamma_d", "E_n_at_Fc", "E_t_at_Fc",
-               "E_n_end", "E_t_end", "E_t_over_E_n", "share_before_tc"],
-    "coordination": ["case_id", "eta", "theta", "seed", "Z0", "Z_star"],
+    "strength": ["case_id", "eta", "theta", "seed", "n_cells", "F_y", "sigma_y", "sigma_y_over_Cn", "disp_y", "t_y",
+                 "F_c", "sigma_c", "sigma_c_over_Cn", "disp_c", "t_c", "flags"],
+    "energy": ["case_id", "eta", "theta", "seed", "E_n", "E_t", "Ec_over_2gamma_d", "E_n_at_y", "E_t_at_y",
+               "E_n_at_Fc", "E_t_at_Fc", "E_n_end", "E_t_end", "E_t_over_E_n", "share_before_tc"],
+    "coordination": ["case_id", "eta", "theta", "seed", "Z0", "Z_y", "Z_star"],
     "runs": ["case_id", "eta", "theta", "seed", "n_cells", "n_bonds", "wall_s", "steps", "sweeps",
              "contact_updates", "nonconverged_fraction", "flags"],
     "cracks": ["case_id", "eta", "theta", "seed", "broken_traction", "broken_shear", "shear_share", "crack_angle",
@@ -38,6 +41,8 @@ def tables(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
     else:
         out["strength_mean"] = pd.DataFrame(columns=["eta", "theta", "n", "sigma_c_over_Cn_mean",
                                                      "sigma_c_over_Cn_std"])
+    out["intervals"] = intervals(d)
+    out["weibull"] = weibull_table(d)
     return out
 
 

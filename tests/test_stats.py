@@ -1,0 +1,100 @@
+"""Replicate statistics (rockcd.core.report.stats) and the verdicts on both strengths, on small synthetic
+tables with hand-computed or known answers."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from rockcd.core.report.findings import NOT_SUPPORTED, SUPPORTED, evaluate, spread_text, strength_view
+from rockcd.core.report.stats import intervals, mean_interval, weibull_fit, weibull_table
+
+
+def test_mean_interval_by_hand():
+    # 1, 2, 3: mean 2, s = 1, half-width t(0.975, 2) / sqrt(3) = 4.302653 / 1.732051
+    n, m, s, h = mean_interval([1.0, 2.0, 3.0, math.nan])
+    assert (n, m, s) == (3, 2.0, 1.0)
+    assert h == pytest.approx(4.302653 / math.sqrt(3.0), rel=1e-6)
+    assert math.isnan(mean_interval([5.0])[3]) and mean_interval([])[0] == 0
+
+
+def test_intervals_per_point():
+    df = pd.DataFrame({"eta": [1, 1, 1, 2], "theta": [0, 0, 0, 30], "sigma_c_over_Cn": [0.9, 1.0, 1.1, 0.5]})
+    iv = intervals(df, ("sigma_c_over_Cn",)).set_index(["eta", "theta"])
+    a = iv.loc[(1.0, 0.0)]
+    assert a["sigma_c_over_Cn_mean"] == pytest.approx(1.0)
+    assert a["sigma_c_over_Cn_ci"] == pytest.approx(4.302653 * 0.1 / math.sqrt(3.0), rel=1e-6)
+    assert a["sigma_c_over_Cn_lo"] < 1.0 < a["sigma_c_over_Cn_hi"]
+    assert math.isnan(iv.loc[(2.0, 30.0)]["sigma_c_over_Cn_ci"])
+
+
+def test_weibull_fit_recovers_a_known_modulus_and_scale_within_its_interval():
+    x = stats.weibull_min.rvs(6.0, scale=0.9, size=400, random_state=np.random.default_rng(11))
+    f = weibull_fit(x)
+    assert f["n"] == 400
+    assert f["modulus_lo"] <= 6.0 <= f["modulus_hi"]
+    # one draw: the true scale within 3 standard errors (the 95 % coverage is the next test)
+    assert abs(f["scale"] - 0.9) <= 3.0 * f["scale_se"]
+    assert f["modulus_se"] == pytest.approx(0.7797 * f["modulus"] / 20.0, rel=1e-3)
+    assert f["modulus_hi"] - f["modulus_lo"] < 2.0   # and the interval is informative
+
+
+def test_weibull_intervals_cover_the_true_modulus_about_95_percent_of_the_time():
+    rng = np.random.default_rng(5)
+    hits = [weibull_fit(stats.weibull_min.rvs(10.0, scale=1.3, size=100, random_state=rng))
+            for _ in range(60)]
+    cover_m = np.mean([f["modulus_lo"] <= 10.0 <= f["modulus_hi"] for f in hits])
+    cover_s = np.mean([f["scale_lo"] <= 1.3 <= f["scale_hi"] for f in hits])
+    assert cover_m >= 0.85 and cover_s >= 0.85
+
+
+def test_weibull_needs_three_distinct_positive_values():
+    assert math.isnan(weibull_fit([1.0, 2.0])["modulus"])
+    assert math.isnan(weibull_fit([1.0, 1.0, 1.0])["modulus"])
+    assert math.isnan(weibull_fit([1.0, -2.0, math.nan, 0.0])["modulus"])
+
+
+def test_weibull_table_one_fit_per_point_and_strength():
+    rng = np.random.default_rng(2)
+    df = pd.DataFrame({"eta": [1.0] * 30, "theta": [0.0] * 15 + [90.0] * 15,
+                       "sigma_y_over_Cn": stats.weibull_min.rvs(8, scale=1.2, size=30, random_state=rng),
+                       "sigma_c_over_Cn": stats.weibull_min.rvs(8, scale=1.5, size=30, random_state=rng)})
+    wb = weibull_table(df)
+    assert len(wb) == 4 and set(wb["strength"]) == {"sigma_y_over_Cn", "sigma_c_over_Cn"}
+    assert (wb["n"] == 15).all() and wb["modulus"].notna().all()
+
+
+def _table(sig_c, sig_y):
+    rows = []
+    for k, theta in enumerate((0.0, 30.0, 60.0, 90.0)):
+        for seed in (1, 2, 3):
+            rows.append({"eta": 1.0, "theta": theta, "seed": seed, "sigma_c_over_Cn": sig_c[k] + 0.01 * seed,
+                         "sigma_y_over_Cn": sig_y[k] + 0.01 * seed, "Z_star": 5.0, "Z_y": 5.5, "Z0": 6.0,
+                         "E_n": 1.0, "E_t": 2.0, "Ec_over_2gamma_d": 3.0, "E_n_at_Fc": 0.5, "E_t_at_Fc": 1.0,
+                         "E_n_at_y": 0.0, "E_t_at_y": 0.0, "crack_angle": 10.0, "central_share": 0.6,
+                         "platen_share": 0.1, "shear_share": 0.4})
+    return pd.DataFrame(rows)
+
+
+def test_each_finding_is_judged_on_both_strengths_with_the_same_rule():
+    # finding 1 (eta = 1 near C_n): the peak is within 0.2 of C_n, the yield is not
+    df = _table(sig_c=[1.05, 1.1, 0.95, 1.0], sig_y=[0.6, 0.7, 0.65, 0.6])
+    both = evaluate(df)
+    assert both["peak"][0].verdict == SUPPORTED
+    assert both["yield"][0].verdict == NOT_SUPPORTED
+    assert both["peak"][0].rule == both["yield"][0].rule
+    assert len(both["peak"]) == len(both["yield"]) == 8
+    view = strength_view(df, "yield")
+    assert (view["sigma_c_over_Cn"] == df["sigma_y_over_Cn"]).all() and (view["Z_star"] == 5.5).all()
+    with pytest.raises(ValueError, match="strength"):
+        strength_view(df, "ultimate")
+
+
+def test_spread_beside_a_verdict_is_the_interval_of_the_deciding_mean():
+    df = _table(sig_c=[1.0] * 4, sig_y=[0.6] * 4)
+    # per point the values are x + 0.01, 0.02, 0.03: s = 0.01, half-width 4.303 * 0.01 / sqrt(3) = 0.0248
+    txt = spread_text(df, 1)
+    assert "±0.0248" in txt and "3–3 replicates" in txt
+    assert "no interval" in spread_text(df[df["seed"] == 1], 1)
