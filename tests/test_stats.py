@@ -84,7 +84,7 @@ def test_each_finding_is_judged_on_both_strengths_with_the_same_rule():
     both = evaluate(df)
     assert both["peak"][0].verdict == SUPPORTED
     assert both["yield"][0].verdict == NOT_SUPPORTED
-    assert both["peak"][0].rule == both["yield"][0].rule
+    assert both["peak"][0].rule.replace("σ_c", "σ_y") == both["yield"][0].rule
     assert len(both["peak"]) == len(both["yield"]) == 8
     view = strength_view(df, "yield")
     assert (view["sigma_c_over_Cn"] == df["sigma_y_over_Cn"]).all() and (view["Z_star"] == 5.5).all()

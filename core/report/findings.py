@@ -398,6 +398,13 @@ def evaluate(df: pd.DataFrame) -> dict[str, list[Finding]]:
     out = {}
     for strength in STRENGTHS:
         view = strength_view(df, strength)
-        out[strength] = [rule(view) if len(view) else _finding(n, [], "no readable cases")
-                         for n, rule in FINDINGS.items()]
+        found = [rule(view) if len(view) else _finding(n, [], "no readable cases") for n, rule in FINDINGS.items()]
+        out[strength] = found if strength == "peak" else [_renamed(f) for f in found]
     return out
+
+
+def _renamed(f: Finding) -> Finding:
+    """A yield verdict's texts with the yield point's names (σ_y, Z_y, t_y) in place of the peak's."""
+    def r(text: str) -> str:
+        return text.replace("σ_c", "σ_y").replace("Z*", "Z_y").replace("t_c", "t_y")
+    return Finding(f.number, f.verdict, r(f.value), r(f.rule), [(a, b, r(c)) for a, b, c in f.parts])
