@@ -12,7 +12,7 @@ from rockcd.solver_ext import binding as B
 
 SMOOTH_TRAVEL = 0.2       # F_c window, velocity mode: platen travel / delta_c
 SMOOTH_TIME = 0.02        # F_c window, force mode: share of the time to failure
-YIELD_SECANT = 0.5        # yield rule: the loading line is the secant to the first reach of this share of F_c
+YIELD_SECANT = 0.5        # yield rule: the loading line is the secant to the first reach of this share of F(u_off)
 
 
 def window_mean(p: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
@@ -37,13 +37,16 @@ def yield_point(disp: np.ndarray, force: np.ndarray, offset: float, upto: int | 
     are ignored (the collapse). The reaction is first averaged over a window of
     travel of width u_off (so the rule reads a mean over the offset, not one
     jittering step). The loading line is the secant from the origin to the
-    first row where that mean reaches YIELD_SECANT of its maximum (slope K);
-    the yield point is the first row, at or past that one, where the mean lies
-    at or below the offset line K (u - u_off). With rigid cells the loading
-    line is nearly vertical and the yield point is the mean reaction just past
-    u_off of travel; a compliant response (a loose solver, a soft contact)
-    moves it by F/K, as the rule intends. Returns None when the curve never
-    crosses the offset line.
+    first row where that mean reaches YIELD_SECANT of its value one offset
+    along the curve (at the first row with u >= u_off; at the last row if the
+    curve never gets that far), slope K: the stiffness of the first loading,
+    not of any hardening that follows. The yield point is the first row, at
+    or past that one, where the mean lies at or below the offset line
+    K (u - u_off). With rigid cells the loading line is nearly vertical and
+    the yield point is the mean reaction just past u_off of travel; a
+    compliant response (a loose solver, a soft contact) moves it by F/K, as
+    the rule intends. Returns None when the curve never crosses the offset
+    line (the collapse came before the platen had travelled u_off).
     """
     u = np.maximum.accumulate(np.asarray(disp, dtype=np.float64))
     f = np.asarray(force, dtype=np.float64)
@@ -54,16 +57,41 @@ def yield_point(disp: np.ndarray, force: np.ndarray, offset: float, upto: int | 
         return None
     fm = window_mean(u, f, offset)[:n]
     u = u[:n]
-    fmax = float(fm.max())
-    if not fmax > 0:
+    past = np.nonzero(u >= offset)[0]
+    f_ref = float(fm[past[0]] if len(past) else fm[-1])
+    if not f_ref > 0:
         return None
-    k0 = int(np.argmax(fm >= YIELD_SECANT * fmax))
+    k0 = int(np.argmax(fm >= YIELD_SECANT * f_ref))
     slope = fm[k0] / u[k0] if u[k0] > 0 else np.inf
     with np.errstate(invalid="ignore"):
         line = slope * (u - offset)                   # inf * 0 and inf * (-x) are handled below
     line = np.where(u > offset, line, -np.inf) if np.isinf(slope) else line
     hit = np.nonzero((np.arange(n) >= k0) & (fm <= line))[0]
     return int(hit[0]) if len(hit) else None
+
+
+def yield_fields(cfg, columns, series: np.ndarray, t_fail, diameter: float, n_cells: int) -> dict:
+    """The yield-strength entries of the summary (F_y, sigma_y, sigma_y_over_Cn, t_y, disp_y, E_n_at_y,
+    E_t_at_y, Z_y, yield_offset) from a run's time series, read up to the collapse at t_fail (None: the
+    whole run). NaN entries when the rule finds no yield point."""
+    col = {c: k for k, c in enumerate(columns)}
+    u_off = cfg.loading.yield_offset * cfg.delta_c
+    time_ = series[:, col["time"]]
+    k_up = int(np.nonzero(time_ <= (t_fail if t_fail is not None else np.inf))[0][-1])
+    u, raw = series[:, col["disp"]], series[:, col["F_fixed"]]
+    k_y = yield_point(u, raw, u_off, upto=k_up)
+    if k_y is None:
+        F_y, row = math.nan, None
+    else:
+        F_y, row = float(window_mean(u[: k_up + 1], raw[: k_up + 1], u_off)[k_y]), series[k_y]
+
+    def at(name):
+        return float(row[col[name]]) if row is not None else math.nan
+
+    sigma_y = 2.0 * F_y / (math.pi * diameter)
+    return {"F_y": F_y, "sigma_y": sigma_y, "sigma_y_over_Cn": sigma_y / cfg.material.cn, "t_y": at("time"),
+            "disp_y": at("disp"), "E_n_at_y": at("E_n"), "E_t_at_y": at("E_t"),
+            "Z_y": 2.0 * at("n_intact_bonds") / n_cells, "yield_offset": u_off}
 
 
 def energy_residual(row: np.ndarray, col: dict) -> float:
@@ -104,15 +132,9 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     t_c = float(time_[k_c])
     row_c, last = series[k_c], series[-1]
     # the yield strength: the offset rule on the reaction against platen travel (docs/run.md, "Two strengths")
-    u_off = cfg.loading.yield_offset * cfg.delta_c
-    k_up = int(np.nonzero(upto)[0][-1])
-    k_y = yield_point(series[:, col["disp"]], raw, u_off, upto=k_up)
-    if k_y is not None:
-        F_y = float(window_mean(series[: k_up + 1, col["disp"]], raw[: k_up + 1], u_off)[k_y])
-        row_y = series[k_y]
-    else:
+    yld = yield_fields(cfg, columns, series, t_fail, d, n_cells=scene.n_cells)
+    if math.isnan(yld["F_y"]):
         flags.append("no_yield")
-        F_y, row_y = math.nan, None
     # energies of the failure: when the crack split the sample (else the end)
     k_f = int(np.nonzero(time_ <= t_split)[0][-1]) if t_split is not None else len(series) - 1
     row_f = series[k_f]
@@ -149,19 +171,8 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         flags.append("energy_balance")
     bt, bs = broken_points(bonds_split)
     E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])
-    def at_y(name):
-        return float(row_y[col[name]]) if row_y is not None else math.nan
-
     return {
-        "F_y": F_y,
-        "sigma_y": 2.0 * F_y / (math.pi * d),
-        "sigma_y_over_Cn": 2.0 * F_y / (math.pi * d) / cn,
-        "t_y": at_y("time"),
-        "disp_y": at_y("disp"),
-        "E_n_at_y": at_y("E_n"),
-        "E_t_at_y": at_y("E_t"),
-        "Z_y": 2.0 * at_y("n_intact_bonds") / n_cells,
-        "yield_offset": u_off,
+        **yld,
         "F_c": F_c,
         "F_peak_raw": float(np.max(np.where(upto, raw, -np.inf))),
         "sigma_c": 2.0 * F_c / (math.pi * d),

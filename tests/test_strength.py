@@ -28,7 +28,7 @@ def test_elastic_perfectly_plastic_curve_yields_at_its_plateau():
     f = np.minimum(K * u, F0)
     F_y, u_y = _read(u, f, off)
     assert F_y == pytest.approx(F0, rel=1e-3)
-    assert u_y == pytest.approx(F0 / K + off, abs=2e-6)
+    assert u_y == pytest.approx(F0 / K + off, abs=1e-5)   # within ten rows of the 1 µm grid
 
 
 def test_linear_hardening_curve_yields_where_the_offset_line_crosses_it():
@@ -39,7 +39,7 @@ def test_linear_hardening_curve_yields_where_the_offset_line_crosses_it():
     f = np.where(u < u0, K * u, F0 + H * (u - u0))
     u_star = (K * off + F0 - H * u0) / (K - H)
     F_y, u_y = _read(u, f, off)
-    assert u_y == pytest.approx(u_star, abs=2e-6)
+    assert u_y == pytest.approx(u_star, abs=1e-5)
     assert F_y == pytest.approx(K * (u_star - off), rel=2e-3)
 
 
@@ -53,6 +53,19 @@ def test_rigid_plastic_curve_yields_one_offset_along_its_hardening_line():
     F_y, u_y = _read(u, f, off)
     assert u_y == pytest.approx(off, abs=2e-5)
     assert F_y == pytest.approx(F0 + H * off, rel=1e-3)
+
+
+def test_strong_hardening_after_first_flow_does_not_move_the_yield_point():
+    # rigid first flow at F0, then the load quadruples by the end of the curve (a flattening disc):
+    # the loading line is fixed by the first offset of travel, so the yield point stays at u_off
+    F0, off = 1.8e4, 3e-3
+    u = np.linspace(0.0, 0.04, 40001)
+    for H in (1e5, 1e6, 2e6):
+        f = F0 + H * u
+        f[0] = 0.0
+        F_y, u_y = _read(u, f, off)
+        assert u_y == pytest.approx(off, abs=3e-6), H
+        assert F_y == pytest.approx(F0 + H * off, rel=1e-3), H
 
 
 def test_the_rule_does_not_depend_on_sampling_density_or_zero_mean_jitter():
