@@ -40,20 +40,21 @@ def main():
         print(f"| {r.eta:g} | {r.theta:g} | {r.sigma_c_over_Cn_n} | {m('sigma_y_over_Cn')} | {m('sigma_c_over_Cn')} | "
               f"{m('Ec_over_2gamma_d')} | {m('Z_star')} |")
     wb = pd.read_csv(rep / "weibull.csv").dropna(subset=["modulus"])
-    print("\n| η | θ | n | σ_y: modulus m [95 %] | σ_y: scale σ_0/C_n [95 %] | σ_c: modulus m [95 %] | "
+    print("\n| η | θ | n (σ_y, σ_c) | σ_y: modulus m [95 %] | σ_y: scale σ_0/C_n [95 %] | σ_c: modulus m [95 %] | "
           "σ_c: scale σ_0/C_n [95 %] |")
     print("|---|---|---|---|---|---|---|")
     for (eta, theta), g in wb.groupby(["eta", "theta"]):
-        cells = []
+        cells, ns = [], []
         for col in ("sigma_y_over_Cn", "sigma_c_over_Cn"):
             w = g[g["strength"] == col]
             if w.empty:
                 cells += ["-", "-"]
                 continue
             w = w.iloc[0]
+            ns.append(str(int(w.n)))
             cells += [f"{w.modulus:.1f} [{w.modulus_lo:.1f}, {w.modulus_hi:.1f}]",
                       f"{w.scale:.3f} [{w.scale_lo:.3f}, {w.scale_hi:.3f}]"]
-        print(f"| {eta:g} | {theta:g} | {int(g['n'].iloc[0])} | " + " | ".join(cells) + " |")
+        print(f"| {eta:g} | {theta:g} | {', '.join(ns)} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

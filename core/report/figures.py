@@ -124,6 +124,10 @@ def _interval_panel(ax, iv: pd.DataFrame, col: str, colors, label: str):
     ax.set_ylabel(label)
     ax.set_xlim(-3, 93)
     ax.set_xticks([0, 15, 30, 45, 60, 75, 90])
+    lo = iv[f"{col}_lo"].where(iv[f"{col}_lo"] > 0, iv[f"{col}_mean"]).to_numpy(float)
+    hi = iv[f"{col}_hi"].fillna(iv[f"{col}_mean"]).to_numpy(float)
+    if np.isfinite(lo).any() and np.nanmin(lo) > 0 and np.nanmax(hi) / np.nanmin(lo) > 8.0:
+        ax.set_yscale("log")          # strengths spanning more than a decade: the low ones stay readable
     return has_err
 
 
@@ -145,6 +149,9 @@ def fig_strength(df: pd.DataFrame, iv: pd.DataFrame):
     colors = _eta_colors(iv["eta"].unique())
     e1 = _interval_panel(a1, iv, "sigma_y_over_Cn", colors, "σ_y / C_n (yield: first flow)")
     e2 = _interval_panel(a2, iv, "sigma_c_over_Cn", colors, "σ_c / C_n (peak)")
+    if "log" in (a1.get_yscale(), a2.get_yscale()):
+        a1.set_yscale("log")
+        a2.set_yscale("log")
     for ax, t in ((a1, "yield strength σ_y"), (a2, "peak strength σ_c")):
         ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
         ax.set_title(t, fontsize=10)
