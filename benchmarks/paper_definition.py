@@ -60,6 +60,12 @@ def one(variant: str, eta: float, theta: float) -> dict:
             "flags": ",".join(s["flags"])}
 
 
+# measured flags, shortened in the table (the settings flags loose_tolerance, few_sweeps and
+# force_ramp_inertia follow from each variant's settings and are left out)
+MARK = {"inertial": "i", "travel_limit": "t", "no_yield": "n", "not_converged": "c", "energy_balance": "e",
+        "no_failure": "f"}
+
+
 def table(path: Path) -> str:
     rows = list(csv.DictReader(path.open()))
     by = {(r["variant"], float(r["eta"]), float(r["theta"])): r for r in rows}
@@ -73,12 +79,15 @@ def table(path: Path) -> str:
             if r is None:
                 cells.append("not run")
                 continue
-            fl = f" ({r['flags']})" if r["flags"] else ""
+            marks = [MARK[f] for f in r["flags"].split(",") if f in MARK]
+            fl = f" ({', '.join(marks)})" if marks else ""
             if v.startswith("velocity"):
                 cells.append(f"σ_y {float(r['sigma_y_over_Cn']):.3f}, σ_c {float(r['sigma_c_over_Cn']):.3f}{fl}")
             else:
                 cells.append(f"{float(r['sigma_c_over_Cn']):.3f}{fl}")
         lines.append(f"| {eta:g} | {theta:g} | " + " | ".join(cells) + " |")
+    lines.append("\n(i: inertial, t: travel_limit, n: no_yield, c: not_converged, e: energy_balance, "
+                 "f: no_failure; docs/run.md)")
     return "\n".join(lines)
 
 
