@@ -98,3 +98,22 @@ def test_spread_beside_a_verdict_is_the_interval_of_the_deciding_mean():
     txt = spread_text(df, 1)
     assert "±0.0248" in txt and "3–3 replicates" in txt
     assert "no interval" in spread_text(df[df["seed"] == 1], 1)
+
+
+def test_report_of_a_sweep_writes_both_strengths_intervals_and_weibull(ci_sweep_copy):
+    import json
+
+    from rockcd.core.report import make_report
+
+    _, out = ci_sweep_copy
+    make_report(out)
+    rep = out / "report"
+    fj = json.loads((rep / "findings.json").read_text())
+    assert [f["number"] for f in fj["findings_yield"]] == [f["number"] for f in fj["findings"]] == list(range(1, 9))
+    strength = pd.read_csv(rep / "strength.csv")
+    assert np.isfinite(strength["sigma_y_over_Cn"]).all()
+    assert (strength["sigma_y_over_Cn"] <= strength["sigma_c_over_Cn"] + 1e-12).all()
+    iv = pd.read_csv(rep / "intervals.csv")
+    assert {"sigma_y_over_Cn_mean", "sigma_c_over_Cn_ci", "Z_star_lo"} <= set(iv.columns)
+    assert (rep / "weibull.csv").exists() and (rep / "replicates.png").exists()
+    assert "on σ_y" in (rep / "index.html").read_text(encoding="utf-8")

@@ -53,7 +53,8 @@ def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -
     for fp, fy in zip(peak, yld):
         cp, cy = fp.verdict.replace(" ", "-"), fy.verdict.replace(" ", "-")
         spread = spread_text(strength_view(df, "peak"), fp.number)
-        spread_y = spread_text(strength_view(df, "yield"), fy.number)
+        spread_y = spread_text(strength_view(df, "yield"), fy.number).replace(
+            "sigma_c_over_Cn", "sigma_y_over_Cn").replace("Z_star", "Z_y").replace("share_before_tc", "share_before_ty")
         rows.append(f"<tr><td>{fp.number}</td><td class='l'><b>Finding {fp.number}.</b> {_e(fp.claim)}</td>"
                     f"<td class='l {cy}'><b>{_e(fy.verdict)}</b></td><td class='l'>{_parts_html(fy)}"
                     f"<br><span class='note'>spread: {_e(spread_y)}</span></td>"
