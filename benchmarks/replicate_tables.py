@@ -18,6 +18,8 @@ import pandas as pd
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("results")
+    ap.add_argument("--pivot", action="store_true",
+                    help="the intervals and Weibull moduli as theta x eta tables (for a full study)")
     args = ap.parse_args()
     rep = Path(args.results) / "report"
     fj = json.loads((rep / "findings.json").read_text())
@@ -31,6 +33,9 @@ def main():
             return text.replace("|", "\\|")
         print(f"| {fc['number']} | **{fy['verdict']}** | {cell(fy)} | **{fc['verdict']}** | {cell(fc)} |")
     iv = pd.read_csv(rep / "intervals.csv")
+    if args.pivot:
+        _pivots(iv, pd.read_csv(rep / "weibull.csv"))
+        return
     print("\n| η | θ | n | σ_y/C_n | σ_c/C_n | E_c/2γd | Z* |")
     print("|---|---|---|---|---|---|---|")
     for r in iv.itertuples():
@@ -55,6 +60,35 @@ def main():
             cells += [f"{w.modulus:.1f} [{w.modulus_lo:.1f}, {w.modulus_hi:.1f}]",
                       f"{w.scale:.3f} [{w.scale_lo:.3f}, {w.scale_hi:.3f}]"]
         print(f"| {eta:g} | {theta:g} | {', '.join(ns)} | " + " | ".join(cells) + " |")
+
+
+def _pivots(iv: pd.DataFrame, wb: pd.DataFrame) -> None:
+    etas = sorted(iv["eta"].unique())
+    for col, name in (("sigma_y_over_Cn", "σ_y/C_n"), ("sigma_c_over_Cn", "σ_c/C_n"),
+                      ("Ec_over_2gamma_d", "E_c/2γd"), ("Z_star", "Z*")):
+        print(f"\n{name}, mean ± 95 % interval over the seeds\n")
+        print("| θ \\ η | " + " | ".join(f"{e:g}" for e in etas) + " |")
+        print("|---|" + "---|" * len(etas))
+        for theta, g in iv.groupby("theta"):
+            g = g.set_index("eta")
+            cells = []
+            for e in etas:
+                m, h = (g.loc[e, f"{col}_mean"], g.loc[e, f"{col}_ci"]) if e in g.index else (float("nan"),) * 2
+                cells.append(f"{m:.2f} ± {h:.2f}" if pd.notna(h) else (f"{m:.2f}" if pd.notna(m) else "-"))
+            print(f"| {theta:g} | " + " | ".join(cells) + " |")
+    for col, name in (("sigma_y_over_Cn", "σ_y"), ("sigma_c_over_Cn", "σ_c")):
+        w = wb[wb["strength"] == col]
+        print(f"\nWeibull modulus m of {name} [95 % interval]\n")
+        print("| θ \\ η | " + " | ".join(f"{e:g}" for e in etas) + " |")
+        print("|---|" + "---|" * len(etas))
+        for theta, g in w.groupby("theta"):
+            g = g.set_index("eta")
+            cells = []
+            for e in etas:
+                r = g.loc[e] if e in g.index else None
+                ok = r is not None and pd.notna(r["modulus"])
+                cells.append(f"{r['modulus']:.0f} [{r['modulus_lo']:.0f}, {r['modulus_hi']:.0f}]" if ok else "-")
+            print(f"| {theta:g} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
