@@ -138,13 +138,20 @@ def _interval_note(iv: pd.DataFrame, col: str, has_err: bool) -> str:
     return f"error bars: 95 % t interval of the mean over {n.min()}–{n.max()} replicates (sample seeds)"
 
 
-def fig_strength(df: pd.DataFrame, iv: pd.DataFrame):
-    """Yield strength sigma_y and peak strength sigma_c against theta, side by side, with 95 % intervals."""
-    fig = _figure((10.0, 4.2))
+def _two_panels(size, empty: bool):
+    """A figure of two side-by-side panels sharing y; both say "no data" when there is none."""
+    fig = _figure(size)
     a1, a2 = fig.subplots(1, 2, sharey=True)
-    if iv.empty:
+    if empty:
         _no_data(a1)
         _no_data(a2)
+    return fig, a1, a2
+
+
+def fig_strength(df: pd.DataFrame, iv: pd.DataFrame):
+    """Yield strength sigma_y and peak strength sigma_c against theta, side by side, with 95 % intervals."""
+    fig, a1, a2 = _two_panels((10.0, 4.2), iv.empty)
+    if iv.empty:
         return fig, []
     colors = _eta_colors(iv["eta"].unique())
     e1 = _interval_panel(a1, iv, "sigma_y_over_Cn", colors, "σ_y / C_n (yield: first flow)")
@@ -247,11 +254,8 @@ def fig_energy_evolution(res: Results):
 
 
 def fig_energy_totals(df: pd.DataFrame):
-    fig = _figure((9.0, 3.8))
-    a1, a2 = fig.subplots(1, 2, sharey=True)
+    fig, a1, a2 = _two_panels((9.0, 3.8), df.empty)
     if df.empty:
-        _no_data(a1)
-        _no_data(a2)
         return fig, []
     d = df.assign(en=df["E_n"] / (2 * df["gamma"] * df["diameter"]), et=df["E_t"] / (2 * df["gamma"] * df["diameter"]))
     colors = _eta_colors(d["eta"].unique())
