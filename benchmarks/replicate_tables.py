@@ -62,34 +62,34 @@ def main():
         print(f"| {eta:g} | {theta:g} | {', '.join(ns)} | " + " | ".join(cells) + " |")
 
 
+def _pivot(title: str, table: pd.DataFrame, etas, cell) -> None:
+    """One θ × η markdown table: cell(row of (θ, η)) or "-" where the point is missing."""
+    print(f"\n{title}\n")
+    print("| θ \\ η | " + " | ".join(f"{e:g}" for e in etas) + " |")
+    print("|---|" + "---|" * len(etas))
+    for theta, g in table.groupby("theta"):
+        g = g.set_index("eta")
+        print(f"| {theta:g} | " + " | ".join(cell(g.loc[e]) if e in g.index else "-" for e in etas) + " |")
+
+
+def _interval_cell(col):
+    def cell(r):
+        m, h = r[f"{col}_mean"], r[f"{col}_ci"]
+        return f"{m:.2f} ± {h:.2f}" if pd.notna(h) else (f"{m:.2f}" if pd.notna(m) else "-")
+    return cell
+
+
+def _modulus_cell(r):
+    return f"{r['modulus']:.0f} [{r['modulus_lo']:.0f}, {r['modulus_hi']:.0f}]" if pd.notna(r["modulus"]) else "-"
+
+
 def _pivots(iv: pd.DataFrame, wb: pd.DataFrame) -> None:
     etas = sorted(iv["eta"].unique())
     for col, name in (("sigma_y_over_Cn", "σ_y/C_n"), ("sigma_c_over_Cn", "σ_c/C_n"),
                       ("Ec_over_2gamma_d", "E_c/2γd"), ("Z_star", "Z*")):
-        print(f"\n{name}, mean ± 95 % interval over the seeds\n")
-        print("| θ \\ η | " + " | ".join(f"{e:g}" for e in etas) + " |")
-        print("|---|" + "---|" * len(etas))
-        for theta, g in iv.groupby("theta"):
-            g = g.set_index("eta")
-            cells = []
-            for e in etas:
-                m, h = (g.loc[e, f"{col}_mean"], g.loc[e, f"{col}_ci"]) if e in g.index else (float("nan"),) * 2
-                cells.append(f"{m:.2f} ± {h:.2f}" if pd.notna(h) else (f"{m:.2f}" if pd.notna(m) else "-"))
-            print(f"| {theta:g} | " + " | ".join(cells) + " |")
+        _pivot(f"{name}, mean ± 95 % interval over the seeds", iv, etas, _interval_cell(col))
     for col, name in (("sigma_y_over_Cn", "σ_y"), ("sigma_c_over_Cn", "σ_c")):
-        w = wb[wb["strength"] == col]
-        print(f"\nWeibull modulus m of {name} [95 % interval]\n")
-        print("| θ \\ η | " + " | ".join(f"{e:g}" for e in etas) + " |")
-        print("|---|" + "---|" * len(etas))
-        for theta, g in w.groupby("theta"):
-            g = g.set_index("eta")
-            cells = []
-            for e in etas:
-                r = g.loc[e] if e in g.index else None
-                ok = r is not None and pd.notna(r["modulus"])
-                cells.append(f"{r['modulus']:.0f} [{r['modulus_lo']:.0f}, {r['modulus_hi']:.0f}]" if ok else "-")
-            print(f"| {theta:g} | " + " | ".join(cells) + " |")
-
+        _pivot(f"Weibull modulus m of {name} [95 % interval]", wb[wb["strength"] == col], etas, _modulus_cell)
 
 if __name__ == "__main__":
     main()
