@@ -114,14 +114,7 @@ class StepStats(C.Structure):
     ]
 
 
-STEP_STATS_DTYPE = np.dtype(
-    {
-        "names": [name for name, _ in StepStats._fields_],
-        "formats": [np.int32, np.int32, np.float64, np.int32, np.int32, np.int32, np.float64],
-        "offsets": [getattr(StepStats, name).offset for name, _ in StepStats._fields_],
-        "itemsize": C.sizeof(StepStats),
-    }
-)
+STEP_STATS_DTYPE = np.dtype(StepStats)  # names, offsets and itemsize of the C struct
 
 
 class BondView(C.Structure):

@@ -114,6 +114,7 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
         ref = {"r": r_ref, "u": W @ r_ref + q}
         r0 = x["start"].astype(float).reshape(-1) if start == "warm" else None
     t0 = time.perf_counter()
+    nat = None
     if natural_tol is None:
         r, u, st = B.solve_local_problem(W, q, r0=r0, tol=tol, max_sweeps=max_sweeps, omega=omega, **kw)
     else:  # the same iterates in chunks (the sweep's state is r alone), tested between them
@@ -140,7 +141,7 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
         "stop": "quad" if natural_tol is None else "natural",
     }
     if laws == "fclib":
-        rep["natural_error"] = natural_map_error(r, u, q, p.mu)
+        rep["natural_error"] = natural_map_error(r, u, q, p.mu) if nat is None else nat
         rep["natural_norm"] = "||r - P_K(r - (u + mu|u_t| e_n))|| / max(||r||, ||u||, ||q||) (Siconos fc2d)"
         if natural_tol is not None:
             rep["natural_tol"] = float(natural_tol)

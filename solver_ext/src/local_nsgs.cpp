@@ -26,8 +26,6 @@
 namespace rcd {
 namespace {
 
-void require(bool ok, const std::string& msg) { check(ok, msg); }
-
 // What solve_local reads (see local_law.h).
 struct LocalRow {
     double wnn, wnt, wtt, idet;
@@ -49,27 +47,27 @@ inline double row_dot(const int32_t* row_ptr, const int32_t* col_idx, const doub
 void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const double* values, const double* q,
            const double* law, const double* target, const double* mu, const rcd_local_settings& cfg, double* r,
            double* u, rcd_local_stats* stats) {
-    require(nc >= 0 && nc <= (INT32_MAX - 1) / 2, "n_contacts must be in [0, 2^30)");
-    require(std::isfinite(cfg.tol) && cfg.tol > 0.0, "settings.tol must be > 0");
-    require(cfg.max_sweeps >= 1, "settings.max_sweeps must be >= 1");
-    require(cfg.min_sweeps >= 1 && cfg.min_sweeps <= cfg.max_sweeps,
+    check(nc >= 0 && nc <= (INT32_MAX - 1) / 2, "n_contacts must be in [0, 2^30)");
+    check(std::isfinite(cfg.tol) && cfg.tol > 0.0, "settings.tol must be > 0");
+    check(cfg.max_sweeps >= 1, "settings.max_sweeps must be >= 1");
+    check(cfg.min_sweeps >= 1 && cfg.min_sweeps <= cfg.max_sweeps,
             "settings.min_sweeps must be in [1, max_sweeps]");
-    require(std::isfinite(cfg.omega) && cfg.omega > 0.0 && cfg.omega < 2.0, "settings.omega must lie in (0, 2)");
+    check(std::isfinite(cfg.omega) && cfg.omega > 0.0 && cfg.omega < 2.0, "settings.omega must lie in (0, 2)");
     const int m = 2 * nc;
     if (nc > 0) {
-        require(row_ptr && col_idx && values && q && r, "row_ptr, col_idx, values, q and r must not be NULL");
-        require(law || mu, "either law or mu must be given");
-        require(row_ptr[0] == 0, "row_ptr[0] must be 0");
+        check(row_ptr && col_idx && values && q && r, "row_ptr, col_idx, values, q and r must not be NULL");
+        check(law || mu, "either law or mu must be given");
+        check(row_ptr[0] == 0, "row_ptr[0] must be 0");
         for (int i = 0; i < m; ++i)
-            require(row_ptr[i + 1] >= row_ptr[i], at("row_ptr", i + 1) + " is smaller than the entry before it");
+            check(row_ptr[i + 1] >= row_ptr[i], at("row_ptr", i + 1) + " is smaller than the entry before it");
         const int32_t nnz = row_ptr[m];
         for (int32_t k = 0; k < nnz; ++k) {
-            require(col_idx[k] >= 0 && col_idx[k] < m, at("col_idx", k) + " is outside [0, 2 n_contacts)");
-            require(std::isfinite(values[k]), at("values", k) + " is not finite");
+            check(col_idx[k] >= 0 && col_idx[k] < m, at("col_idx", k) + " is outside [0, 2 n_contacts)");
+            check(std::isfinite(values[k]), at("values", k) + " is not finite");
         }
         for (int i = 0; i < m; ++i) {
-            require(std::isfinite(q[i]), at("q", i) + " is not finite");
-            require(std::isfinite(r[i]), at("r", i) + " (starting impulse) is not finite");
+            check(std::isfinite(q[i]), at("q", i) + " is not finite");
+            check(std::isfinite(r[i]), at("r", i) + " (starting impulse) is not finite");
         }
     }
     // the local rows: diagonal blocks of W (shifted as in fill_row) and laws
@@ -82,9 +80,9 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
                 if (j == 0 || j == 1) b[d][j] += values[k];
             }
         const double scale = std::fabs(b[0][0]) + std::fabs(b[1][1]);
-        require(std::fabs(b[0][1] - b[1][0]) <= 1e-9 * scale,
+        check(std::fabs(b[0][1] - b[1][0]) <= 1e-9 * scale,
                 "W's diagonal block of contact " + std::to_string(c) + " is not symmetric");
-        require(b[0][0] > 0.0 && b[1][1] > 0.0,
+        check(b[0][0] > 0.0 && b[1][1] > 0.0,
                 "W's diagonal block of contact " + std::to_string(c) +
                     " is not positive definite (does the contact involve a movable body?)");
         LocalRow& L = rows[c];
@@ -93,7 +91,7 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
         L.wnt = 0.5 * (b[0][1] + b[1][0]);
         L.wtt = b[1][1] + reg;
         const double det = L.wnn * L.wtt - L.wnt * L.wnt;
-        require(det > 0.0 && std::isfinite(det),
+        check(det > 0.0 && std::isfinite(det),
                 "W's diagonal block of contact " + std::to_string(c) + " is singular");
         L.idet = 1.0 / det;
         if (law) {
@@ -105,13 +103,13 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
             L.T0 = 0.0;
             L.muT = mu[c];
         }
-        require(std::isfinite(L.A) && L.A >= 0.0, at("law", c) + ": A must be finite and >= 0");
-        require(std::isfinite(L.T0) && L.T0 >= 0.0, at("law", c) + ": T0 must be finite and >= 0");
-        require(std::isfinite(L.muT) && L.muT >= 0.0,
+        check(std::isfinite(L.A) && L.A >= 0.0, at("law", c) + ": A must be finite and >= 0");
+        check(std::isfinite(L.T0) && L.T0 >= 0.0, at("law", c) + ": T0 must be finite and >= 0");
+        check(std::isfinite(L.muT) && L.muT >= 0.0,
                 (law ? at("law", c) + ": mu_T" : at("mu", c)) + " must be finite and >= 0");
         L.bn = target ? target[2 * c] : 0.0;
         L.bt = target ? target[2 * c + 1] : 0.0;
-        require(std::isfinite(L.bn) && std::isfinite(L.bt), at("target", c) + " is not finite");
+        check(std::isfinite(L.bn) && std::isfinite(L.bt), at("target", c) + " is not finite");
     }
     // the sweeps, as in World::solve (Gauss–Seidel, relaxation omega)
     const double omega = cfg.omega;
