@@ -2,7 +2,7 @@
 
 Runs the default case (or the one given by --set overrides) with the loading
 rate halved, the time step halved and the tolerance tightened tenfold, each
-side by side with the default, and writes benchmarks/results/convergence.csv
+side by side with the default, and writes benchmarks/results/convergence_strengths.csv
 and a markdown table (docs/run.md quotes it). Both strengths are compared:
 the peak F_c and the yield F_y (the offset rule of docs/run.md).
 ``--offsets 0.05,0.1,0.2`` also reads the yield rule at those offsets

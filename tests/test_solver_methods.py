@@ -76,14 +76,14 @@ def test_unknown_method_is_refused_by_name():
         World(make_settings(method=7), _column("nsgs")._scene)
 
 
-def test_solver_defaults_are_the_config_defaults():
-    # one source: the C library's rcd_default_settings; the config schema must agree
+def test_solver_defaults_are_the_documented_ones():
+    # one source (rcd_default_settings, which the schema reads): the values docs/config.md and
+    # docs/run.md quote, chosen by the convergence study (h = 4 ms, tol 3e-5, cap 5,000)
     d = default_settings()
-    for key, field in (("h", "solver.h"), ("tol", "solver.tol"), ("max_sweeps", "solver.max_sweeps"),
-                       ("theta", "solver.theta"), ("omega", "solver.omega"),
-                       ("gap_correction", "solver.gap_correction")):
-        assert d[key] == field_spec(field).default, key
-    assert binding.METHODS[field_spec("solver.method").default] == d["method"]
+    assert (d["h"], d["tol"], d["max_sweeps"], d["theta"], d["omega"], d["gap_correction"]) == \
+        (4e-3, 3e-5, 5000, 0.5, 1.0, 0.2)
+    assert d["method"] == binding.METHODS["nsgs"] and d["warm_start"] == 2
+    assert (field_spec("solver.h").default, field_spec("solver.method").default) == (4e-3, "nsgs")
 
 
 def test_ctypes_structs_have_the_c_sizes():

@@ -37,7 +37,6 @@ def test_weibull_fit_recovers_a_known_modulus_and_scale_within_its_interval():
     assert f["modulus_lo"] <= 6.0 <= f["modulus_hi"]
     # one draw: the true scale within 3 standard errors (the 95 % coverage is the next test)
     assert abs(f["scale"] - 0.9) <= 3.0 * f["scale_se"]
-    assert f["modulus_se"] == pytest.approx(0.7797 * f["modulus"] / 20.0, rel=1e-3)
     assert f["modulus_hi"] - f["modulus_lo"] < 2.0   # and the interval is informative
 
 

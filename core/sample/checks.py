@@ -7,7 +7,6 @@ import numpy as np
 
 from rockcd.core.config import check_value, field_spec
 
-ETA_MIN, ETA_MAX = field_spec("sample.eta").lo, field_spec("sample.eta").hi
 N_CELLS_MIN, N_CELLS_MAX = field_spec("sample.n_cells").lo, field_spec("sample.n_cells").hi
 DEFAULT_SEED = field_spec("sample.seed").default
 DEFAULT_N_REF_CELLS = field_spec("sample.n_cells").default

@@ -152,11 +152,7 @@ def _run_joblib(jobs, n_workers: int, on_result) -> None:
 
 
 def _run_dask(jobs, n_workers: int, scheduler: str | None, on_result, out_dir: Path) -> None:
-    try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ConfigError(Issue("execution.backend", "invalid", "'dask' needs dask.distributed: "
-                                "pip install 'rockcd[dask]' (or \"dask[distributed]\")")) from None
+    from distributed import Client, LocalCluster, as_completed  # optional; _require_dask checked it is there
     cluster = None
     client = None
     futures = []
