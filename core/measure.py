@@ -167,7 +167,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         flags.append("not_converged")
     if kin_ratio > MAX_KINETIC_RATIO:
         flags.append("inertial")
-    if abs(resid) > MAX_BALANCE_RATIO * w_scale:
+    if not abs(resid) <= MAX_BALANCE_RATIO * w_scale:  # a NaN residual (an overflow) is flagged too
         flags.append("energy_balance")
     bt, bs = broken_points(bonds_split)
     E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])

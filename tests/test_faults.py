@@ -493,3 +493,17 @@ def test_sweep_into_a_real_full_tmpfs_records_errors_without_a_crash(tiny_fs):
     assert r.returncode == rep["counts"]["failed"] == 2, (r.returncode, r.stdout)   # not a worker crash (101)
     assert all("no space left on device" in e["error"] for e in rep["errors"])
     assert tmp_files(tiny_fs) == []
+
+
+def test_a_diverging_solver_is_a_clean_error_not_a_huge_strength(tmp_path):
+    """Over-relaxation at omega = 1.9 blows the default 400-cell disc up in its
+    fourth step with the velocities still finite numbers (~1e155 m/s) and only
+    their kinetic energy overflowing. Before, the run went on and reported
+    F_c ~ 2.7e155 N/m flagged only 'inertial'; now the step is refused and the
+    command names the cause and the setting."""
+    out = tmp_path / "case.h5"
+    r = cli("run", "--set", "output.progress=false", "--set", "solver.omega=1.9", "--out", out)
+    assert r.exit_code == 1
+    assert "diverged at step 3" in r.output and "solver.omega" in r.output
+    assert no_traceback(r.output)
+    assert not out.exists() and tmp_files(tmp_path) == []

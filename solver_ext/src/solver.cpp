@@ -385,8 +385,9 @@ RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double s
             rcd_step_stats s{};
             if (!w.do_step(s, before, saved)) {
                 write_err(err, err_len,
-                          ("non-finite velocity at step " + std::to_string(w.step) +
-                           ": the time step or loading rate is too large for this scene")
+                          ("the solver diverged at step " + std::to_string(w.step) +
+                           " (a velocity or the kinetic energy is no longer finite): the time step, the "
+                           "loading rate or solver.omega is too large for this scene")
                               .c_str());
                 st = RCD_NUMERICAL_ERROR;
                 break;

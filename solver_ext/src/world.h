@@ -186,10 +186,13 @@ struct World {
     // ---- phase 6: positions --------------------------------------------------
     void integrate_positions(const StepContext& ctx, const std::vector<BodyState>& before);
 
+    // false once a velocity, or the kinetic energy it carries, is no longer
+    // finite: a diverging iteration (e.g. over-relaxation) overflows the
+    // kinetic energy while the velocities are still finite numbers
     bool finite_state() const {
         for (const BodyState& s : state)
             if (!std::isfinite(s.v.x()) || !std::isfinite(s.v.y()) || !std::isfinite(s.w)) return false;
-        return true;
+        return std::isfinite(kinetic());
     }
 
     void record(double* row) const {
