@@ -8,6 +8,7 @@ touching the highest vertex (diametral point load).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,6 +18,13 @@ from rockcd.solver_ext.binding import SceneArrays
 
 PLATEN_WIDTH = 1.6     # platen width / sample diameter
 PLATEN_THICKNESS = 0.1  # platen thickness / sample diameter
+
+
+def brazilian_stress(force, diameter):
+    """sigma = 2 F / (pi d): the tensile stress at the centre of a disc of
+    diameter d [m] under a diametral line load F [N/m] (MODEL.md, the paper's
+    failure strength when F = F_c)."""
+    return 2.0 * force / (math.pi * diameter)
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,7 @@ import pandas as pd
 from scipy.optimize import linprog
 from scipy.sparse import coo_matrix, vstack
 
+from rockcd.core.brazil import brazilian_stress
 from rockcd.core.sample import generate_sample
 
 __all__ = ["LimitResult", "LimitAnalysisError", "limit_load", "limit_load_for", "limit_map", "platen_contacts",
@@ -367,7 +368,7 @@ def limit_load(sample, cn: float, ct: float, mu_wall: float, theta_deg: float = 
                 "forces": np.column_stack((x[o_n:o_n + m], x[o_t:o_t + m]))}
 
     return LimitResult(
-        F_LA=F, sigma_LA_over_Cn=2.0 * F / (math.pi * d) / cn, status=_status_word(res),
+        F_LA=F, sigma_LA_over_Cn=brazilian_stress(F, d) / cn, status=_status_word(res),
         message=str(res.message), bond_forces=bf, bond_normals=n, top=contacts(top_v, o_tn, o_tt, nt),
         bottom=contacts(bot_v, o_un, o_ut, nbt), velocities=vel, bond_rates=rates,
         dissipation_tension=d_t, dissipation_shear=d_s, at_tension=at_t, at_shear=at_s,

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from rockcd.core.brazil import brazilian_stress
 from rockcd.core.flags import MAX_BALANCE_RATIO, MAX_KINETIC_RATIO, MAX_NONCONVERGED, flag_text, reliability_flags
 from rockcd.solver_ext import binding as B
 
@@ -88,7 +89,7 @@ def yield_fields(cfg, columns, series: np.ndarray, t_fail, diameter: float, n_ce
     def at(name):
         return float(row[col[name]]) if row is not None else math.nan
 
-    sigma_y = 2.0 * F_y / (math.pi * diameter)
+    sigma_y = brazilian_stress(F_y, diameter)
     return {"F_y": F_y, "sigma_y": sigma_y, "sigma_y_over_Cn": sigma_y / cfg.material.cn, "t_y": at("time"),
             "disp_y": at("disp"), "E_n_at_y": at("E_n"), "E_t_at_y": at("E_t"),
             "Z_y": 2.0 * at("n_intact_bonds") / n_cells, "yield_offset": u_off}
@@ -175,8 +176,8 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         **yld,
         "F_c": F_c,
         "F_peak_raw": float(np.max(np.where(upto, raw, -np.inf))),
-        "sigma_c": 2.0 * F_c / (math.pi * d),
-        "sigma_c_over_Cn": 2.0 * F_c / (math.pi * d) / cn,
+        "sigma_c": brazilian_stress(F_c, d),
+        "sigma_c_over_Cn": brazilian_stress(F_c, d) / cn,
         "t_c": t_c,
         "disp_c": float(row_c[col["disp"]]),
         "E_n": E_n,

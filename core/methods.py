@@ -9,12 +9,11 @@ that rockcd.core.case_io writes as a case file.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
-from rockcd.core.brazil import brazilian_scene
+from rockcd.core.brazil import brazilian_scene, brazilian_stress
 from rockcd.core.config import CaseConfig
 from rockcd.core.limit import limit_load_for
 from rockcd.core.result import CaseResult
@@ -47,7 +46,7 @@ def limit_case(cfg: CaseConfig, sample=None) -> CaseResult:
     summary = {
         "method": "limit",
         "F_LA": r.F_LA, "sigma_LA_over_Cn": r.sigma_LA_over_Cn, "lp_status": r.status, "lp_s": r.time_s,
-        "F_c": r.F_LA, "F_peak_raw": r.F_LA, "sigma_c": 2.0 * r.F_LA / (math.pi * d),
+        "F_c": r.F_LA, "F_peak_raw": r.F_LA, "sigma_c": brazilian_stress(r.F_LA, d),
         "sigma_c_over_Cn": r.sigma_LA_over_Cn,
         "t_c": None, "E_n": None, "E_t": None, "Ec_over_2gamma_d": None, "E_n_at_Fc": None, "E_t_at_Fc": None,
         "E_n_end": None, "E_t_end": None, "Z_star": None,
