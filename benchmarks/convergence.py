@@ -22,7 +22,7 @@ from joblib import Parallel, delayed
 
 from _results import append_rows
 from rockcd.core.config import load_case
-from rockcd.core.measure import window_mean, yield_point
+from rockcd.core.measure import yield_point
 from rockcd.core.run import run_case
 
 
@@ -44,8 +44,8 @@ def yield_at(r, share):
     t_fail = r.summary["t_fail"]
     upto = int((r.series[:, col["time"]] <= (t_fail if t_fail is not None else float("inf"))).sum()) - 1
     u, f, off = r.series[:, col["disp"]], r.series[:, col["F_fixed"]], share * r.config.delta_c
-    k = yield_point(u, f, off, upto=upto)
-    return float("nan") if k is None else float(window_mean(u[: upto + 1], f[: upto + 1], off)[k])
+    hit = yield_point(u, f, off, upto=upto)
+    return float("nan") if hit is None else hit[1]
 
 
 def one(base, name, over, offsets=()):

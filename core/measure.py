@@ -30,8 +30,9 @@ def window_mean(p: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
     return (c[hi] - c[lo]) / np.maximum(hi - lo, 1)
 
 
-def yield_point(disp: np.ndarray, force: np.ndarray, offset: float, upto: int | None = None) -> int | None:
-    """The offset rule of materials testing on a reaction-against-platen-travel curve: the row of the yield point.
+def yield_point(disp: np.ndarray, force: np.ndarray, offset: float,
+                upto: int | None = None) -> tuple[int, float] | None:
+    """The offset rule of materials testing on a reaction-against-platen-travel curve: the yield point's row and load.
 
     disp: platen travel (made non-decreasing), force: the reaction, rows in time
     order; offset: the travel offset u_off [m] (> 0); upto: rows after this one
@@ -46,8 +47,10 @@ def yield_point(disp: np.ndarray, force: np.ndarray, offset: float, upto: int | 
     K (u - u_off). With rigid cells the loading line is nearly vertical and
     the yield point is the mean reaction just past u_off of travel; a
     compliant response (a loose solver, a soft contact) moves it by F/K, as
-    the rule intends. Returns None when the curve never crosses the offset
-    line (the collapse came before the platen had travelled u_off).
+    the rule intends. Returns (row, F_y), F_y the mean reaction at that row
+    (the value the rule crossed with; rows after ``upto`` enter no mean), or
+    None when the curve never crosses the offset line (the collapse came
+    before the platen had travelled u_off).
     """
     u = np.maximum.accumulate(np.asarray(disp, dtype=np.float64))
     f = np.asarray(force, dtype=np.float64)
@@ -56,8 +59,8 @@ def yield_point(disp: np.ndarray, force: np.ndarray, offset: float, upto: int | 
     n = len(u) if upto is None else min(len(u), upto + 1)
     if n == 0:
         return None
-    fm = window_mean(u, f, offset)[:n]
     u = u[:n]
+    fm = window_mean(u, f[:n], offset)
     past = np.nonzero(u >= offset)[0]
     f_ref = float(fm[past[0]] if len(past) else fm[-1])
     if not f_ref > 0:
@@ -68,7 +71,7 @@ def yield_point(disp: np.ndarray, force: np.ndarray, offset: float, upto: int | 
         line = slope * (u - offset)                   # inf * 0 and inf * (-x) are handled below
     line = np.where(u > offset, line, -np.inf) if np.isinf(slope) else line
     hit = np.nonzero((np.arange(n) >= k0) & (fm <= line))[0]
-    return int(hit[0]) if len(hit) else None
+    return (int(hit[0]), float(fm[hit[0]])) if len(hit) else None
 
 
 def yield_fields(cfg, columns, series: np.ndarray, t_fail, diameter: float, n_cells: int) -> dict:
@@ -80,11 +83,8 @@ def yield_fields(cfg, columns, series: np.ndarray, t_fail, diameter: float, n_ce
     time_ = series[:, col["time"]]
     k_up = int(np.nonzero(time_ <= (t_fail if t_fail is not None else np.inf))[0][-1])
     u, raw = series[:, col["disp"]], series[:, col["F_fixed"]]
-    k_y = yield_point(u, raw, u_off, upto=k_up)
-    if k_y is None:
-        F_y, row = math.nan, None
-    else:
-        F_y, row = float(window_mean(u[: k_up + 1], raw[: k_up + 1], u_off)[k_y]), series[k_y]
+    hit = yield_point(u, raw, u_off, upto=k_up)
+    F_y, row = (math.nan, None) if hit is None else (hit[1], series[hit[0]])
 
     def at(name):
         return float(row[col[name]]) if row is not None else math.nan

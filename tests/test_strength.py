@@ -9,16 +9,17 @@ import pytest
 
 from rockcd.core.config import load_case
 from rockcd.core.limit import limit_load
-from rockcd.core.measure import window_mean, yield_point
+from rockcd.core.measure import yield_point
 from rockcd.core.run import run_case
 from rockcd.core.sample import load_or_generate_sample
 from rockcd.core.settings import ALERT_FRACTION
 
 
 def _read(u, f, off):
-    k = yield_point(u, f, off)
-    assert k is not None
-    return float(window_mean(u, f, off)[k]), float(u[k])
+    hit = yield_point(u, f, off)
+    assert hit is not None
+    k, F_y = hit
+    return F_y, float(u[k])
 
 
 def test_elastic_perfectly_plastic_curve_yields_at_its_plateau():
@@ -84,6 +85,19 @@ def test_collapse_before_the_offset_gives_no_yield_and_bad_offsets_are_refused()
     u = np.linspace(0.0, 0.01, 101)
     f = np.full_like(u, 1e4)
     assert yield_point(u, f, 5e-3, upto=20) is None          # cut off at u = 2 mm < u_off
+
+
+def test_the_yield_load_is_not_averaged_with_rows_after_the_collapse():
+    # plastic at 1e4 N/m from the origin, then a collapse to 0 at row 40 (u = 4 mm): with
+    # u_off = 3 mm the rule yields at the first row past 3 mm (row 31), whose 3 mm wide
+    # averaging window reaches rows 40-46; read up to row 39 its mean must stay 1e4
+    u = np.linspace(0.0, 0.01, 101)
+    f = np.where(np.arange(101) < 40, 1e4, 0.0)
+    k, F_y = yield_point(u, f, 3e-3, upto=39)
+    assert k == 31 and F_y == pytest.approx(1e4, rel=1e-12)
+    # without the cut-off the window (1.6, 4.6] mm takes in the collapse: 23 of its 30 rows carry the load
+    k2, F2 = yield_point(u, f, 3e-3)
+    assert k2 == 31 and F2 == pytest.approx(1e4 * 23 / 30, rel=1e-12)
     for bad in (0.0, -1e-3, math.nan):
         with pytest.raises(ValueError, match="yield offset"):
             yield_point(u, f, bad)
