@@ -90,9 +90,11 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="override a base case value")
 @click.option("--grid", "grid_items", multiple=True, metavar="KEY=V1,V2",
               help="replace one list of the map: h, velocity, force_rate (a); tol, max_sweeps (b); delta_c, "
-                   "orderings, seeds (c); omega (d) (repeatable)")
-@click.option("--parts", default="abcd", show_default=True,
-              help="which parts: a (h x rate), b (tol x max_sweeps), c (delta_c), d (Jacobi vs Gauss-Seidel)")
+                   "orderings, seeds (c); omega (d); methods, sizes (e: a method is a solver.method value or "
+                   "KEY=V overrides joined by '+') (repeatable)")
+@click.option("--parts", default="abcde", show_default=True,
+              help="which parts: a (h x rate), b (tol x max_sweeps), c (delta_c), d (Jacobi vs Gauss-Seidel), "
+                   "e (step method x sample size)")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=".", show_default=True,
               help="directory for stability.csv, stability_boundaries.csv and stability.png")
 @click.option("--name", default="stability", show_default=True, help="file stem")

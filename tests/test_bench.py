@@ -96,7 +96,8 @@ def test_bench_accuracy_on_a_tiny_grid(tmp_path, tiny_case_file):
 
 def test_bench_stability_on_a_tiny_map(tmp_path):
     grid = ["h=0.008", "velocity=0.04,0.08", "force_rate=3e4", "tol=1e-4,2e-3", "max_sweeps=2000",
-            "delta_c=0.01,0.003", "orderings=1", "seeds=1", "omega=0.5"]
+            "delta_c=0.01,0.003", "orderings=1", "seeds=1", "omega=0.5", "methods=nsgs,solver.method=newton",
+            "sizes=20,40"]
     args = ["stability", *TINY, "--n-jobs", "1", "--out", str(tmp_path), "--no-progress"]
     for g in grid:
         args += ["--grid", g]
@@ -107,6 +108,8 @@ def test_bench_stability_on_a_tiny_map(tmp_path):
     # a: 1 h x 2 speeds + 1 force ramp; b: 2 x 1; c: 2 delta_c x (fixed + 1 ordering + 1 seed) + the brittle
     # one's fixed + 1 ordering again at the case's h; d: GS + Jacobi
     assert parts.count("a") == 3 and parts.count("b") == 2 and parts.count("c") == 8 and parts.count("d") == 2
+    # e: 2 sizes x (the reference + 2 methods)
+    assert parts.count("e") == 6
     for col in ("part", "variant", "F_c", "dF_c", "trusted", "kinetic_ratio_at_Fc", "nonconverged_fraction",
                 "sweeps_per_step", "median_error", "order_range", "seed_range", "travel_per_step_over_delta_c",
                 "reference", "diverged", "wall_s"):
@@ -116,8 +119,19 @@ def test_bench_stability_on_a_tiny_map(tmp_path):
     hs = [float(r["solver.h"]) for r in c if float(r["delta_c"]) == 0.003 and r["group"] != "order_case_h"]
     assert len(hs) == 3 and all(h == pytest.approx(0.0024) for h in hs)
     assert [float(r["solver.h"]) for r in c if r["group"] == "order_case_h"] == [0.008, 0.008]
+    e = [r for r in rows if r["part"] == "e"]
+    assert sorted({int(r["cells"]) for r in e}) == [20, 40]
+    for n in (20, 40):
+        ref = next(r for r in e if int(r["cells"]) == n and r["method_spec"] == "reference")
+        nsgs = next(r for r in e if int(r["cells"]) == n and r["method_spec"] == "nsgs")
+        newton = next(r for r in e if int(r["cells"]) == n and r["method_spec"] == "solver.method=newton")
+        assert float(ref["solver.tol"]) == pytest.approx(0.1 * float(nsgs["solver.tol"]))
+        assert newton["solver.method"] == "newton" and nsgs["solver.method"] == "nsgs"
+        # NSGS never falls back; the Newton method's shares are fractions of its steps
+        assert float(nsgs["fallback_before_c"]) == 0.0 and float(nsgs["fallback_after_c"]) == 0.0
+        assert 0.0 <= float(newton["fallback_before_c"]) <= 1.0 and float(newton["cpu_s"]) > 0.0
     bounds = _rows(tmp_path / "stability_boundaries.csv")
-    assert [b["part"] for b in bounds] == ["a", "b", "c", "d"]
+    assert [b["part"] for b in bounds] == ["a", "b", "c", "d", "e"]
     assert all(b["criterion"] and b["boundary"] for b in bounds)
     assert (tmp_path / "stability.png").stat().st_size > 10_000
     assert "criterion" in res.output

@@ -1,9 +1,11 @@
 """The stability map (docs/accuracy.md): where contact dynamics stops being trustworthy.
 
-Four parts: (a) time step x loading rate (inertia, the quasi-static limit),
+Five parts: (a) time step x loading rate (inertia, the quasi-static limit),
 (b) tolerance x sweep cap (a rigid assembly turning "elastic"), (c) bond
 ductility down to very brittle (the spread of F_c over contact orderings and
-sample seeds), (d) Jacobi against Gauss-Seidel with relaxation. Each part
+sample seeds), (d) Jacobi against Gauss-Seidel with relaxation, (e) the step
+method against the sample size, and against the state of the run (intact up
+to t_c, fragmented after it: the share of steps a method hands to NSGS). Each part
 states its criterion of "trustworthy" (:data:`CRITERIA`) and where the
 boundary lies; rockcd.core.flags turns the boundaries into a-priori flags.
 """
@@ -38,9 +40,16 @@ STABILITY_GRID: dict[str, list] = {
     "seeds": [3],       # further sample seeds (sample.seed + 1 .. + k), fixed order
     # (d) Jacobi against Gauss-Seidel
     "omega": [1.0, 0.8, 0.6, 0.4, 0.2],
+    # (e) the step method x the sample size: a method is a solver.method value, or overrides
+    # KEY=V joined by '+' (e.g. "solver.method=newton+solver.compliance=1e-4")
+    "methods": ["nsgs", "newton"],
+    "sizes": [60, 150, 400],
 }
 PARTS = {"a": "time step x loading rate (inertia)", "b": "tolerance x sweep cap (early stop)",
-         "c": "bond ductility: spread over orderings and seeds", "d": "Jacobi vs Gauss-Seidel, relaxation"}
+         "c": "bond ductility: spread over orderings and seeds", "d": "Jacobi vs Gauss-Seidel, relaxation",
+         "e": "step method x sample size (and intact / fragmented)"}
+REF_TOL = 0.1            # (e): the reference of a size is NSGS at this share of the case's tol...
+REF_CAP = 4              # ...with this many times its sweep cap
 TRUST_DF = 0.02          # |dF_c| below this vs the part's reference...
 TRUST_KINETIC = 0.05     # ...kinetic energy below this share of the external work at F_c...
 TRUST_NONCONV = 0.05     # ...and at most this share of the steps up to F_c at the sweep cap
@@ -54,7 +63,26 @@ CRITERIA = {
          "sample's own scatter, reported beside it)",
     "d": f"|F_c / F_c(Gauss-Seidel, omega = 1) - 1| < {TRUST_DF:.0%}, at most {TRUST_NONCONV:.0%} of the steps "
          "at the sweep cap, no divergence",
+    "e": f"|F_c / F_c(NSGS at {REF_TOL:g} tol, {REF_CAP} x the cap, same sample) - 1| < {TRUST_DF:.0%} and at most "
+         f"{TRUST_NONCONV:.0%} of the steps up to F_c at the sweep cap; a method that hands most of its steps to "
+         "NSGS (fallback) is trusted only through NSGS, which the fallback shares say",
 }
+
+
+def method_overrides(spec: str) -> dict:
+    """A part (e) method: 'nsgs' / 'newton' (a solver.method value) or 'KEY=V+KEY=V' overrides."""
+    from rockcd.core.bench.variants import _parse_scalar
+
+    spec = str(spec).strip()
+    if "=" not in spec:
+        return {"solver.method": spec}
+    out = {}
+    for item in spec.split("+"):
+        k, sep, v = item.partition("=")
+        if not sep or not k.strip() or not v.strip():
+            raise ValueError(f"stability method {spec!r}: expected a solver.method value or KEY=V joined by '+'")
+        out[k.strip()] = _parse_scalar(v)
+    return out
 STABILITY_BASE = {"sample.n_cells": 150, "sample.exact_cells": True, "output.progress": False}
 
 
@@ -108,6 +136,18 @@ def _stability_jobs(base, sample, grid: Mapping[str, list], parts: str):
                 c = base.with_overrides({"solver.jacobi": jac, "solver.omega": om})
                 name = "Jacobi" if jac else "Gauss-Seidel"
                 jobs.append(({"part": "d", "variant": f"{name} omega={om:g}"}, c, sample))
+    if "e" in parts:
+        specs = [(str(m), method_overrides(m)) for m in g["methods"]]   # bad specs refused before any run
+        for n in g["sizes"]:
+            cn = base.with_overrides({"sample.n_cells": int(n)})
+            smp = sample if int(n) == sample.n_cells else load_or_generate_sample(cn)
+            ref = cn.with_overrides({"solver.tol": REF_TOL * base.solver.tol,
+                                     "solver.max_sweeps": REF_CAP * base.solver.max_sweeps})
+            jobs.append(({"part": "e", "variant": f"reference n={int(n)}", "cells": smp.n_cells,
+                          "method_spec": "reference"}, ref, smp))
+            for name, over in specs:
+                jobs.append(({"part": "e", "variant": f"{name} n={int(n)}", "cells": smp.n_cells,
+                              "method_spec": name}, cn.with_overrides(over), smp))
     return jobs
 
 
@@ -176,6 +216,15 @@ def _finish_stability(rows: list[dict], grid: Mapping[str, list]) -> None:
             r["reference"] = ref["variant"]
             r["dF_c"] = math.nan if r.get("diverged") else _rel(r["F_c"], ref["F_c"])
             r["trusted"] = _trusted(math.isfinite(r["dF_c"]) and abs(r["dF_c"]) < TRUST_DF, r, nonconv=True)
+    e = [r for r in rows if r["part"] == "e"]
+    for n in sorted({r["cells"] for r in e}):
+        grp = [r for r in e if r["cells"] == n]
+        ref = next((r for r in grp if r["method_spec"] == "reference" and math.isfinite(r["F_c"])), None)
+        for r in grp:
+            r["reference"] = ref["variant"] if ref else ""
+            r["dF_c"] = _rel(r["F_c"], ref["F_c"]) if ref and not r.get("diverged") else math.nan
+            r["trusted"] = (r["method_spec"] == "reference"
+                            or _trusted(math.isfinite(r["dF_c"]) and abs(r["dF_c"]) < TRUST_DF, r, nonconv=True))
     for r in rows:
         r.setdefault("dF_c", math.nan)
         r.setdefault("trusted", False)
@@ -189,7 +238,7 @@ def stability_boundaries(rows: Sequence[Mapping]) -> list[dict]:
     def names(sel):
         return "; ".join(r["variant"] for r in sel) or "-"
 
-    for part in ("a", "b", "c", "d"):
+    for part in PARTS:
         rs = [r for r in rows if r["part"] == part]
         if not rs:
             continue
@@ -232,6 +281,13 @@ def stability_boundaries(rows: Sequence[Mapping]) -> list[dict]:
             ok_dc = [r["delta_c"] for r in good if r["group"] == "order"]
             rec["boundary"] = (f"smallest trusted delta_c {min(ok_dc):g} m; " if ok_dc else "no delta_c trusted; ") + \
                 "; ".join(lines)
+        elif part == "e":
+            rec["boundary"] = "; ".join(
+                f"{r['variant']}: " + ("ERROR" if r.get("error") else
+                                       f"dF_c={100 * r['dF_c']:+.1f}% cpu={r['cpu_s']:.1f}s "
+                                       f"sweeps/step={r['sweeps_per_step']:.0f} fallback up to t_c "
+                                       f"{100 * r['fallback_before_c']:.0f}% / after {100 * r['fallback_after_c']:.0f}%")
+                for r in rs if r["method_spec"] != "reference")
         else:
             rec["boundary"] = "; ".join(
                 f"{r['variant']}: " + ("DIVERGED" if r.get("diverged") else f"dF_c={100 * r['dF_c']:+.1f}%") + f" nonconv={100 * r['nonconverged_fraction']:.0f}% "
@@ -243,7 +299,7 @@ def stability_boundaries(rows: Sequence[Mapping]) -> list[dict]:
     return out
 
 
-def stability_study(base=None, grid: Mapping[str, list] | None = None, parts: str = "abcd", n_jobs: int = 2,
+def stability_study(base=None, grid: Mapping[str, list] | None = None, parts: str = "abcde", n_jobs: int = 2,
                     progress=True) -> tuple[list[dict], list[dict]]:
     """Run the stability map; (rows, boundaries). base: a CaseConfig (default: STABILITY_BASE)."""
 
@@ -257,7 +313,7 @@ def stability_study(base=None, grid: Mapping[str, list] | None = None, parts: st
         g.update({k: list(v) for k, v in grid.items()})
     bad = set(parts) - set(PARTS)
     if bad or not parts:
-        raise ValueError(f"parts must be letters of 'abcd', got {parts!r}")
+        raise ValueError(f"parts must be letters of '{''.join(PARTS)}', got {parts!r}")
     sample = load_or_generate_sample(base)
     jobs = _stability_jobs(base, sample, g, parts)
     say(progress, f"bench stability: parts {parts}, {len(jobs)} runs, {sample.n_cells}-cell sample, "
@@ -268,13 +324,13 @@ def stability_study(base=None, grid: Mapping[str, list] | None = None, parts: st
 
 
 def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
-    """Four panels, one per part; untrusted cells hatched / marked x."""
+    """One panel per part; untrusted cells hatched / marked x."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    parts = [p for p in "abcd" if any(r["part"] == p for r in rows)]
+    parts = [p for p in PARTS if any(r["part"] == p for r in rows)]
     ncol = 2 if len(parts) > 1 else 1
     nrow = max(1, math.ceil(len(parts) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(7.0 * ncol, 5.6 * nrow), layout="constrained", squeeze=False)
@@ -324,6 +380,31 @@ def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
             ax.grid(True, which="both", alpha=0.25)
             ax.legend(fontsize=7)
             ax.set_title(f"(c) {PARTS['c']}", fontsize=9)
+        elif p == "e":
+            for k, name in enumerate(dict.fromkeys(r["method_spec"] for r in rs)):
+                sel = sorted((r for r in rs if r["method_spec"] == name and not r.get("error")),
+                             key=lambda r: r["cells"])
+                if not sel:
+                    continue
+                x = [r["cells"] for r in sel]
+                ref = name == "reference"
+                ax.plot(x, [r["cpu_s"] for r in sel], ":" if ref else "o-", color="k" if ref else f"C{k}",
+                        label=name)
+                for r in sel:
+                    if ref:
+                        continue
+                    ax.annotate(f"{100 * r['dF_c']:+.1f}%" + (f"\nfb {100 * r['fallback_before_c']:.0f}%"
+                                                             if r["fallback_before_c"] > 0 else "")
+                                + ("" if r["trusted"] else " ✗"), (r["cells"], r["cpu_s"]), fontsize=7,
+                                textcoords="offset points", xytext=(4, -10 - 8 * k))
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("cells")
+            ax.set_ylabel("CPU time of the run [s]")
+            ax.grid(True, which="both", alpha=0.25)
+            ax.legend(fontsize=7)
+            ax.set_title(f"(e) {PARTS['e']}\nlabels: ΔF_c vs the size's reference, fb = steps handed to NSGS "
+                         "up to t_c; ✗ untrusted", fontsize=9)
         else:
             labels = [r["variant"].replace("Gauss-Seidel", "GS").replace(" omega=", "\nω=") for r in rs]
             x = np.arange(len(rs))

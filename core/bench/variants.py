@@ -100,15 +100,16 @@ def _run_one(meta: dict, cfg_dict: dict, sample) -> dict:
     row["delta_c"] = cfg.delta_c
     row["travel_per_step_over_delta_c"] = (cfg.solver.h * cfg.loading.velocity / cfg.delta_c
                                            if cfg.loading.mode == "velocity" else math.nan)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             r = run_case(cfg, sample=sample, progress=False)
     except Exception as exc:  # noqa: BLE001 - a diverging variant is a result of the study, not a crash
         row.update({k: math.nan for k in RESULT_KEYS})
-        row.update(wall_s=time.perf_counter() - t0, flags="", error=f"{type(exc).__name__}: {exc}",
-                   sweeps_per_step=math.nan, median_error=math.nan, max_error=math.nan, warnings="",
+        row.update(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0, flags="",
+                   error=f"{type(exc).__name__}: {exc}", sweeps_per_step=math.nan, median_error=math.nan,
+                   max_error=math.nan, fallback_before_c=math.nan, fallback_after_c=math.nan, warnings="",
                    diverged=True)
         return row
     # numerical warnings (an overflow of the poses) are evidence of a diverging solver: kept, not shown
@@ -117,8 +118,14 @@ def _run_one(meta: dict, cfg_dict: dict, sample) -> dict:
     for k in RESULT_KEYS:
         v = s.get(k)
         row[k] = math.nan if v is None else v
+    row["cpu_s"] = time.process_time() - c0   # this process's CPU time: robust to other jobs on the machine
     st = r.stats
     row["sweeps_per_step"] = float(np.mean(st["sweeps"])) if len(st) else math.nan
+    # the share of steps the Newton method handed to NSGS, up to t_c (intact) and after it (fragmented)
+    k_c = int(round(s["t_c"] / cfg.solver.h)) if s.get("t_c") is not None and len(st) else len(st)
+    fb = np.asarray(st["fallback"], float) if len(st) else np.zeros(0)
+    row["fallback_before_c"] = float(fb[:k_c].mean()) if k_c > 0 else 0.0
+    row["fallback_after_c"] = float(fb[k_c:].mean()) if len(fb) > k_c else 0.0
     err = np.asarray(st["error"], float) if len(st) else np.zeros(0)
     err = err[np.isfinite(err)]
     row["median_error"] = float(np.median(err)) if len(err) else math.nan
