@@ -227,6 +227,22 @@ def test_a_regenerated_sample_file_is_not_served_the_old_result(tmp_path, monkey
     assert third["counts"]["skipped"] == 1 and third["counts"]["computed"] == 0
 
 
+def test_cases_of_older_numerics_are_recomputed_not_served(tmp_path, monkeypatch):
+    # the same config after a change of the numbers (RESULTS_VERSION raised) is a new case
+    import rockcd.core.config.case as case_mod
+
+    monkeypatch.chdir(tmp_path)
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+                                   "execution": {"n_jobs": 1, "out_dir": "res"}}))
+    assert json.loads(cli("sweep", cfg, "--json", "--no-progress").stdout)["counts"]["computed"] == 1
+    again = json.loads(cli("sweep", cfg, "--json", "--no-progress").stdout)["counts"]
+    assert again["skipped"] == 1 and again["computed"] == 0
+    monkeypatch.setattr(case_mod, "RESULTS_VERSION", case_mod.RESULTS_VERSION + 1)
+    newer = json.loads(cli("sweep", cfg, "--json", "--no-progress").stdout)["counts"]
+    assert newer["computed"] == 1 and newer["skipped"] == 0
+
+
 # ---------------------------------------------------------------------------
 # 3. a killed or terminated sweep leaves no worker running
 # ---------------------------------------------------------------------------

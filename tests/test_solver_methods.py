@@ -112,12 +112,15 @@ def _golden_run():
 # standard library (no FMA contraction, -ffp-contract=off; the seeded order
 # is our own splitmix64 Fisher-Yates, not std::shuffle); it was checked on
 # x86-64 with GCC 12 (optimised and sanitizer builds); another libm's sin/cos
-# may differ.
-GOLDEN = "1795506dfc07f86d0064edf7e658209e16a18da48156092a6d872a79bf916a3f"
+# may differ. Keyed by RESULTS_VERSION (rockcd.core.config.case): a new hash
+# goes under a new version, which also makes sweeps recompute their cases.
+GOLDEN = {1: "1795506dfc07f86d0064edf7e658209e16a18da48156092a6d872a79bf916a3f"}
 
 
 def test_golden_hash_of_a_small_run():
-    assert _golden_run() == GOLDEN
+    from rockcd.core.config.case import RESULTS_VERSION
+
+    assert _golden_run() == GOLDEN[RESULTS_VERSION]
 
 
 def test_balance_tol_stops_nsgs_only_once_the_platens_forces_balance():

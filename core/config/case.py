@@ -16,6 +16,13 @@ from rockcd.core.config.schema import (_CASE_SCALARS, _METHOD_SPEC, _RULES, CASE
                                        MaterialConfig, OutputConfig, SampleConfig, SolverConfig)
 
 
+# The version of the numbers a case gives: raised by one whenever a change makes the same
+# config give other results (the solver's numerics: tests/test_solver_methods.py GOLDEN is keyed
+# by it; or the reading of the summary in rockcd.core.measure). It enters every case's hash, so a
+# sweep resumed after such a change recomputes its cases rather than serving the old numbers.
+RESULTS_VERSION = 1
+
+
 def _canonical_json(d: Any) -> str:
     return json.dumps(d, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
 
@@ -117,15 +124,17 @@ class CaseConfig:
         return m.delta_c if m.delta_c is not None else 2.0 * m.gamma / m.cn
 
     def hash(self) -> str:
-        """Stable 16-hex-digit sha256 of the canonical JSON of to_dict().
+        """Stable 16-hex-digit sha256 of the canonical JSON of to_dict() and RESULTS_VERSION.
 
         Keys sorted, floats canonical (float fields are floats, so ``1`` and
         ``1.0`` hash alike), cosmetic fields (``output.progress``) left out,
-        input files (``sample.file``) by the sha256 of their content, not their path.
+        input files (``sample.file``) by the sha256 of their content, not their path;
+        :data:`RESULTS_VERSION` in, so results of older numerics are not reused.
         """
         from rockcd.core.config.inputs import with_input_digests
 
         d = with_input_digests(self.to_dict())
+        d["results_version"] = RESULTS_VERSION
         for key, spec in _CASE_FIELDS.items():
             if spec.cosmetic:
                 sec, name = key.split(".")
