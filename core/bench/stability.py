@@ -323,6 +323,16 @@ def stability_study(base=None, grid: Mapping[str, list] | None = None, parts: st
     return rows, stability_boundaries(rows)
 
 
+def _loglog(ax, xlabel: str, ylabel: str, title: str) -> None:
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.25)
+    ax.legend(fontsize=7)
+    ax.set_title(title, fontsize=9)
+
+
 def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
     """One panel per part; untrusted cells hatched / marked x."""
     import matplotlib
@@ -373,13 +383,7 @@ def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
                 ax.plot(dcs, [100 * r["order_case_h_range"] for r in o], "v-.",
                         label="range over orderings, the case's h")
             ax.axhline(100 * TRUST_SPREAD, color="0.4", ls=":", lw=1, label="criterion")
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-            ax.set_xlabel("δ_c [m]")
-            ax.set_ylabel("spread of F_c [% of mean]")
-            ax.grid(True, which="both", alpha=0.25)
-            ax.legend(fontsize=7)
-            ax.set_title(f"(c) {PARTS['c']}", fontsize=9)
+            _loglog(ax, "δ_c [m]", "spread of F_c [% of mean]", f"(c) {PARTS['c']}")
         elif p == "e":
             for k, name in enumerate(dict.fromkeys(r["method_spec"] for r in rs)):
                 sel = sorted((r for r in rs if r["method_spec"] == name and not r.get("error")),
@@ -397,14 +401,8 @@ def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
                                                              if r["fallback_before_c"] > 0 else "")
                                 + ("" if r["trusted"] else " ✗"), (r["cells"], r["cpu_s"]), fontsize=7,
                                 textcoords="offset points", xytext=(4, -10 - 8 * k))
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-            ax.set_xlabel("cells")
-            ax.set_ylabel("CPU time of the run [s]")
-            ax.grid(True, which="both", alpha=0.25)
-            ax.legend(fontsize=7)
-            ax.set_title(f"(e) {PARTS['e']}\nlabels: ΔF_c vs the size's reference, fb = steps handed to NSGS "
-                         "up to t_c; ✗ untrusted", fontsize=9)
+            _loglog(ax, "cells", "CPU time of the run [s]", f"(e) {PARTS['e']}\nlabels: ΔF_c vs the size's "
+                    "reference, fb = steps handed to NSGS up to t_c; ✗ untrusted")
         else:
             labels = [r["variant"].replace("Gauss-Seidel", "GS").replace(" omega=", "\nω=") for r in rs]
             x = np.arange(len(rs))
