@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 2
+ABI_VERSION = 3
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -83,6 +83,8 @@ class Settings(C.Structure):
         ("max_iterations", C.c_int32),
         ("compliance", C.c_double),
         ("balance_tol", C.c_double),
+        ("anderson", C.c_int32),
+        ("momentum", C.c_int32),
     ]
 
 

@@ -47,7 +47,7 @@ extern "C" {
 
 /* Bumped whenever a struct layout or a signature below changes; the ctypes
  * binding refuses a library whose version differs from its own. */
-#define RCD_ABI_VERSION 2
+#define RCD_ABI_VERSION 3
 
 typedef enum rcd_status {
     RCD_OK = 0,
@@ -117,6 +117,10 @@ typedef struct rcd_settings {
     double balance_tol;  /* NSGS: a step converges only once also the platens' force
                             balance |F_driven - F_fixed + sum m g.d| <= balance_tol
                             [N/m]; 0: off (the Quad norm alone) */
+    int32_t anderson;    /* NSGS: Anderson acceleration of the sweeps with this memory,
+                            in [0, 50]; 0: off (plain NSGS) */
+    int32_t momentum;    /* NSGS: 1: Nesterov momentum on the sweeps, restarted when the
+                            Quad norm grows; 0: off. Not with anderson > 0 */
 } rcd_settings;
 
 /* Scene description. All arrays are read during rcd_world_create only.

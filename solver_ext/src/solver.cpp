@@ -108,6 +108,9 @@ void validate_settings(const rcd_settings& s) {
     check(finite(s.compliance) && s.compliance > 0.0 && s.compliance <= 1e-2,
           "settings.compliance must lie in (0, 1e-2]");
     check(finite(s.balance_tol) && s.balance_tol >= 0.0, "settings.balance_tol must be >= 0 N/m (0: off)");
+    check(s.anderson >= 0 && s.anderson <= 50, "settings.anderson (memory) must be in [0, 50] (0: off)");
+    check(s.momentum == 0 || s.momentum == 1, "settings.momentum must be 0 (off) or 1 (on)");
+    check(!(s.momentum && s.anderson > 0), "settings.momentum and settings.anderson exclude each other: set one");
 }
 
 static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
@@ -332,6 +335,8 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.max_iterations = 25;
     s.compliance = 1e-8;
     s.balance_tol = 0.0;
+    s.anderson = 0;
+    s.momentum = 0;
     return s;
 }
 

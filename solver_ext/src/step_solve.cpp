@@ -117,6 +117,8 @@ void World::nsgs(rcd_step_stats& st) {
     int sweep = 0;
     double err = 0.0, bal = 0.0;
     bool conv = nc == 0;
+    const bool accel_on = (cfg.anderson > 0 || cfg.momentum) && nc > 0;
+    if (accel_on) accel_begin();  // Anderson or momentum: anderson.cpp
     while (!conv && sweep < cfg.max_sweeps) {
         double num = 0.0, den = 0.0;
         // symmetric Gauss–Seidel: every other sweep walks the rows backwards
@@ -149,6 +151,9 @@ void World::nsgs(rcd_step_stats& st) {
         err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
         conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
         if (conv && cfg.balance_tol > 0.0) conv = (bal = imbalance()) <= cfg.balance_tol;
+        // the next sweep starts from the mixed iterate (symmetric: after each forward-backward pair)
+        if (accel_on && !conv && sweep < cfg.max_sweeps && !(cfg.symmetric && (sweep & 1)))
+            accel_after_sweep();
     }
     for (int i = 0; i < nc; ++i) {
         Contact& c = contacts[order[i]];

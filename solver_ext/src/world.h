@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "active_set.h"
+#include "anderson.h"
 #include "c_edge.h"
 #include "collide.h"
 #include "rockcd_solver.h"
@@ -78,6 +79,8 @@ struct World {
     double weight_along_drive = 0.0;       // sum of m g.d over free bodies [N/m]
     int n_dofs = 0;
     ActiveSetSolver newton;
+    SweepAccelerator accel;                // settings.anderson / momentum: NSGS accelerated (anderson.cpp)
+    std::vector<double> accel_buf;         // its start-of-step impulses and W_cc blocks
     int driven = -1;
     Vec2 drive_dir{0.0, -1.0};
     double driven_x0 = 0.0;  // initial position along drive_dir
@@ -171,6 +174,11 @@ struct World {
     void shuffle_rows();
 
     void nsgs(rcd_step_stats& st);
+
+    // acceleration of the sweeps (anderson.cpp): start of a step, and after
+    // a sweep (the next sweep may start from a mixed iterate)
+    void accel_begin();
+    void accel_after_sweep();
 
     // relative velocity of a hot row from the bodies' velocities (as rel_vel)
     void hot_rel_vel(const HotRow& c, double& un, double& ut) const;
