@@ -20,12 +20,15 @@ from rockcd.solver_ext import make_settings as _make_settings
 
 COL = {name: k for k, name in enumerate(series_columns())}
 
-# Every test here runs with both methods for the step's contact problem: the
-# physics asserted does not depend on the method.
+# Every test here runs with both methods for the step's contact problem, and
+# with NSGS's two accelerations (Anderson mixing, momentum): the physics
+# asserted does not depend on the method.
+VARIANTS = {"nsgs": {"method": "nsgs"}, "newton": {"method": "newton"},
+            "nsgs+anderson": {"method": "nsgs", "anderson": 5}, "nsgs+momentum": {"method": "nsgs", "momentum": 1}}
 _METHOD = {"name": "nsgs"}
 
 
-@pytest.fixture(params=["nsgs", "newton"], autouse=True)
+@pytest.fixture(params=list(VARIANTS), autouse=True)
 def method(request):
     _METHOD["name"] = request.param
     yield request.param
@@ -33,7 +36,8 @@ def method(request):
 
 
 def make_settings(**kw):
-    kw.setdefault("method", _METHOD["name"])
+    for key, value in VARIANTS[kw.pop("method", _METHOD["name"])].items():
+        kw.setdefault(key, value)
     return _make_settings(**kw)
 
 CN, CT, DC = 1.0e4, 2.0e4, 0.01  # cohesions [Pa] and debonding distance [m]
