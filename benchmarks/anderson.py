@@ -9,15 +9,23 @@ benchmarks/results/anderson.csv with the machine named. docs/solver.md
 ("Methods for the step problem") quotes it.
 
 A variant is a space-separated list of KEY=VALUE config overrides.
+`--compare A/index.csv B/index.csv` instead prints two sweeps of the same
+grid case by case (e.g. configs/paper.yaml run with NSGS and with
+`--set solver.momentum=true`): sigma_c, sigma_y, E_c, sweeps, wall time, flags.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/anderson.py
     OPENBLAS_NUM_THREADS=1 python benchmarks/anderson.py --set sample.n_cells=1600 \\
         --reference none "" "solver.momentum=true" "solver.momentum=true solver.tol=1e-6"
+    rockcd sweep configs/paper.yaml --n-jobs 1 --out results/paper_nsgs
+    rockcd sweep configs/paper.yaml --n-jobs 1 --out results/paper_mom --set solver.momentum=true
+    python benchmarks/anderson.py --compare results/paper_nsgs/index.csv results/paper_mom/index.csv
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import math
 import time
 from pathlib import Path
 
@@ -47,6 +55,28 @@ def one(base_sets: list[str], variant: str, sample, reference: float | None) -> 
             "flags": ",".join(s["flags"])}
 
 
+def compare(path_a: str, path_b: str) -> None:
+    """Two sweeps' index.csv side by side, joined on (eta, theta, seed)."""
+    def load(p):
+        return {(float(r["sample.eta"]), float(r["loading.theta"]), r["sample.seed"]): r
+                for r in csv.DictReader(open(p))}
+
+    def num(r, key):
+        return float(r[key]) if r.get(key) else math.nan
+
+    a, b = load(path_a), load(path_b)
+    print("| eta | theta | sigma_c/C_n A | B | B/A | sigma_y/C_n A | B | E_c/(2 gamma d) A | B | sweeps A | B | "
+          "wall s A | B | flags A | B |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for k in sorted(set(a) & set(b)):
+        x, y = a[k], b[k]
+        print(f"| {k[0]:g} | {k[1]:g} | {num(x, 'sigma_c_over_Cn'):.3f} | {num(y, 'sigma_c_over_Cn'):.3f} | "
+              f"{num(y, 'sigma_c_over_Cn') / num(x, 'sigma_c_over_Cn'):.3f} | {num(x, 'sigma_y_over_Cn'):.3f} | "
+              f"{num(y, 'sigma_y_over_Cn'):.3f} | {num(x, 'Ec_over_2gamma_d'):.2f} | {num(y, 'Ec_over_2gamma_d'):.2f} | "
+              f"{x['sweeps']} | {y['sweeps']} | {num(x, 'wall_s'):.1f} | {num(y, 'wall_s'):.1f} | "
+              f"{x['flags'] or '-'} | {y['flags'] or '-'} |")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("variants", nargs="*", default=DEFAULT_VARIANTS)
@@ -54,7 +84,12 @@ def main():
     ap.add_argument("--reference", default=str(REFERENCE_400),
                     help="reference F_c [N/m] for the error column ('none': no error column)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "anderson.csv"))
+    ap.add_argument("--compare", nargs=2, metavar=("A_INDEX_CSV", "B_INDEX_CSV"),
+                    help="print two sweeps' index.csv case by case instead of running")
     args = ap.parse_args()
+    if args.compare:
+        compare(*args.compare)
+        return
     reference = None if args.reference == "none" else float(args.reference)
     m = machine()
     sample = load_or_generate_sample(load_case(None, args.sets + ["output.progress=false"]))
