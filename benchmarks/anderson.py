@@ -10,14 +10,14 @@ benchmarks/results/anderson.csv with the machine named. docs/solver.md
 
 A variant is a space-separated list of KEY=VALUE config overrides.
 `--compare A/index.csv B/index.csv` instead prints two sweeps of the same
-grid case by case (e.g. configs/paper.yaml run with NSGS and with
-`--set solver.momentum=true`): sigma_c, sigma_y, E_c, sweeps, wall time, flags.
+grid case by case (e.g. configs/paper.yaml run with plain NSGS,
+`--set solver.acceleration=none`, and with the default momentum): sigma_c, sigma_y, E_c, sweeps, wall time, flags.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/anderson.py
     OPENBLAS_NUM_THREADS=1 python benchmarks/anderson.py --set sample.n_cells=1600 \\
-        --reference none "" "solver.momentum=true" "solver.momentum=true solver.tol=1e-6"
-    rockcd sweep configs/paper.yaml --n-jobs 1 --out results/paper_nsgs
-    rockcd sweep configs/paper.yaml --n-jobs 1 --out results/paper_mom --set solver.momentum=true
+        --reference none "solver.acceleration=none" "" "solver.tol=1e-6"
+    rockcd sweep configs/paper.yaml --n-jobs 1 --out results/paper_nsgs --set solver.acceleration=none
+    rockcd sweep configs/paper.yaml --n-jobs 1 --out results/paper_mom
     python benchmarks/anderson.py --compare results/paper_nsgs/index.csv results/paper_mom/index.csv
 """
 
@@ -35,7 +35,9 @@ from rockcd.core.config import load_case
 from rockcd.core.run import run_case
 from rockcd.core.sample import load_or_generate_sample
 
-DEFAULT_VARIANTS = ["", "solver.anderson=3", "solver.anderson=5", "solver.anderson=10", "solver.momentum=true"]
+# "" is the default (momentum); plain NSGS is solver.acceleration=none
+DEFAULT_VARIANTS = ["solver.acceleration=none"] + [f"solver.acceleration=anderson solver.anderson_memory={m}"
+                                                   for m in (3, 5, 10)] + [""]
 REFERENCE_400 = 22_019.5  # N/m: F_c of the default case with NSGS at solver.tol=1e-6
 
 

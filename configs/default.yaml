@@ -104,10 +104,10 @@ solver:
   balance_tol: null
   # method for each step's contact problem: 'nsgs' (nonsmooth Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md). Allowed: one of 'nsgs', 'newton'
   method: nsgs
-  # NSGS: Anderson acceleration of the sweeps with memory m (each sweep starts from a least-squares mix of the last m+1 sweeps, docs/solver.md); 0 = off. Allowed: int in [0, 50]
-  anderson: 0
-  # NSGS: Nesterov momentum on the sweeps, restarted when the Quad norm grows (docs/solver.md); not together with anderson. Allowed: true or false
-  momentum: false
+  # NSGS: acceleration of the sweeps: 'momentum' (Nesterov momentum, restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); docs/solver.md, 'Accelerated sweeps'. Allowed: one of 'momentum', 'anderson', 'none'
+  acceleration: momentum
+  # NSGS: the memory m of acceleration 'anderson' (unused otherwise). Allowed: int in [1, 50]
+  anderson_memory: 5
 
 # What is recorded and shown.
 output:

@@ -1,4 +1,4 @@
-"""NSGS's two accelerations (solver.anderson, solver.momentum): the same
+"""NSGS's two accelerations (solver.acceleration: momentum, the default, or anderson): the same
 answers as plain NSGS where the answer is unique, fewer sweeps where the
 plain sweep is slow, velocities consistent with the impulses, bad values
 refused. The verification scenes of test_solver.py also run with both."""
@@ -13,7 +13,8 @@ from test_fclib import _dense_problem
 from test_solver import _column
 
 COL = {name: k for k, name in enumerate(series_columns())}
-ACCELERATED = {"anderson": {"anderson": 5}, "momentum": {"momentum": 1}}
+PLAIN = {"momentum": 0}
+ACCELERATED = {"anderson": {"anderson": 5, "momentum": 0}, "momentum": {"momentum": 1}}
 
 
 def _column_run(n_blocks=10, steps=50, tol=1e-10, **kw):
@@ -28,7 +29,7 @@ def test_a_loaded_bonded_column_takes_far_fewer_sweeps_and_carries_the_same_load
     # passes a load change down the column one sweep at a time; measured here:
     # ~49,000 sweeps over 50 steps, Anderson (m = 5) ~3,000, momentum ~9,000
     sweeps = {}
-    for name, kw in {"nsgs": {}, **ACCELERATED}.items():
+    for name, kw in {"nsgs": PLAIN, **ACCELERATED}.items():
         w, series, stats = _column_run(**kw)
         assert stats["converged"].all(), name
         sweeps[name] = int(stats["sweeps"].sum())
@@ -74,7 +75,7 @@ def test_a_resting_stack_has_the_same_contact_forces_as_with_plain_nsgs(name):
     # frictional contacts only (Signorini-Coulomb): the floor carries the
     # stack's weight n m g (hand-solved) and each box stays at rest
     out = {}
-    for key, kw in (("nsgs", {}), (name, ACCELERATED[name])):
+    for key, kw in (("nsgs", PLAIN), (name, ACCELERATED[name])):
         w = _stack(**kw)
         series, stats = w.advance(200)
         assert stats["converged"].all()
@@ -99,16 +100,22 @@ def test_bad_acceleration_settings_are_refused_by_the_solver(overrides, named):
 
 
 @pytest.mark.parametrize("sets,named", [
-    (["solver.anderson=-1"], "solver.anderson"),
-    (["solver.anderson=100"], "solver.anderson"),
-    (["solver.anderson=2.5"], "solver.anderson"),
-    (["solver.momentum=true", "solver.anderson=3"], "solver.momentum"),
+    (["solver.anderson_memory=0"], "solver.anderson_memory"),
+    (["solver.anderson_memory=100"], "solver.anderson_memory"),
+    (["solver.anderson_memory=2.5"], "solver.anderson_memory"),
+    (["solver.acceleration=nesterov"], "solver.acceleration"),
 ])
 def test_bad_acceleration_config_is_refused_naming_the_key(sets, named):
     with pytest.raises(ConfigError, match=named):
         load_case(None, sets)
 
 
-def test_the_accelerations_are_off_by_default():
+def test_momentum_is_the_default_and_each_choice_reaches_the_solver():
+    from rockcd.core.settings import solver_settings
+
     cfg = load_case(None, [])
-    assert cfg.solver.anderson == 0 and cfg.solver.momentum is False
+    assert cfg.solver.acceleration == "momentum"
+    for accel, momentum, anderson in (("momentum", 1, 0), ("anderson", 0, 7), ("none", 0, 0)):
+        c = load_case(None, [f"solver.acceleration={accel}", "solver.anderson_memory=7"])
+        s = solver_settings(c, 0.05, 1.0)
+        assert (s.momentum, s.anderson) == (momentum, anderson), accel

@@ -93,6 +93,9 @@ def test_run_on_a_full_disk_prints_the_summary_and_names_the_file(tmp_path, enos
 
 
 def test_run_on_a_real_full_tmpfs_ends_in_a_clean_error(tiny_fs):
+    # leave 16 kB free whatever the size of a case file (a 20-cell case is 50-100 kB)
+    st = os.statvfs(tiny_fs)
+    (tiny_fs / "ballast").write_bytes(b"\0" * max(0, st.f_bavail * st.f_frsize - 16_384))
     out = tiny_fs / "case.h5"
     r = subprocess.run([*ROCKCD, "run", *TINY, "--json", "--out", str(out)], capture_output=True, text=True,
                        timeout=300)
@@ -512,14 +515,17 @@ def test_sweep_into_a_real_full_tmpfs_records_errors_without_a_crash(tiny_fs):
 
 
 def test_a_diverging_solver_is_a_clean_error_not_a_huge_strength(tmp_path):
-    """Over-relaxation at omega = 1.9 blows the default 400-cell disc up in its
-    fourth step with the velocities still finite numbers (~1e155 m/s) and only
-    their kinetic energy overflowing. Before, the run went on and reported
-    F_c ~ 2.7e155 N/m flagged only 'inertial'; now the step is refused and the
-    command names the cause and the setting."""
+    """Over-relaxation at omega = 1.9 of plain NSGS blows the default 400-cell
+    disc up in its fourth step with the velocities still finite numbers
+    (~1e155 m/s) and only their kinetic energy overflowing. Before, the run
+    went on and reported F_c ~ 2.7e155 N/m flagged only 'inertial'; now the
+    step is refused and the command names the cause and the setting. With the
+    default momentum the same omega diverges in the first step."""
     out = tmp_path / "case.h5"
-    r = cli("run", "--set", "output.progress=false", "--set", "solver.omega=1.9", "--out", out)
-    assert r.exit_code == 1
-    assert "diverged at step 3" in r.output and "solver.omega" in r.output
+    for accel, step in (("none", 3), ("momentum", 0)):
+        r = cli("run", "--set", "output.progress=false", "--set", "solver.omega=1.9",
+                "--set", f"solver.acceleration={accel}", "--out", out)
+        assert r.exit_code == 1
+        assert f"diverged at step {step} " in r.output and "solver.omega" in r.output
     assert no_traceback(r.output)
     assert not out.exists() and tmp_files(tmp_path) == []

@@ -34,10 +34,18 @@ STEP = 20
 
 
 @pytest.fixture(scope="module")
-def case_file(tiny_case_file, tmp_path_factory):
-    """The shared tiny case, copied: the exports are written beside it."""
+def case_file(tmp_path_factory):
+    """The tiny case of conftest with plain NSGS (solver.acceleration: none): the assembled
+    NSGS of solve-fclib (local_nsgs) is plain Gauss-Seidel, so its replay of a step can be
+    compared iteration for iteration. The exports are written beside it."""
+    from conftest import TINY
+    from rockcd.core.config import load_case
+    from rockcd.core.case_io import write_case
+    from rockcd.core.run import run_case
+
     d = tmp_path_factory.mktemp("fclib")
-    return Path(shutil.copy(tiny_case_file, d / "case.h5"))
+    result = run_case(load_case(None, TINY + ["solver.acceleration=none"]), progress=False)
+    return Path(write_case(result, d / "case.h5"))
 
 
 @pytest.fixture(scope="module")

@@ -93,9 +93,10 @@ def test_ctypes_structs_have_the_c_sizes():
     assert L.rcd_sizeof(99) == -1
 
 
-def _golden_run():
-    """A fixed tiny run: 4-block column, shuffled order (seed 7), 60 steps, NSGS."""
-    w = _column("nsgs", rate=5e6, shuffle=1)
+def _golden_run(variant="nsgs"):
+    """A fixed tiny run: 4-block column, shuffled order (seed 7), 60 steps, plain NSGS or
+    NSGS with momentum (the default)."""
+    w = _column(variant, rate=5e6, shuffle=1)
     series, stats = w.advance(60)
     pose, vel = w.bodies()
     bonds = w.bonds()
@@ -114,13 +115,15 @@ def _golden_run():
 # x86-64 with GCC 12 (optimised and sanitizer builds); another libm's sin/cos
 # may differ. Keyed by RESULTS_VERSION (rockcd.core.config.case): a new hash
 # goes under a new version, which also makes sweeps recompute their cases.
-GOLDEN = {1: "1795506dfc07f86d0064edf7e658209e16a18da48156092a6d872a79bf916a3f"}
+GOLDEN = {1: {"nsgs": "1795506dfc07f86d0064edf7e658209e16a18da48156092a6d872a79bf916a3f",
+             "nsgs+momentum": "feb85730d3ae0faf8e42fd05810342c6c6a08c8a3929df64d04944123a3e1317"}}
 
 
-def test_golden_hash_of_a_small_run():
+@pytest.mark.parametrize("variant", ["nsgs", "nsgs+momentum"])
+def test_golden_hash_of_a_small_run(variant):
     from rockcd.core.config.case import RESULTS_VERSION
 
-    assert _golden_run() == GOLDEN[RESULTS_VERSION]
+    assert _golden_run(variant) == GOLDEN[RESULTS_VERSION][variant]
 
 
 def test_balance_tol_stops_nsgs_only_once_the_platens_forces_balance():

@@ -40,15 +40,16 @@ STABILITY_GRID: dict[str, list] = {
     "seeds": [3],       # further sample seeds (sample.seed + 1 .. + k), fixed order
     # (d) Jacobi against Gauss-Seidel
     "omega": [1.0, 0.8, 0.6, 0.4, 0.2],
-    # (e) the step method x the sample size: a method is a solver.method value, or overrides
-    # KEY=V joined by '+' (e.g. "solver.method=newton+solver.compliance=1e-4")
-    "methods": ["nsgs", "newton"],
+    # (e) the step method x the sample size: a method is a solver.method value ('nsgs' has the
+    # default acceleration, momentum), or overrides KEY=V joined by '+' (plain NSGS:
+    # "solver.acceleration=none")
+    "methods": ["solver.acceleration=none", "nsgs", "newton"],
     "sizes": [60, 150, 400],
 }
 PARTS = {"a": "time step x loading rate (inertia)", "b": "tolerance x sweep cap (early stop)",
          "c": "bond ductility: spread over orderings and seeds", "d": "Jacobi vs Gauss-Seidel, relaxation",
          "e": "step method x sample size (and intact / fragmented)"}
-REF_TOL = 0.1            # (e): the reference of a size is NSGS at this share of the case's tol...
+REF_TOL = 0.1            # (e): the reference of a size is the base case's solver at this share of its tol...
 REF_CAP = 4              # ...with this many times its sweep cap
 TRUST_DF = 0.02          # |dF_c| below this vs the part's reference...
 TRUST_KINETIC = 0.05     # ...kinetic energy below this share of the external work at F_c...
@@ -63,7 +64,7 @@ CRITERIA = {
          "sample's own scatter, reported beside it)",
     "d": f"|F_c / F_c(Gauss-Seidel, omega = 1) - 1| < {TRUST_DF:.0%}, at most {TRUST_NONCONV:.0%} of the steps "
          "at the sweep cap, no divergence",
-    "e": f"|F_c / F_c(NSGS at {REF_TOL:g} tol, {REF_CAP} x the cap, same sample) - 1| < {TRUST_DF:.0%} and at most "
+    "e": f"|F_c / F_c(the base solver at {REF_TOL:g} tol, {REF_CAP} x the cap, same sample) - 1| < {TRUST_DF:.0%} and at most "
          f"{TRUST_NONCONV:.0%} of the steps up to F_c at the sweep cap; a method that hands most of its steps to "
          "NSGS (fallback) is trusted only through NSGS, which the fallback shares say",
 }

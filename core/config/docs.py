@@ -181,7 +181,6 @@ mass), `loading.max_time` (20 times the expected failure time), `loading.failure
 
 - `solver.min_sweeps` must not exceed `solver.max_sweeps`.
 - `sample.exact_cells: true` and a `sample.bond_length` exclude each other.
-- `solver.momentum: true` and a `solver.anderson` > 0 exclude each other (two accelerations of the same sweeps).
 
 ## All keys
 

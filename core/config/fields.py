@@ -24,6 +24,8 @@ from rockcd.solver_ext.binding import default_settings as _solver_defaults
 # the solver section of the schema reads them from here.
 _C = _solver_defaults()
 _C_METHOD = {v: k for k, v in _SOLVER_METHODS.items()}[_C["method"]]
+# solver.acceleration from the C fields momentum (0/1) and anderson (memory, 0 = off)
+_C_ACCEL = "momentum" if _C["momentum"] else ("anderson" if _C["anderson"] > 0 else "none")
 
 
 # ---------------------------------------------------------------------------

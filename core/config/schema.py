@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 from rockcd.core.config.errors import Issue, _Bad, _show, _suggest, _typename
-from rockcd.core.config.fields import (_C, _C_METHOD, _CASE_FIELDS, _SWEEP_FIELDS, FieldSpec, _gridmap_items, _prov,
-                                      _register, _Section, _spec)
+from rockcd.core.config.fields import (_C, _C_ACCEL, _C_METHOD, _CASE_FIELDS, _SWEEP_FIELDS, FieldSpec,
+                                      _gridmap_items, _prov, _register, _Section, _spec)
 
 
 # ---------------------------------------------------------------------------
@@ -128,11 +128,12 @@ class SolverConfig(_Section):
     method: str = _spec("choice", _C_METHOD, "method for each step's contact problem: 'nsgs' (nonsmooth "
                         "Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md)",
                         choices=("nsgs", "newton"))
-    anderson: int = _spec("int", _C["anderson"], "NSGS: Anderson acceleration of the sweeps with memory m (each "
-                          "sweep starts from a least-squares mix of the last m+1 sweeps, docs/solver.md); 0 = off",
-                          lo=0, hi=50)
-    momentum: bool = _spec("bool", _C["momentum"] > 0, "NSGS: Nesterov momentum on the sweeps, restarted when the "
-                           "Quad norm grows (docs/solver.md); not together with anderson")
+    acceleration: str = _spec("choice", _C_ACCEL, "NSGS: acceleration of the sweeps: 'momentum' (Nesterov momentum, "
+                              "restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares "
+                              "mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); "
+                              "docs/solver.md, 'Accelerated sweeps'", choices=("momentum", "anderson", "none"))
+    anderson_memory: int = _spec("int", 5, "NSGS: the memory m of acceleration 'anderson' (unused otherwise)",
+                                 lo=1, hi=50)
 
 
 @_register("output", _CASE_FIELDS)
@@ -260,8 +261,6 @@ _CASE_SCALARS: dict[str, FieldSpec] = {"method": _METHOD_SPEC}
 _RULES: list[tuple[str, Any, str]] = [
     ("solver.min_sweeps", lambda c: c.solver.min_sweeps > c.solver.max_sweeps,
      "must be <= solver.max_sweeps"),
-    ("solver.momentum", lambda c: c.solver.momentum and c.solver.anderson > 0,
-     "cannot be true while solver.anderson > 0 (two accelerations of the same sweeps: choose one)"),
     ("sample.exact_cells", lambda c: c.sample.exact_cells and c.sample.bond_length is not None,
      "cannot be true while sample.bond_length is set (one fixes the cell count, the other the bond length)"),
 ]

@@ -120,7 +120,7 @@ typedef struct rcd_settings {
     int32_t anderson;    /* NSGS: Anderson acceleration of the sweeps with this memory,
                             in [0, 50]; 0: off (plain NSGS) */
     int32_t momentum;    /* NSGS: 1: Nesterov momentum on the sweeps, restarted when the
-                            Quad norm grows; 0: off. Not with anderson > 0 */
+                            Quad norm grows (the default); 0: off. Set 0 to use anderson */
 } rcd_settings;
 
 /* Scene description. All arrays are read during rcd_world_create only.

@@ -336,7 +336,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.compliance = 1e-8;
     s.balance_tol = 0.0;
     s.anderson = 0;
-    s.momentum = 0;
+    s.momentum = 1;  // measured: 5.6x fewer sweeps than plain NSGS on the default case (docs/solver.md)
     return s;
 }
 
