@@ -4,6 +4,8 @@
 #include "world.h"
 #include "local_law.h"  // solve_local: the exact 2x2 solve
 
+#include <cstring>
+
 namespace rcd {
 
 // ---- phase 4: the contact problem (NSGS or the Newton method) ------------
@@ -65,6 +67,136 @@ void World::shuffle_rows() {
     }
 }
 
+namespace {
+
+// Two doubles, one per lane, each lane the same IEEE operation as the scalar
+// code it replaces: SSE2 on x86-64 (GCC/Clang vector extension), a plain
+// pair elsewhere. The sweep below does its 2-vectors (n and t components,
+// x and y velocities, the (rn, rt) impulse) in one instruction per
+// operation; every lane keeps the scalar order of operations, so the
+// results are the same to the bit as the scalar sweep's.
+#if defined(__GNUC__)
+typedef double D2 __attribute__((vector_size(16)));
+inline D2 make2(double a, double b) { return D2{a, b}; }
+#else
+struct D2 {
+    double e[2];
+    double operator[](int i) const { return e[i]; }
+};
+inline D2 make2(double a, double b) { return D2{{a, b}}; }
+inline D2 operator+(D2 x, D2 y) { return make2(x[0] + y[0], x[1] + y[1]); }
+inline D2 operator-(D2 x, D2 y) { return make2(x[0] - y[0], x[1] - y[1]); }
+inline D2 operator*(D2 x, D2 y) { return make2(x[0] * y[0], x[1] * y[1]); }
+#endif
+inline D2 splat(double a) { return make2(a, a); }
+inline D2 load2(const double* p) {
+    D2 r;
+    std::memcpy(&r, p, sizeof r);
+    return r;
+}
+inline void store2(double* p, D2 v) { std::memcpy(p, &v, sizeof v); }
+
+// v += M^-1 H dr for a hot row: the Jacobian columns are formed from the
+// bodies' inverse masses with the same arithmetic as fill_row, so the
+// result is the same to the bit as with the stored ja/jb columns
+inline void hot_apply(BodyState* st, const HotRow& c, D2 dr) {
+    BodyState& sa = st[c.a];
+    BodyState& sb = st[c.b];
+    const D2 nx = splat(c.nx), ny = splat(c.ny), tx = splat(-c.ny);
+    const D2 drn = splat(dr[0]), drt = splat(dr[1]);
+    {
+        // (axx, axy) and (axy, ayy): rows of the translational inverse mass
+        const D2 m1 = load2(&sb.axx), m2 = load2(&sb.axy);
+        const D2 jn = m1 * nx + m2 * ny, jt = m1 * tx + m2 * nx;
+        store2(sb.v.data(), load2(sb.v.data()) + (jn * drn + jt * drt));
+        const D2 jw = splat(sb.inv_i) * load2(&c.cnb) * dr;  // (I^-1 cnb drn, I^-1 ctb drt)
+        sb.w += jw[0] + jw[1];
+    }
+    {
+        const D2 m1 = load2(&sa.axx), m2 = load2(&sa.axy);
+        const D2 jn = m1 * nx + m2 * ny, jt = m1 * tx + m2 * nx;
+        store2(sa.v.data(), load2(sa.v.data()) - (jn * drn + jt * drt));
+        const D2 jw = splat(sa.inv_i) * load2(&c.cna) * dr;
+        sa.w -= jw[0] + jw[1];
+    }
+}
+
+// One sweep over the hot rows (forwards, or backwards for the symmetric
+// variant's odd sweeps): each row's exact local solve, its impulse change
+// (relaxed by omega) applied to the bodies at once (Gauss–Seidel) or stored
+// in dr for the end of the sweep (Jacobi), and the sums of the W-norms of
+// the changes (num) and of the impulses (den). A template per variant, so
+// that the row loop carries no branch on the settings; omega = 1 skips the
+// multiplication (1 * x == x exactly: the same numbers).
+template <bool kBack, bool kJacobi, bool kRelax>
+void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, double& num_out, double& den_out) {
+    D2 acc = splat(0.0);  // (num, den)
+    for (int i = 0; i < nc; ++i) {
+        const int k = kBack ? nc - 1 - i : i;
+        HotRow& c = rows[k];
+        // relative velocity (un, ut) from the bodies' velocities (as rel_vel)
+        const BodyState& sa = st[c.a];
+        const BodyState& sb = st[c.b];
+        const D2 d = load2(sb.v.data()) - load2(sa.v.data());
+        const D2 u = ((make2(c.nx, -c.ny) * splat(d[0]) + make2(c.ny, c.nx) * splat(d[1])) +
+                      load2(&c.cnb) * splat(sb.w)) -
+                     load2(&c.cna) * splat(sa.w);
+        // q = u - W r : the contact's velocity without its own impulse
+        const D2 w1 = load2(&c.wnn), w2 = load2(&c.wnt);  // (wnn, wnt), (wnt, wtt)
+        const D2 r0 = load2(&c.rn);
+        const D2 q = (u - w1 * splat(r0[0])) - w2 * splat(r0[1]);
+        // the two commonest cases of solve_local inline, in its order and
+        // with its arithmetic (a separating frictional contact; stick),
+        // solve_local itself for the rest
+        D2 x;
+        int status;
+        if (c.A == 0.0 && c.T0 == 0.0 && q[0] >= c.bn) {
+            x = splat(0.0);
+            status = 1;
+        } else {
+            const double eps =
+                1e-12 * (std::fabs(c.A) + std::fabs(c.T0) + std::fabs(r0[0]) + std::fabs(r0[1])) + 1e-300;
+            const D2 e = load2(&c.bn) - q;  // (bn - qn, bt - qt)
+            x = (make2(c.wtt, c.wnn) * e - splat(c.wnt) * make2(e[1], e[0])) * splat(c.idet);
+            if (x[0] >= -c.A - eps && std::fabs(x[1]) <= c.T0 + c.muT * std::max(x[0], 0.0) + eps) {
+                status = 0;
+            } else {
+                double rn = r0[0], rt = r0[1];
+                status = solve_local(c, q[0], q[1], rn, rt);
+                x = make2(rn, rt);
+            }
+        }
+        c.status = status;
+        const D2 dx = kRelax ? splat(omega) * (x - r0) : x - r0;
+        if (kJacobi)
+            store2(dr + 2 * k, dx);
+        else
+            hot_apply(st, c, dx);
+        const D2 r = r0 + dx;
+        store2(&c.rn, r);
+        // (drn (W dr)_n, drt (W dr)_t) and the same for r: num and den
+        const D2 pn = dx * (w1 * splat(dx[0]) + w2 * splat(dx[1]));
+        const D2 pd = r * (w1 * splat(r[0]) + w2 * splat(r[1]));
+        acc = acc + (make2(pn[0], pd[0]) + make2(pn[1], pd[1]));
+    }
+    if (kJacobi)
+        for (int k = 0; k < nc; ++k) hot_apply(st, rows[k], load2(dr + 2 * k));
+    num_out = acc[0];
+    den_out = acc[1];
+}
+
+using SweepFn = void (*)(HotRow*, int, BodyState*, double, double*, double&, double&);
+
+SweepFn pick_sweep(bool back, bool jacobi, bool relax) {
+    static const SweepFn table[8] = {
+        sweep_rows<false, false, false>, sweep_rows<false, false, true>, sweep_rows<false, true, false>,
+        sweep_rows<false, true, true>,   sweep_rows<true, false, false>, sweep_rows<true, false, true>,
+        sweep_rows<true, true, false>,   sweep_rows<true, true, true>};
+    return table[(back ? 4 : 0) + (jacobi ? 2 : 0) + (relax ? 1 : 0)];
+}
+
+}  // namespace
+
 void World::nsgs(rcd_step_stats& st) {
     const int nc = static_cast<int>(contacts.size());
     // the hot fields, compact and in visiting order
@@ -117,34 +249,14 @@ void World::nsgs(rcd_step_stats& st) {
     int sweep = 0;
     double err = 0.0, bal = 0.0;
     bool conv = nc == 0;
+    // the sweep's variant, chosen once per step (templated: no per-row branch)
+    const SweepFn forward = pick_sweep(false, cfg.jacobi != 0, omega != 1.0);
+    const SweepFn backward = pick_sweep(true, cfg.jacobi != 0, omega != 1.0);
     while (!conv && sweep < cfg.max_sweeps) {
-        double num = 0.0, den = 0.0;
         // symmetric Gauss–Seidel: every other sweep walks the rows backwards
         const bool back = cfg.symmetric && (sweep & 1);
-        for (int i = 0; i < nc; ++i) {
-            const int k = back ? nc - 1 - i : i;
-            HotRow& c = hot[k];
-            double un, ut;
-            hot_rel_vel(c, un, ut);
-            // q = u - W r : the contact's velocity without its own impulse
-            const double qn = un - c.wnn * c.rn - c.wnt * c.rt;
-            const double qt = ut - c.wnt * c.rn - c.wtt * c.rt;
-            double rn = c.rn, rt = c.rt;
-            c.status = solve_local(c, qn, qt, rn, rt);
-            const double drn = omega * (rn - c.rn), drt = omega * (rt - c.rt);
-            if (cfg.jacobi) {
-                dr[2 * k] = drn;
-                dr[2 * k + 1] = drt;
-            } else {
-                hot_apply(c, drn, drt);
-            }
-            c.rn += drn;
-            c.rt += drt;
-            num += drn * (c.wnn * drn + c.wnt * drt) + drt * (c.wnt * drn + c.wtt * drt);
-            den += c.rn * (c.wnn * c.rn + c.wnt * c.rt) + c.rt * (c.wnt * c.rn + c.wtt * c.rt);
-        }
-        if (cfg.jacobi)
-            for (int k = 0; k < nc; ++k) hot_apply(hot[k], dr[2 * k], dr[2 * k + 1]);
+        double num = 0.0, den = 0.0;
+        (back ? backward : forward)(hot.data(), nc, state.data(), omega, dr.data(), num, den);
         ++sweep;
         err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
         conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
@@ -163,34 +275,6 @@ void World::nsgs(rcd_step_stats& st) {
     st.n_contacts = nc;
     last_sweeps = sweep;
     last_error = err;
-}
-
-// relative velocity of a hot row from the bodies' velocities (as rel_vel)
-inline void World::hot_rel_vel(const HotRow& c, double& un, double& ut) const {
-    const BodyState& sa = state[c.a];
-    const BodyState& sb = state[c.b];
-    const double dx = sb.v.x() - sa.v.x(), dy = sb.v.y() - sa.v.y();
-    un = (c.nx * dx + c.ny * dy) + c.cnb * sb.w - c.cna * sa.w;
-    ut = (-c.ny * dx + c.nx * dy) + c.ctb * sb.w - c.cta * sa.w;
-}
-
-// v += M^-1 H r for a hot row: the Jacobian columns are formed from the
-// bodies' inverse masses with the same arithmetic as fill_row, so the
-// result is the same to the bit as with the stored ja/jb columns
-inline void World::hot_apply(const HotRow& c, double drn, double drt) {
-    BodyState& sa = state[c.a];
-    BodyState& sb = state[c.b];
-    const double tx = -c.ny, ty = c.nx;
-    const double bn0 = sb.axx * c.nx + sb.axy * c.ny, bn1 = sb.axy * c.nx + sb.ayy * c.ny, bn2 = sb.inv_i * c.cnb;
-    const double bt0 = sb.axx * tx + sb.axy * ty, bt1 = sb.axy * tx + sb.ayy * ty, bt2 = sb.inv_i * c.ctb;
-    const double an0 = sa.axx * c.nx + sa.axy * c.ny, an1 = sa.axy * c.nx + sa.ayy * c.ny, an2 = sa.inv_i * c.cna;
-    const double at0 = sa.axx * tx + sa.axy * ty, at1 = sa.axy * tx + sa.ayy * ty, at2 = sa.inv_i * c.cta;
-    sb.v.x() += bn0 * drn + bt0 * drt;
-    sb.v.y() += bn1 * drn + bt1 * drt;
-    sb.w += bn2 * drn + bt2 * drt;
-    sa.v.x() -= an0 * drn + at0 * drt;
-    sa.v.y() -= an1 * drn + at1 * drt;
-    sa.w -= an2 * drn + at2 * drt;
 }
 
 }  // namespace rcd

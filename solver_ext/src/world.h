@@ -172,14 +172,6 @@ struct World {
 
     void nsgs(rcd_step_stats& st);
 
-    // relative velocity of a hot row from the bodies' velocities (as rel_vel)
-    void hot_rel_vel(const HotRow& c, double& un, double& ut) const;
-
-    // v += M^-1 H r for a hot row: the Jacobian columns are formed from the
-    // bodies' inverse masses with the same arithmetic as fill_row, so the
-    // result is the same to the bit as with the stored ja/jb columns
-    void hot_apply(const HotRow& c, double drn, double drt);
-
     // ---- phase 5: energies, bond states, stored impulses ------------------
     int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before);
 
