@@ -20,11 +20,22 @@ namespace rcd {
 // Given q = u - W_cc r_c (the contact's velocity without its own impulse) it
 // writes the impulse (rn, rt) that satisfies the law; rn, rt also carry the
 // current impulse in (used only for the tolerance and the fallback step).
+//
+// The law's tolerance for a row and impulse (rn, rt): the cases below accept
+// a candidate that violates its conditions by no more than this.
+template <class Row>
+inline double local_eps(const Row& c, double rn, double rt) {
+    return 1e-12 * (std::fabs(c.A) + std::fabs(c.T0) + std::fabs(rn) + std::fabs(rt)) + 1e-300;
+}
+
+template <class Row>
+inline int solve_local_after_stick(const Row& c, double qn, double qt, double eps, double& rn, double& rt);
+
 template <class Row>
 inline int solve_local(const Row& c, double qn, double qt, double& rn, double& rt) {
     const double wnn = c.wnn, wnt = c.wnt, wtt = c.wtt;
     const double A = c.A, T0 = c.T0, mu = c.muT, bn = c.bn, bt = c.bt;
-    const double eps = 1e-12 * (std::fabs(A) + std::fabs(T0) + std::fabs(rn) + std::fabs(rt)) + 1e-300;
+    const double eps = local_eps(c, rn, rt);
     // a frictional contact that separates by itself: r = 0 (the commonest
     // case for detected contacts, tested first; it is the "open" case below)
     if (A == 0.0 && T0 == 0.0 && qn >= bn) {
@@ -43,6 +54,16 @@ inline int solve_local(const Row& c, double qn, double qt, double& rn, double& r
             return 0;
         }
     }
+    return solve_local_after_stick(c, qn, qt, eps, rn, rt);
+}
+
+// The cases after the two above (sliding, open), in solve_local's order,
+// for a row that is neither a separating frictional contact nor in stick
+// (the NSGS sweep tests those two itself); eps = local_eps(c, rn, rt).
+template <class Row>
+inline int solve_local_after_stick(const Row& c, double qn, double qt, double eps, double& rn, double& rt) {
+    const double wnn = c.wnn, wnt = c.wnt, wtt = c.wtt;
+    const double A = c.A, T0 = c.T0, mu = c.muT, bn = c.bn, bt = c.bt;
     // closed, sliding with sign s: r_t = -s T(r_n), u_n = b_n
     for (int k = 0; k < 2; ++k) {
         const double s = k == 0 ? 1.0 : -1.0;

@@ -13,8 +13,10 @@
 
 namespace rcd {
 
-// Hot per-body state the sweep touches: velocity and inverse mass.
-struct BodyState {
+// Hot per-body state the sweep touches: velocity and inverse mass. One
+// 64-byte cache line per body (aligned, padded from 56 bytes), so that a
+// body's velocity and inverse mass are one line to fetch, never two.
+struct alignas(64) BodyState {
     Vec2 v;
     double w;
     double axx, axy, ayy;  // translational inverse mass (2x2 symmetric)

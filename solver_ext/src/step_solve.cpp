@@ -145,24 +145,22 @@ void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, d
         const D2 w1 = load2(&c.wnn), w2 = load2(&c.wnt);  // (wnn, wnt), (wnt, wtt)
         const D2 r0 = load2(&c.rn);
         const D2 q = (u - w1 * splat(r0[0])) - w2 * splat(r0[1]);
-        // the two commonest cases of solve_local inline, in its order and
-        // with its arithmetic (a separating frictional contact; stick),
-        // solve_local itself for the rest
+        // solve_local's first two cases (a separating frictional contact;
+        // stick: the commonest) inline with its arithmetic, then its others
         D2 x;
         int status;
         if (c.A == 0.0 && c.T0 == 0.0 && q[0] >= c.bn) {
             x = splat(0.0);
             status = 1;
         } else {
-            const double eps =
-                1e-12 * (std::fabs(c.A) + std::fabs(c.T0) + std::fabs(r0[0]) + std::fabs(r0[1])) + 1e-300;
+            const double eps = local_eps(c, r0[0], r0[1]);
             const D2 e = load2(&c.bn) - q;  // (bn - qn, bt - qt)
             x = (make2(c.wtt, c.wnn) * e - splat(c.wnt) * make2(e[1], e[0])) * splat(c.idet);
             if (x[0] >= -c.A - eps && std::fabs(x[1]) <= c.T0 + c.muT * std::max(x[0], 0.0) + eps) {
                 status = 0;
             } else {
                 double rn = r0[0], rt = r0[1];
-                status = solve_local(c, q[0], q[1], rn, rt);
+                status = solve_local_after_stick(c, q[0], q[1], eps, rn, rt);
                 x = make2(rn, rt);
             }
         }
