@@ -101,15 +101,18 @@ void BroadPhase::find_pairs(const std::vector<Aabb>& boxes, const std::vector<ui
         if (!overlap(boxes[i], boxes[j]) || skip(i, j)) return;
         pairs.push_back({i, j});
     };
-    // a box spans at most two cells per axis, so neighbours lie in the 3x3 block
+    // a box spans at most two cells per axis, so neighbours lie in the 3x3
+    // block; the three cells (ix, iy - 1 .. iy + 1) of a column have
+    // consecutive keys (one search per column) unless iy's low 32 bits wrap
     for (int i : small_) {
         const int64_t ix = static_cast<int64_t>(std::floor(boxes[i].lo.x() / cell));
         const int64_t iy = static_cast<int64_t>(std::floor(boxes[i].lo.y() / cell));
+        const bool wraps = static_cast<uint32_t>(iy - 1) > 0xfffffffdu;
         for (int64_t dx = -1; dx <= 1; ++dx) {
-            for (int64_t dy = -1; dy <= 1; ++dy) {
-                const int64_t k = key(ix + dx, iy + dy);
-                auto it = std::lower_bound(keyed_.begin(), keyed_.end(), std::make_pair(k, -1));
-                for (; it != keyed_.end() && it->first == k; ++it)
+            for (int64_t dy = -1; dy <= 1; dy += wraps ? 1 : 3) {
+                const int64_t k0 = key(ix + dx, iy + dy), k1 = wraps ? k0 : k0 + 2;
+                auto it = std::lower_bound(keyed_.begin(), keyed_.end(), std::make_pair(k0, -1));
+                for (; it != keyed_.end() && it->first <= k1; ++it)
                     if (it->second > i) emit(i, it->second);
             }
         }

@@ -66,6 +66,7 @@ struct World {
     std::vector<int> iface_alive;          // per interface: intact points left
     std::vector<std::pair<int, int>> iface_bodies;
     std::vector<uint64_t> bonded_pairs;    // sorted keys of pairs with a live interface
+    std::vector<int> bonded_start, bonded_with;  // per body: its partners in bonded_pairs (CSR)
     std::vector<Contact> contacts;         // this step's rows
     std::vector<int> order, scratch;       // the sweep's visiting order (indices into contacts)
     std::vector<HotRow> hot;               // what the sweep reads and writes, in visiting order
@@ -96,8 +97,12 @@ struct World {
         if (i > j) std::swap(i, j);
         return (static_cast<uint64_t>(i) << 32) | static_cast<uint32_t>(j);
     }
+    // a scan of i's few bonded partners (a binary search of bonded_pairs
+    // per candidate pair was a measurable share of the broad phase)
     bool is_bonded(int i, int j) const {
-        return std::binary_search(bonded_pairs.begin(), bonded_pairs.end(), pair_key(i, j));
+        for (int k = bonded_start[i], e = bonded_start[i + 1]; k < e; ++k)
+            if (bonded_with[k] == j) return true;
+        return false;
     }
 
     void rebuild_bonded_pairs() {
@@ -107,6 +112,21 @@ struct World {
                 bonded_pairs.push_back(pair_key(iface_bodies[k].first, iface_bodies[k].second));
         std::sort(bonded_pairs.begin(), bonded_pairs.end());
         bonded_pairs.erase(std::unique(bonded_pairs.begin(), bonded_pairs.end()), bonded_pairs.end());
+        // the same pairs per body, both ways (CSR)
+        const size_t nb = bodies.size();
+        bonded_start.assign(nb + 1, 0);
+        for (uint64_t key : bonded_pairs) {
+            ++bonded_start[(key >> 32) + 1];
+            ++bonded_start[(key & 0xffffffffu) + 1];
+        }
+        for (size_t i = 0; i < nb; ++i) bonded_start[i + 1] += bonded_start[i];
+        bonded_with.resize(bonded_start[nb]);
+        std::vector<int> fill(bonded_start.begin(), bonded_start.end() - 1);
+        for (uint64_t key : bonded_pairs) {
+            const int i = static_cast<int>(key >> 32), j = static_cast<int>(key & 0xffffffffu);
+            bonded_with[fill[i]++] = j;
+            bonded_with[fill[j]++] = i;
+        }
     }
 
     double applied_force(double t) const {
