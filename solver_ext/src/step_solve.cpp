@@ -4,7 +4,7 @@
 #include "world.h"
 #include "local_law.h"  // solve_local: the exact 2x2 solve
 
-#include <cstring>
+#include "pair2.h"      // D2: two doubles, one per lane
 
 namespace rcd {
 
@@ -68,33 +68,6 @@ void World::shuffle_rows() {
 }
 
 namespace {
-
-// Two doubles, one per lane, each lane the same IEEE operation as the scalar
-// code it replaces: SSE2 on x86-64 (GCC/Clang vector extension), a plain
-// pair elsewhere. The sweep below does its 2-vectors (n and t components,
-// x and y velocities, the (rn, rt) impulse) in one instruction per
-// operation; every lane keeps the scalar order of operations, so the
-// results are the same to the bit as the scalar sweep's.
-#if defined(__GNUC__)
-typedef double D2 __attribute__((vector_size(16)));
-inline D2 make2(double a, double b) { return D2{a, b}; }
-#else
-struct D2 {
-    double e[2];
-    double operator[](int i) const { return e[i]; }
-};
-inline D2 make2(double a, double b) { return D2{{a, b}}; }
-inline D2 operator+(D2 x, D2 y) { return make2(x[0] + y[0], x[1] + y[1]); }
-inline D2 operator-(D2 x, D2 y) { return make2(x[0] - y[0], x[1] - y[1]); }
-inline D2 operator*(D2 x, D2 y) { return make2(x[0] * y[0], x[1] * y[1]); }
-#endif
-inline D2 splat(double a) { return make2(a, a); }
-inline D2 load2(const double* p) {
-    D2 r;
-    std::memcpy(&r, p, sizeof r);
-    return r;
-}
-inline void store2(double* p, D2 v) { std::memcpy(p, &v, sizeof v); }
 
 // v += M^-1 H dr for a hot row: the Jacobian columns are formed from the
 // bodies' inverse masses with the same arithmetic as fill_row, so the
