@@ -27,6 +27,19 @@ target_compile_definitions(rockcd_solver PRIVATE ROCKCD_BUILDING_DLL EIGEN_NO_DE
 # no fused multiply-add contraction, so that the instructions a compiler picks
 # do not change the results (tests/test_solver_methods.py holds a golden hash)
 target_compile_options(rockcd_solver PRIVATE -ffp-contract=off)
+# SSE3 on x86-64 (every x86-64 processor since 2005 has it): its movddup
+# makes the NSGS sweep's two-lane broadcasts one instruction (+7 % updates/s
+# measured, docs/benchmarks.md); the arithmetic is the same to the bit (the
+# golden hash). Nothing newer: -march=native would let Eigen use FMA
+# instructions, which change the results.
+option(ROCKCD_SSE3 "Build the solver with -msse3 on x86-64" ON)
+include(CheckCXXCompilerFlag)
+if(ROCKCD_SSE3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  check_cxx_compiler_flag(-msse3 ROCKCD_HAVE_MSSE3)
+  if(ROCKCD_HAVE_MSSE3)
+    target_compile_options(rockcd_solver PRIVATE -msse3)
+  endif()
+endif()
 if(ROCKCD_SANITIZE)
   target_compile_options(rockcd_solver PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g)
   target_link_options(rockcd_solver PRIVATE -fsanitize=address,undefined)
