@@ -71,14 +71,20 @@ struct Contact {
 };
 
 // The fields of a contact row the NSGS sweep reads and writes, compact
-// (152 bytes against the full record's ~330) and laid out in visiting order.
-struct HotRow {
+// (256 bytes against the full record's ~330), laid out in visiting order and
+// in 16-byte aligned pairs that the sweep loads as two-lane values
+// (pair2.h). The velocity changes per unit impulse (ja, jb) are copied from
+// the contact record: recomputing them from the bodies' inverse masses in
+// every sweep cost more than reading them.
+struct alignas(16) HotRow {
     int32_t a, b, status, pad_;
     double nx, ny;              // normal (the tangent is perp(n) = (-ny, nx))
     double cna, cta, cnb, ctb;  // r x n, r x t for a and b
     double wnn, wnt, wtt, idet; // local Delassus block (with its shift) and 1 / det
-    double A, T0, muT, bn, bt;  // law
-    double rn, rt;              // impulse
+    double bn, bt, rn, rt;      // velocity targets; impulse
+    double A, T0, muT, pad2_;   // law
+    double ja_n[2], ja_t[2], jb_n[2], jb_t[2];  // (dvx, dvy) of a and b per unit rn, rt
+    double ja_w[2], jb_w[2];    // dw of a and b per unit (rn, rt)
 };
 
 // v += M^-1 H_c (rn, rt): the velocity change of contact c's impulse on its two

@@ -69,29 +69,18 @@ void World::shuffle_rows() {
 
 namespace {
 
-// v += M^-1 H dr for a hot row: the Jacobian columns are formed from the
-// bodies' inverse masses with the same arithmetic as fill_row, so the
-// result is the same to the bit as with the stored ja/jb columns
+// v += M^-1 H dr for a hot row, with the contact's stored velocity changes
+// per unit impulse (fill_row's arithmetic)
 inline void hot_apply(BodyState* st, const HotRow& c, D2 dr) {
     BodyState& sa = st[c.a];
     BodyState& sb = st[c.b];
-    const D2 nx = splat(c.nx), ny = splat(c.ny), tx = splat(-c.ny);
     const D2 drn = splat(dr[0]), drt = splat(dr[1]);
-    {
-        // (axx, axy) and (axy, ayy): rows of the translational inverse mass
-        const D2 m1 = load2(&sb.axx), m2 = load2(&sb.axy);
-        const D2 jn = m1 * nx + m2 * ny, jt = m1 * tx + m2 * nx;
-        store2(sb.v.data(), load2(sb.v.data()) + (jn * drn + jt * drt));
-        const D2 jw = splat(sb.inv_i) * load2(&c.cnb) * dr;  // (I^-1 cnb drn, I^-1 ctb drt)
-        sb.w += jw[0] + jw[1];
-    }
-    {
-        const D2 m1 = load2(&sa.axx), m2 = load2(&sa.axy);
-        const D2 jn = m1 * nx + m2 * ny, jt = m1 * tx + m2 * nx;
-        store2(sa.v.data(), load2(sa.v.data()) - (jn * drn + jt * drt));
-        const D2 jw = splat(sa.inv_i) * load2(&c.cna) * dr;
-        sa.w -= jw[0] + jw[1];
-    }
+    store2(sb.v.data(), load2(sb.v.data()) + (load2(c.jb_n) * drn + load2(c.jb_t) * drt));
+    const D2 jwb = load2(c.jb_w) * dr;
+    sb.w += jwb[0] + jwb[1];
+    store2(sa.v.data(), load2(sa.v.data()) - (load2(c.ja_n) * drn + load2(c.ja_t) * drt));
+    const D2 jwa = load2(c.ja_w) * dr;
+    sa.w -= jwa[0] + jwa[1];
 }
 
 // One sweep over the hot rows (forwards, or backwards for the symmetric
@@ -195,6 +184,16 @@ void World::nsgs(rcd_step_stats& st) {
         r.bt = c.bt;
         r.rn = c.rn;
         r.rt = c.rt;
+        for (int j = 0; j < 2; ++j) {
+            r.ja_n[j] = c.ja_n[j];
+            r.ja_t[j] = c.ja_t[j];
+            r.jb_n[j] = c.jb_n[j];
+            r.jb_t[j] = c.jb_t[j];
+        }
+        r.ja_w[0] = c.ja_n[2];
+        r.ja_w[1] = c.ja_t[2];
+        r.jb_w[0] = c.jb_n[2];
+        r.jb_w[1] = c.jb_t[2];
     }
     const double omega = cfg.omega;
     std::vector<double> dr;  // Jacobi: impulse changes of the sweep
