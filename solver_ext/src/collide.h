@@ -52,6 +52,8 @@ public:
 private:
     std::vector<int> small_, large_;
     std::vector<std::pair<int64_t, int>> keyed_;
+    std::vector<int64_t> cx_, cy_;            // cell of each small body
+    std::vector<int> start_, fill_, in_cell_;  // dense grid: bodies by cell (CSR)
 };
 
 inline bool overlap(const Aabb& a, const Aabb& b) {
@@ -83,17 +85,20 @@ void BroadPhase::find_pairs(const std::vector<Aabb>& boxes, const std::vector<ui
         }
     }
     if (cell <= 0.0) cell = 1.0;
-    // grid of small bodies keyed by the cell of their box's lower corner
-    keyed_.clear();
-    auto key = [](int64_t ix, int64_t iy) {
-        return static_cast<int64_t>((static_cast<uint64_t>(ix) << 32) ^ (static_cast<uint64_t>(iy) & 0xffffffffu));
-    };
-    for (int i : small_) {
-        const int64_t ix = static_cast<int64_t>(std::floor(boxes[i].lo.x() / cell));
-        const int64_t iy = static_cast<int64_t>(std::floor(boxes[i].lo.y() / cell));
-        keyed_.push_back({key(ix, iy), i});
+    // the cell of each small body's box's lower corner
+    const size_t ns = small_.size();
+    cx_.resize(ns);
+    cy_.resize(ns);
+    int64_t x0 = 0, x1 = -1, y0 = 0, y1 = -1;
+    for (size_t s = 0; s < ns; ++s) {
+        const int i = small_[s];
+        cx_[s] = static_cast<int64_t>(std::floor(boxes[i].lo.x() / cell));
+        cy_[s] = static_cast<int64_t>(std::floor(boxes[i].lo.y() / cell));
+        if (s == 0 || cx_[s] < x0) x0 = cx_[s];
+        if (s == 0 || cx_[s] > x1) x1 = cx_[s];
+        if (s == 0 || cy_[s] < y0) y0 = cy_[s];
+        if (s == 0 || cy_[s] > y1) y1 = cy_[s];
     }
-    std::sort(keyed_.begin(), keyed_.end());
     auto emit = [&](int i, int j) {
         if (i == j) return;
         if (i > j) std::swap(i, j);
@@ -102,18 +107,49 @@ void BroadPhase::find_pairs(const std::vector<Aabb>& boxes, const std::vector<ui
         pairs.push_back({i, j});
     };
     // a box spans at most two cells per axis, so neighbours lie in the 3x3
-    // block; the three cells (ix, iy - 1 .. iy + 1) of a column have
-    // consecutive keys (one search per column) unless iy's low 32 bits wrap
-    for (int i : small_) {
-        const int64_t ix = static_cast<int64_t>(std::floor(boxes[i].lo.x() / cell));
-        const int64_t iy = static_cast<int64_t>(std::floor(boxes[i].lo.y() / cell));
-        const bool wraps = static_cast<uint32_t>(iy - 1) > 0xfffffffdu;
-        for (int64_t dx = -1; dx <= 1; ++dx) {
-            for (int64_t dy = -1; dy <= 1; dy += wraps ? 1 : 3) {
-                const int64_t k0 = key(ix + dx, iy + dy), k1 = wraps ? k0 : k0 + 2;
-                auto it = std::lower_bound(keyed_.begin(), keyed_.end(), std::make_pair(k0, -1));
-                for (; it != keyed_.end() && it->first <= k1; ++it)
-                    if (it->second > i) emit(i, it->second);
+    // block around its cell; the same candidates either way below
+    const int64_t W = x1 - x0 + 3, H = y1 - y0 + 3;  // a margin of one cell
+    if (ns > 0 && W <= (1 << 20) && H <= (1 << 20) && W * H <= 4 * static_cast<int64_t>(ns) + 1024) {
+        // dense grid (a compact assembly): the bodies counting-sorted by cell,
+        // the three cells of a row of the block one range of the sort
+        start_.assign(static_cast<size_t>(W * H) + 1, 0);
+        auto at = [&](size_t s) { return static_cast<size_t>((cy_[s] - y0 + 1) * W + (cx_[s] - x0 + 1)); };
+        for (size_t s = 0; s < ns; ++s) ++start_[at(s) + 1];
+        for (size_t c = 0; c + 1 < start_.size(); ++c) start_[c + 1] += start_[c];
+        in_cell_.resize(ns);
+        fill_.assign(start_.begin(), start_.end() - 1);
+        for (size_t s = 0; s < ns; ++s) in_cell_[fill_[at(s)]++] = small_[s];
+        for (size_t s = 0; s < ns; ++s) {
+            const int i = small_[s];
+            const size_t c = at(s);
+            for (int64_t dy = -1; dy <= 1; ++dy) {
+                const size_t row = static_cast<size_t>(static_cast<int64_t>(c) + dy * W);
+                for (int k = start_[row - 1], e = start_[row + 2]; k < e; ++k)
+                    if (in_cell_[k] > i) emit(i, in_cell_[k]);
+            }
+        }
+    } else {
+        // sparse: the bodies sorted by cell key, one search per column of the
+        // block (its three cells have consecutive keys unless iy's low 32 bits
+        // wrap)
+        keyed_.clear();
+        auto key = [](int64_t ix, int64_t iy) {
+            return static_cast<int64_t>((static_cast<uint64_t>(ix) << 32) ^
+                                        (static_cast<uint64_t>(iy) & 0xffffffffu));
+        };
+        for (size_t s = 0; s < ns; ++s) keyed_.push_back({key(cx_[s], cy_[s]), small_[s]});
+        std::sort(keyed_.begin(), keyed_.end());
+        for (size_t s = 0; s < ns; ++s) {
+            const int i = small_[s];
+            const int64_t ix = cx_[s], iy = cy_[s];
+            const bool wraps = static_cast<uint32_t>(iy - 1) > 0xfffffffdu;
+            for (int64_t dx = -1; dx <= 1; ++dx) {
+                for (int64_t dy = -1; dy <= 1; dy += wraps ? 1 : 3) {
+                    const int64_t k0 = key(ix + dx, iy + dy), k1 = wraps ? k0 : k0 + 2;
+                    auto it = std::lower_bound(keyed_.begin(), keyed_.end(), std::make_pair(k0, -1));
+                    for (; it != keyed_.end() && it->first <= k1; ++it)
+                        if (it->second > i) emit(i, it->second);
+                }
             }
         }
     }
