@@ -156,6 +156,29 @@ def test_bonded_column_carries_the_load_without_motion_and_reactions_balance():
     assert np.all(w.bonds()["state"] == 0)  # compression never breaks a bond
 
 
+@pytest.mark.parametrize("spacing", [0.5, 1000.0])
+def test_every_resting_block_is_held_whether_the_stacks_are_close_or_far_apart(spacing):
+    # stacks of a fixed block and a free one on it, side by side or 1 km apart
+    # (the broad phase's dense cell grid or its sorted cell keys), the
+    # contact faces on y = 0, where the cells' 3 x 3 blocks cross from
+    # negative to positive rows: each free block is held, and the fixed
+    # blocks carry the whole weight
+    b = SceneBuilder()
+    k, rho, g = 3, 1000.0, 9.81
+    for i in range(k):
+        b.add_box((i * spacing, -0.1), 0.2, 0.2, kind="fixed")
+        b.add_box((i * spacing, 0.1), 0.2, 0.2, density=rho)
+    s = make_settings(h=1e-3, gravity=(0.0, -g), tol=1e-12, max_sweeps=500, alert=0.01)
+    w = World(s, b.arrays())
+    series, _ = w.advance(200)
+    pose, vel = w.bodies()
+    free = [2 * i + 1 for i in range(k)]
+    assert np.abs(pose[free, 1] - 0.1).max() < 1e-6
+    # (Newton: within what its compliance lets the contacts move, as above)
+    assert np.abs(vel[free]).max() < (1e-9 if _METHOD["name"] == "nsgs" else 1e-8)
+    assert series[-1, COL["F_fixed"]] == pytest.approx(k * rho * 0.2 * 0.2 * g, rel=1e-6)
+
+
 def test_impact_on_floor_leaves_no_penetration_beyond_tolerance():
     b = SceneBuilder()
     b.add_box((0.0, -0.5), 4.0, 1.0, kind="fixed")
