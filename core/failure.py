@@ -69,9 +69,12 @@ def largest_bonded_fraction(n_cells: int, pairs: np.ndarray, state: np.ndarray) 
 
 
 def lower_sweep_cap(world, cfg) -> None:
-    """What the run does to the solver at the collapse: the sweep cap drops to post_failure_sweeps."""
+    """What the run does to the solver at the collapse: the sweep cap drops to post_failure_sweeps.
+
+    The tol stays the world's own (solver.tol, or its size-aware scaling).
+    """
     if cfg.solver.post_failure_sweeps is not None:
-        world.set_solver(cfg.solver.tol, cfg.solver.post_failure_sweeps)
+        world.set_solver(world.settings.tol, cfg.solver.post_failure_sweeps)
 
 
 def sweep_cap_step(cfg, summary: dict) -> int | None:

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from rockcd.core.flags import MAX_BALANCE_RATIO, MAX_KINETIC_RATIO, MAX_NONCONVERGED, flag_text, reliability_flags
+from rockcd.core.settings import scaled_tol
 from rockcd.solver_ext import binding as B
 
 SMOOTH_TRAVEL = 0.2       # F_c window, velocity mode: platen travel / delta_c
@@ -143,13 +144,15 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     steps_to_c = max(1, int(round(t_c / cfg.solver.h)))
     # the steps that matter for F_c: up to t_c, while the sample carries at
     # least half of it (a cold start's first sweeps do not count)
+    # the Quad tol the steps stopped at (solver.tol, or its size-aware scaling: solver.tol_ref_cells)
+    tol_used = scaled_tol(cfg.solver.tol, n_cells, cfg.solver.tol_ref_cells, cfg.solver.tol_exponent)
     if steps:
         t_step = (np.arange(steps) + 1) * cfg.solver.h
         loaded = np.interp(t_step, time_, reaction) >= 0.5 * F_c
         window = loaded[:steps_to_c]
         # a step counts as unconverged if it hit the cap with its error still
         # above 3 tol (a tenfold tighter tol moved F_c by 0.35 %: docs/run.md)
-        bad = (stats["converged"][:steps_to_c] == 0) & (stats["error"][:steps_to_c] > 3.0 * cfg.solver.tol)
+        bad = (stats["converged"][:steps_to_c] == 0) & (stats["error"][:steps_to_c] > 3.0 * tol_used)
         nonconv = float(bad[window].mean()) if window.any() else 0.0
     else:
         nonconv = 0.0
@@ -201,6 +204,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         "steps": steps,
         "sweeps": int(stats["sweeps"].sum()) if steps else 0,
         "contact_updates": int((stats["sweeps"].astype(np.int64) * stats["n_contacts"]).sum()) if steps else 0,
+        "tol_used": tol_used,
         "nonconverged_fraction": nonconv,
         "kinetic_ratio_at_Fc": kin_ratio,
         "energy_residual": resid,

@@ -37,7 +37,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     sample = sample.rotated(cfg.loading.theta)
     check_load_path(sample, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
     scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
-    settings = solver_settings(cfg, scene.cell_size, sample.diameter)
+    settings = solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells)
     L = cfg.loading
     force = L.mode == "force"
     d = sample.diameter

@@ -8,17 +8,37 @@ from rockcd.solver_ext import binding as B
 ALERT_FRACTION = 0.02    # auto alert distance / cell size
 
 
-def solver_settings(cfg: CaseConfig, cell_size: float, diameter: float | None = None) -> B.Settings:
+def scaled_tol(tol: float, n_cells: int | None, ref_cells: int | None, exponent: float = 1.0) -> float:
+    """The Quad tol of a disc of ``n_cells`` cells under the size-aware stopping rule.
+
+    ``tol`` is meant for a disc of ``ref_cells`` cells; a larger disc stops
+    at tol * (ref_cells / n_cells)^exponent (the Quad norm is a relative
+    change per sweep, and Gauss-Seidel's per-sweep contraction weakens with
+    the disc's width, so the same tol leaves a larger error on a larger
+    disc: docs/accuracy.md, "Stopping rule against sample size"). A smaller
+    disc keeps ``tol`` (the rule only tightens). ``ref_cells`` None: off.
+    """
+    if ref_cells is None:
+        return float(tol)
+    if n_cells is None or n_cells < 1:
+        raise ValueError(f"solver.tol_ref_cells: the size-aware tol needs the sample's cell count, got {n_cells!r}")
+    return float(tol) * min(1.0, (ref_cells / n_cells) ** exponent)
+
+
+def solver_settings(cfg: CaseConfig, cell_size: float, diameter: float | None = None,
+                    n_cells: int | None = None) -> B.Settings:
     """The solver settings of a case; ``cell_size`` (sqrt of the mean cell area) sets the auto alert distance.
 
     ``diameter`` is the sample's (a sample read from a file has its own); it
-    scales ``solver.balance_tol`` (a share of C_n d) to N/m.
+    scales ``solver.balance_tol`` (a share of C_n d) to N/m. ``n_cells`` is
+    the sample's cell count, needed by the size-aware tol
+    (``solver.tol_ref_cells``).
     """
     d = cfg.sample.diameter if diameter is None else diameter
     m, L, S = cfg.material, cfg.loading, cfg.solver
     force = L.mode == "force"
     return B.make_settings(
-        h=S.h, theta=S.theta, tol=S.tol, max_sweeps=S.max_sweeps, min_sweeps=S.min_sweeps,
+        h=S.h, theta=S.theta, tol=scaled_tol(S.tol, n_cells, S.tol_ref_cells, S.tol_exponent), max_sweeps=S.max_sweeps, min_sweeps=S.min_sweeps,
         omega=S.omega, warm_start=(2 if S.extrapolate else 1) if S.warm_start else 0, jacobi=int(S.jacobi),
         symmetric=int(S.symmetric), shuffle=int(S.shuffle),
         seed=S.order_seed, gravity=(0.0, -9.81 if L.gravity else 0.0), mu=m.mu, mu_wall=m.mu_wall,

@@ -125,6 +125,12 @@ class SolverConfig(_Section):
     balance_tol: float | None = _spec(
         "float", None, "NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also "
         "below this share of C_n d", lo=0.0, lo_open=True, nullable=True, null_doc="off (the Quad norm alone)")
+    tol_ref_cells: int | None = _spec(
+        "int", None, "size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > "
+        "tol_ref_cells cells stops at tol * (tol_ref_cells / N)^tol_exponent (docs/accuracy.md, 'Stopping rule "
+        "against sample size')", lo=1, nullable=True, null_doc="off (solver.tol at every size)")
+    tol_exponent: float = _spec("float", 1.0, "exponent of the size-aware stopping rule (with solver.tol_ref_cells)",
+                                lo=0.0, hi=2.0, lo_open=True)
     method: str = _spec("choice", _C_METHOD, "method for each step's contact problem: 'nsgs' (nonsmooth "
                         "Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md)",
                         choices=("nsgs", "newton"))

@@ -107,7 +107,7 @@ def replay(case_path, step: int):
     if not 1 <= step <= n_steps:
         raise FclibError(f"--step must lie in [1, {n_steps}] (the steps the case ran), got {step}")
     scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
-    settings = solver_settings(cfg, scene.cell_size, sample.diameter)
+    settings = solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells)
     world = B.World(settings, scene.arrays)
     try:
         stats = []

@@ -1,0 +1,72 @@
+"""The size-aware stopping rule (solver.tol_ref_cells, solver.tol_exponent): the
+mapping from a disc's cell count to its Quad tol, its validation, and that the
+scaled tol is the one the solver stops at (docs/accuracy.md, "Stopping rule
+against sample size")."""
+
+import numpy as np
+import pytest
+
+from rockcd.core.config import ConfigError, load_case
+from rockcd.core.run import run_case
+from rockcd.core.settings import scaled_tol, solver_settings
+
+TINY = ["sample.n_cells=40", "sample.exact_cells=true", "output.progress=false"]
+
+
+@pytest.mark.parametrize("n, ref, p, want", [
+    (6400, 400, 1.0, 3e-5 / 16),   # 16 times the cells, 1/n: 16 times tighter
+    (1600, 400, 1.0, 3e-5 / 4),
+    (6400, 400, 0.5, 3e-5 / 4),    # 1/sqrt(n): the disc's width in cells, 4 times wider
+    (1600, 400, 0.5, 3e-5 / 2),
+    (400, 400, 1.0, 3e-5),         # the reference size keeps its tol
+    (100, 400, 1.0, 3e-5),         # a smaller disc is never loosened
+    (6400, None, 1.0, 3e-5),       # off
+])
+def test_scaled_tol_maps_the_cell_count_to_the_tolerance(n, ref, p, want):
+    assert scaled_tol(3e-5, n, ref, p) == pytest.approx(want, rel=1e-14)
+
+
+def test_scaled_tol_needs_a_cell_count_when_on():
+    with pytest.raises(ValueError, match="tol_ref_cells.*cell count"):
+        scaled_tol(3e-5, None, 400)
+    with pytest.raises(ValueError, match="tol_ref_cells"):
+        scaled_tol(3e-5, 0, 400)
+
+
+@pytest.mark.parametrize("override, words", [
+    ("solver.tol_ref_cells=0", "solver.tol_ref_cells: out of range"),
+    ("solver.tol_ref_cells=1.5", "solver.tol_ref_cells: wrong type"),
+    ("solver.tol_exponent=0", "solver.tol_exponent: out of range"),
+    ("solver.tol_exponent=3", "solver.tol_exponent: out of range"),
+])
+def test_bad_rule_settings_are_refused_naming_the_key(override, words):
+    with pytest.raises(ConfigError, match=words):
+        load_case(None, [override])
+
+
+def test_the_rule_is_off_by_default():
+    cfg = load_case(None, [])
+    assert cfg.solver.tol_ref_cells is None
+    assert solver_settings(cfg, 0.05, 1.0, 6400).tol == cfg.solver.tol
+
+
+def test_the_settings_struct_carries_the_scaled_tol():
+    cfg = load_case(None, ["solver.tol=1e-4", "solver.tol_ref_cells=400"])
+    assert solver_settings(cfg, 0.05, 1.0, 1600).tol == pytest.approx(2.5e-5, rel=1e-14)
+    cfg = load_case(None, ["solver.tol=1e-4", "solver.tol_ref_cells=400", "solver.tol_exponent=0.5"])
+    assert solver_settings(cfg, 0.05, 1.0, 1600).tol == pytest.approx(5e-5, rel=1e-14)
+
+
+def test_a_run_with_the_rule_stops_where_a_run_at_the_scaled_tol_stops():
+    # 40 cells against a reference of 10: the rule asks for tol / 4. The run
+    # must take the sweeps a plain run at tol / 4 takes, step for step, and
+    # more than the plain run at tol.
+    ruled = run_case(load_case(None, TINY + ["solver.tol=1e-3", "solver.tol_ref_cells=10"]))
+    plain = run_case(load_case(None, TINY + ["solver.tol=2.5e-4"]))
+    loose = run_case(load_case(None, TINY + ["solver.tol=1e-3"]))
+    assert ruled.summary["n_cells"] == 40
+    assert ruled.summary["tol_used"] == pytest.approx(2.5e-4, rel=1e-14)
+    assert loose.summary["tol_used"] == 1e-3
+    assert np.array_equal(ruled.stats["sweeps"], plain.stats["sweeps"])
+    assert ruled.summary["F_c"] == plain.summary["F_c"]
+    assert ruled.stats["sweeps"].sum() > loose.stats["sweeps"].sum()
