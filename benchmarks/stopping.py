@@ -2,7 +2,7 @@
 
 The default case (eta = 1, theta = 0, NSGS) at 400, 1,600 and 6,400 cells under
 several stopping tests: the Quad tol, the Quad tol plus the platens' force
-balance (solver.balance_tol), the size-scaled Quad tol (solver.tol_scaling).
+balance (solver.balance_tol), the size-scaled Quad tol (solver.tol_ref_cells).
 Each run writes its case file and a JSON sidecar with its CPU time; `table`
 reads them all, takes each size's tightest run as the reference and writes
 benchmarks/results/stopping.csv and the markdown table.
@@ -28,15 +28,15 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 CSV = ROOT / "benchmarks" / "results" / "stopping.csv"
+BOUND = 0.005  # the F_c error a stopping test should keep below, at every size
 
 # The study (what `plan` prints): per size, the settings of each run (besides sample.n_cells).
 PLAN = {
     400: [["solver.tol=1e-4"], ["solver.tol=3e-5"], ["solver.tol=1e-5"], ["solver.tol=3e-6"],
           ["solver.tol=1e-6", "solver.max_sweeps=20000"],
-          ["solver.tol=1e-4", "solver.balance_tol=1e-3"]],
+          ["solver.tol=1e-4", "solver.balance_tol=1e-3"], ["solver.tol=1.5e-5", "solver.tol_ref_cells=400"]],
     1600: [["solver.tol=1e-4"], ["solver.tol=3e-5"], ["solver.tol=1e-5"], ["solver.tol=3e-6"],
-           ["solver.tol=1e-6", "solver.max_sweeps=20000"],
-           ["solver.tol=1e-4", "solver.balance_tol=1e-3"]],
+           ["solver.tol=1e-4", "solver.balance_tol=1e-3"], ["solver.tol=1.5e-5", "solver.tol_ref_cells=400"]],
     6400: [["solver.tol=1e-4"], ["solver.tol=3e-5"], ["solver.tol=7.5e-6", "solver.max_sweeps=10000"]],
 }
 
@@ -94,12 +94,13 @@ def _row(h5: Path, side: dict) -> dict:
     return {
         "cells": side["cells"], "label": side["label"], "settings": side["settings"] or "defaults",
         "tol": float(sv["tol"]), "max_sweeps": int(sv["max_sweeps"]),
-        "balance_tol": sv.get("balance_tol"), "tol_scaling": sv.get("tol_scaling"),
+        "balance_tol": sv.get("balance_tol"), "tol_ref_cells": sv.get("tol_ref_cells"),
+        "tol_used": float(s.get("tol_used", sv["tol"])),
         "F_c": float(s["F_c"]), "sigma_c_over_Cn": float(s["sigma_c_over_Cn"]),
         "sigma_y_over_Cn": float(s["sigma_y_over_Cn"]) if s.get("sigma_y_over_Cn") is not None else math.nan,
         "Ec_over_2gamma_d": float(s["Ec_over_2gamma_d"]), "Z_star": float(s["Z_star"]),
         "steps": n_steps, "sweeps_per_step": float(np.mean(st["sweeps"])) if n_steps else math.nan,
-        "steps_at_cap_share": float(np.mean(st["converged"] == 0)) if n_steps else math.nan,
+        "steps_at_cap_share": float(np.mean(st["converged"][:k_c] == 0)) if k_c else math.nan,
         "balance_median_over_Cnd": float(np.median(res)) / cn_d if len(res) else math.nan,
         "balance_p90_over_Cnd": float(np.quantile(res, 0.9)) / cn_d if len(res) else math.nan,
         "cpu_s": round(side["cpu_s"], 1), "wall_s": round(side["wall_s"], 1),
@@ -108,8 +109,8 @@ def _row(h5: Path, side: dict) -> dict:
 
 
 def _tightness(r: dict) -> tuple:
-    """Order of the runs of one size: the reference is the tightest Quad tol (then the larger cap)."""
-    return (r["tol"] if not r.get("tol_scaling") or r["tol_scaling"] == "off" else math.inf, -r["max_sweeps"])
+    """Order of the runs of one size: the reference is the tightest Quad tol used (then the larger cap)."""
+    return (r["tol_used"], -r["max_sweeps"])
 
 
 def cmd_table(args) -> None:
@@ -130,7 +131,7 @@ def cmd_table(args) -> None:
             for k, e in (("F_c", "dF_c"), ("sigma_y_over_Cn", "dsigma_y"), ("Ec_over_2gamma_d", "dE_c"),
                          ("Z_star", "dZ_star")):
                 r[e] = (r[k] / ref[k] - 1.0) if ref and ref[k] else math.nan
-    rows.sort(key=lambda r: (r["cells"], -r["tol"], str(r["balance_tol"]), str(r["tol_scaling"])))
+    rows.sort(key=lambda r: (r["cells"], r["balance_tol"] is not None, -r["tol_used"]))
     import csv
 
     path = Path(args.csv)
@@ -140,16 +141,31 @@ def cmd_table(args) -> None:
         w.writeheader()
         w.writerows(rows)
     print(f"wrote {path}")
-    print("| cells | stopping test | F_c [N/m] | ΔF_c | Δσ_y | E_c/2γd | Z* | sweeps/step | steps at cap "
-          "| balance / C_n d (median, p90, loading) | CPU [s] | flags |")
+    print("| cells | stopping test | F_c [N/m] | ΔF_c | Δσ_y | E_c/2γd | Z* | sweeps/step | steps at cap to t_c "
+          "| balance / C_n d (median, p90) | CPU [s] | flags |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ref = r["label"] == r["reference"]
         pct = (lambda x: "ref." if ref else (f"{100 * x:+.2f} %" if math.isfinite(x) else "–"))
-        print(f"| {r['cells']:,} | {r['settings']} | {r['F_c']:,.0f} | {pct(r['dF_c'])} | {pct(r['dsigma_y'])} "
+        test = r["settings"] + (f" (tol used {r['tol_used']:.3g})" if r["tol_used"] != r["tol"] else "")
+        print(f"| {r['cells']:,} | {test} | {r['F_c']:,.0f} | {pct(r['dF_c'])} | {pct(r['dsigma_y'])} "
               f"| {r['Ec_over_2gamma_d']:.3f} | {r['Z_star']:.3f} | {r['sweeps_per_step']:,.0f} "
               f"| {100 * r['steps_at_cap_share']:.0f} % | {r['balance_median_over_Cnd']:.2e}, "
               f"{r['balance_p90_over_Cnd']:.2e} | {r['cpu_s']:,.0f} | {r['flags'] or '–'} |")
+    # per size: the Quad tol at which |dF_c| crosses 0.5 % (log-log interpolation between the
+    # plain-Quad runs that straddle it; the reference itself is left out)
+    for n in sorted({r["cells"] for r in rows}):
+        g = sorted((r for r in rows if r["cells"] == n and r["balance_tol"] is None and r["label"] != r["reference"]
+                    and math.isfinite(r["dF_c"])), key=lambda r: r["tol_used"])
+        hit = next(((a, b) for a, b in zip(g, g[1:]) if abs(a["dF_c"]) <= BOUND < abs(b["dF_c"])), None)
+        if hit:
+            (a, b), (ea, eb) = hit, (abs(hit[0]["dF_c"]), abs(hit[1]["dF_c"]))
+            x = math.log(a["tol_used"]) + (math.log(BOUND) - math.log(ea)) / (math.log(eb) - math.log(ea)) * (
+                math.log(b["tol_used"]) - math.log(a["tol_used"]))
+            print(f"{n} cells: |dF_c| = {100 * BOUND:g} % at tol ~ {math.exp(x):.2g} (between {a['tol_used']:g} "
+                  f"and {b['tol_used']:g})")
+        else:
+            print(f"{n} cells: no pair of runs straddles |dF_c| = {100 * BOUND:g} %")
 
 
 def main() -> None:
