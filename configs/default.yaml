@@ -102,6 +102,10 @@ solver:
   gap_correction: 0.2
   # NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also below this share of C_n d. Allowed: float > 0.0, or null; null: off (the Quad norm alone)
   balance_tol: null
+  # size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > tol_ref_cells cells stops at tol * (tol_ref_cells / N)^tol_exponent (docs/accuracy.md, 'Stopping rule against sample size'). Allowed: int >= 1, or null; null: off (solver.tol at every size)
+  tol_ref_cells: null
+  # exponent of the size-aware stopping rule (with solver.tol_ref_cells). Allowed: float in (0.0, 2.0]
+  tol_exponent: 1.0
   # method for each step's contact problem: 'nsgs' (nonsmooth Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md). Allowed: one of 'nsgs', 'newton'
   method: nsgs
   # NSGS: acceleration of the sweeps: 'momentum' (Nesterov momentum, restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); docs/solver.md, 'Accelerated sweeps'. Allowed: one of 'momentum', 'anderson', 'none'
