@@ -29,7 +29,7 @@ import math
 import time
 from pathlib import Path
 
-from _results import append_rows
+from _results import run_variants
 from rockcd.core.bench import machine
 from rockcd.core.config import load_case
 from rockcd.core.run import run_case
@@ -95,20 +95,17 @@ def main():
     reference = None if args.reference == "none" else float(args.reference)
     m = machine()
     sample = load_or_generate_sample(load_case(None, args.sets + ["output.progress=false"]))
-    rows = []
     print("| variant | CPU s | steps | sweeps/step | steps at the cap | F_c [N/m] | F_c error | sigma_y/C_n | "
           "E_c/(2 gamma d) | Z* | flags |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for v in args.variants:
-        row = {"machine": m, "date": time.strftime("%Y-%m-%d"), "case": " ".join(args.sets) or "default",
-               **one(args.sets, v, sample, reference)}
-        rows.append(row)
+    def line(row):
         err = "-" if row["F_c_err_pct"] is None else f"{row['F_c_err_pct']:+.2f} %"
-        print(f"| {row['variant']} | {row['cpu_s']:.1f} | {row['steps']} | {row['sweeps_per_step']:.0f} | "
-              f"{row['capped_steps']} | "
-              f"{row['F_c']:,.1f} | {err} | {row['sigma_y_over_Cn']:.4f} | {row['Ec_over_2gamma_d']:.3f} | "
-              f"{row['Z_star']:.3f} | {row['flags'] or '-'} |", flush=True)
-    append_rows(args.out, rows)
+        return (f"| {row['variant']} | {row['cpu_s']:.1f} | {row['steps']} | {row['sweeps_per_step']:.0f} | "
+                f"{row['capped_steps']} | "
+                f"{row['F_c']:,.1f} | {err} | {row['sigma_y_over_Cn']:.4f} | {row['Ec_over_2gamma_d']:.3f} | "
+                f"{row['Z_star']:.3f} | {row['flags'] or '-'} |")
+
+    run_variants(m, args.sets, args.variants, lambda v: one(args.sets, v, sample, reference), line, args.out)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _results import append_rows
+from _results import run_variants
 from rockcd.core import run as run_module
 from rockcd.core.bench import machine
 from rockcd.core.config import load_case
@@ -79,16 +79,11 @@ def main():
     args = ap.parse_args()
     m = machine()
     sample = load_or_generate_sample(load_case(None, args.sets + ["output.progress=false"]))
-    rows = []
-    for v in args.variants:
-        row = {"machine": m, "date": time.strftime("%Y-%m-%d"), "case": " ".join(args.sets) or "default",
-               **one(args.sets, v, sample)}
-        rows.append(row)
-        print(f"{row['variant']:<45} F_c {row['F_c']:>10.1f}  steps {row['steps']:>4}  sweeps {row['sweeps']:>8}  "
-              f"fallback {row['fallback_steps']:>4}  balance/C_n d median {row['balance_median']:.2e} "
-              f"p90 {row['balance_p90']:.2e}  wall {row['wall_s']:.1f} s  cpu {row['cpu_s']:.1f} s  "
-              f"{row['flags'] or '-'}", flush=True)
-    append_rows(args.out, rows)
+    run_variants(m, args.sets, args.variants, lambda v: one(args.sets, v, sample), lambda row: (
+        f"{row['variant']:<45} F_c {row['F_c']:>10.1f}  steps {row['steps']:>4}  sweeps {row['sweeps']:>8}  "
+        f"fallback {row['fallback_steps']:>4}  balance/C_n d median {row['balance_median']:.2e} "
+        f"p90 {row['balance_p90']:.2e}  wall {row['wall_s']:.1f} s  cpu {row['cpu_s']:.1f} s  "
+        f"{row['flags'] or '-'}"), args.out)
 
 
 if __name__ == "__main__":
