@@ -49,7 +49,7 @@ def one(base_sets: list[str], variant: str, sample, reference: float | None) -> 
     s = r.summary
     capped = int((r.stats["converged"] == 0).sum())  # steps stopped at the sweep cap
     err = None if reference is None else round(100.0 * (s["F_c"] / reference - 1.0), 3)
-    return {"variant": variant or "nsgs (default)", "cpu_s": round(cpu, 2), "steps": s["steps"],
+    return {"variant": variant or "default (NSGS + momentum)", "cpu_s": round(cpu, 2), "steps": s["steps"],
             "sweeps": s["sweeps"], "sweeps_per_step": round(s["sweeps"] / s["steps"], 1),
             "capped_steps": capped,
             "F_c": round(s["F_c"], 1), "F_c_err_pct": err, "sigma_y_over_Cn": round(s["sigma_y_over_Cn"], 4),
