@@ -143,10 +143,10 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     n_cells = scene.n_cells
     steps = int(len(stats))
     steps_to_c = max(1, int(round(t_c / cfg.solver.h)))
-    # the steps that matter for F_c: up to t_c, while the sample carries at
-    # least half of it (a cold start's first sweeps do not count)
     # the Quad tol the steps stopped at (solver.tol, or its size-aware scaling: solver.tol_ref_cells)
     tol_used = scaled_tol(cfg.solver.tol, n_cells, cfg.solver.tol_ref_cells, cfg.solver.tol_exponent)
+    # the steps that matter for F_c: up to t_c, while the sample carries at
+    # least half of it (a cold start's first sweeps do not count)
     if steps:
         t_step = (np.arange(steps) + 1) * cfg.solver.h
         loaded = np.interp(t_step, time_, reaction) >= 0.5 * F_c
