@@ -431,6 +431,21 @@ def test_a_task_run_again_after_a_lost_worker_reuses_the_finished_case(tmp_path,
     assert path.stat().st_mtime_ns == mtime
 
 
+def test_sweep_force_recomputes_the_finished_cases(tmp_path, monkeypatch):
+    """`rockcd sweep --force` computes every case again, even though the workers reuse a finished file."""
+    monkeypatch.chdir(tmp_path)
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+                                   "grid": {"product": {"loading.theta": [0.0, 45.0]}},
+                                   "execution": {"n_jobs": 1, "out_dir": "res"}}))
+    assert json.loads(cli("sweep", cfg, "--json", "--no-progress").stdout)["counts"]["computed"] == 2
+    mtimes = sorted(p.stat().st_mtime_ns for p in (tmp_path / "res" / "cases").glob("*.h5"))
+    forced = json.loads(cli("sweep", cfg, "--force", "--json", "--no-progress").stdout)["counts"]
+    assert forced["computed"] == 2 and forced["skipped"] == 0
+    after = sorted(p.stat().st_mtime_ns for p in (tmp_path / "res" / "cases").glob("*.h5"))
+    assert all(b > a for a, b in zip(mtimes, after))
+
+
 # ---------------------------------------------------------------------------
 # every limit-analysis path honours material.mohr_coulomb
 # ---------------------------------------------------------------------------

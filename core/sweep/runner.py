@@ -60,7 +60,7 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
         _require_dask()
     with SweepLock(out_dir), sigterm_as_interrupt():   # one sweep per directory; SIGTERM stops like Ctrl-C
         check_writable(out_dir / "cases", "case files")
-        _run_todo(sweep_cfg, report, statuses, todo, notes, n_workers, progress)
+        _run_todo(sweep_cfg, report, statuses, todo, notes, n_workers, progress, reuse=not force)
     report.wall_s = time.perf_counter() - t0
     return report
 
@@ -75,7 +75,8 @@ def _require_dask() -> None:
 
 
 def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseStatus], todo: list, notes: list[str],
-              n_workers: int, progress: bool) -> None:
+              n_workers: int, progress: bool, reuse: bool = True) -> None:
+    """Run the cases to do; reuse: a worker may serve a finished case file of the same hash (false: --force)."""
     ex = sweep_cfg.execution
     out_dir = Path(ex.out_dir)
     atomic_write_text(out_dir / "sweep.yaml", sweep_yaml_text(sweep_cfg))
@@ -92,7 +93,7 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
     bar.start()
     by_id = {cs.case_id: cs for cs, _ in todo}
     jobs = [(cs.case_id, d, str(case_path(out_dir, cs.case_id).resolve()),
-             str(error_path(out_dir, cs.case_id).resolve())) for cs, d in todo]
+             str(error_path(out_dir, cs.case_id).resolve()), reuse) for cs, d in todo]
 
     def on_result(res: dict) -> None:
         cs = by_id[res["case_id"]]

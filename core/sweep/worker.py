@@ -27,13 +27,14 @@ def write_error(err_path: Path, case_id: str, case_hash: str, exc_type: str, mes
 
 
 
-def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, parent_pid: int | None = None) -> dict:
+def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, reuse: bool = True,
+                    parent_pid: int | None = None) -> dict:
     """Run one case, write its case file (atomically) or its error record; return a small result dict.
 
     Never raises for a failing case: the error is written to ``err_path`` and
     returned, so the other cases go on.  A case whose file is already there
     with its hash (a task Dask runs again after a worker was lost) is not
-    recomputed.  parent_pid: the sweep process; once it is gone this worker
+    recomputed, unless ``reuse`` is false (``rockcd sweep --force``).  parent_pid: the sweep process; once it is gone this worker
     stops (rockcd.core.sweep.guard) and writes nothing more.
     """
     watch_parent(parent_pid)
@@ -42,7 +43,7 @@ def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, pare
     try:
         cfg = CaseConfig.from_dict(cfg_dict)
         case_hash = cfg.hash()
-        done, _ = finished_summary(Path(path), case_hash)
+        done = finished_summary(Path(path), case_hash)[0] if reuse else None
         if done is not None:
             return {"case_id": case_id, "status": "flagged" if done["flags"] else "ok", "summary": done,
                     "wall_s": done.get("wall_s"), "reused": True}
