@@ -138,10 +138,14 @@ def test_a_yaml_alias_bomb_is_refused_quickly(tmp_path):
 
 def test_a_normal_config_with_anchors_still_loads(tmp_path):
     p = tmp_path / "ok.yaml"
-    p.write_text("defaults: &d {mu: 0.3}\n".replace("defaults", "material") + "sample: {n_cells: 20, exact_cells: true}\n"
+    # an anchor and its alias, as a user writes them: mu_wall takes mu's value through *m
+    p.write_text("material: {mu: &m 0.3, mu_wall: *m}\nsample: {n_cells: 20, exact_cells: true}\n"
                  "output: {progress: false}\n")
     res = CliRunner().invoke(rockcd, ["run", "--config", str(p), "--json"])
     assert res.exit_code == 0, res.output
+    from rockcd.core.config import load_case
+
+    assert load_case(p).material.mu_wall == 0.3
 
 
 # ---------------------------------------------------------------------------

@@ -36,6 +36,11 @@ def method(request):
     _METHOD["name"] = "nsgs"
 
 
+def _is_nsgs() -> bool:
+    """NSGS, plain or accelerated (the rigid-to-round-off bounds); not the compliant Newton method."""
+    return VARIANTS[_METHOD["name"]]["method"] == "nsgs"
+
+
 def make_settings(**kw):
     for key, value in VARIANTS[kw.pop("method", _METHOD["name"])].items():
         kw.setdefault(key, value)
@@ -90,9 +95,9 @@ def test_bond_below_its_limit_holds_without_motion():
     assert np.all(w.bonds()["state"] == 0)
     # NSGS: rigid to round-off; Newton: its compliance (kappa = 1e-8 of the
     # contact's own response) may leave a drift far below 1e-6 delta_c
-    assert np.abs(series[:, COL["disp"]]).max() < (1e-12 if _METHOD["name"] == "nsgs" else 1e-6 * DC)
+    assert np.abs(series[:, COL["disp"]]).max() < (1e-12 if _is_nsgs() else 1e-6 * DC)
     # Newton: the compliance's tiny motion carries the platen's inertia (1e-7 of the load)
-    rtol = 1e-9 if _METHOD["name"] == "nsgs" else 1e-6
+    rtol = 1e-9 if _is_nsgs() else 1e-6
     np.testing.assert_allclose(series[:, COL["F_driven"]], series[:, COL["F_applied"]], rtol=rtol, atol=1e-9)
 
 
@@ -126,7 +131,7 @@ def test_block_on_incline_slides_with_coulomb_acceleration(alpha):
     assert a == pytest.approx(a_expected, rel=1e-6)
     # no tipping of a flat block, stays on the floor (Newton: within what its
     # compliance lets the two contact points move, kappa = 1e-8 of their response)
-    small = 1e-9 if _METHOD["name"] == "nsgs" else 1e-8
+    small = 1e-9 if _is_nsgs() else 1e-8
     assert abs(vel1[1, 2]) < small
     assert abs(vel1[1, 1]) < small
 
@@ -180,7 +185,7 @@ def test_every_resting_block_is_held_whether_the_stacks_are_close_or_far_apart(s
     free = [2 * i + 1 for i in range(k)]
     assert np.abs(pose[free, 1] - 0.1).max() < 1e-6
     # (Newton: within what its compliance lets the contacts move, as above)
-    assert np.abs(vel[free]).max() < (1e-9 if _METHOD["name"] == "nsgs" else 1e-8)
+    assert np.abs(vel[free]).max() < (1e-9 if _is_nsgs() else 1e-8)
     assert series[-1, COL["F_fixed"]] == pytest.approx(k * rho * 0.2 * 0.2 * g, rel=1e-6)
 
 
