@@ -48,12 +48,15 @@ VARIANTS = {
     "force 10000": {"loading.mode": "force", "loading.force_rate": 10000.0},
     "force 5000": {"loading.mode": "force", "loading.force_rate": 5000.0},
 }
+# the solver of the recorded study (benchmarks/results/paper_definition.csv, 2026-12-14): plain NSGS, the
+# default then; pinned so that a resumed study does not mix rows of the momentum default into that CSV
+PINNED = {"solver.acceleration": "none"}
 KEYS = ("sigma_y_over_Cn", "disp_y", "sigma_c_over_Cn", "disp_c", "t_c", "Ec_over_2gamma_d", "Z_star",
         "kinetic_ratio_at_Fc", "nonconverged_fraction", "steps", "sweeps", "wall_s")
 
 
 def one(variant: str, eta: float, theta: float) -> dict:
-    over = {"sample.eta": eta, "loading.theta": theta, "output.progress": False, **VARIANTS[variant]}
+    over = {"sample.eta": eta, "loading.theta": theta, "output.progress": False, **PINNED, **VARIANTS[variant]}
     cfg = load_case(None, [f"{k}={v}" for k, v in over.items()])
     s = run_case(cfg, progress=False).summary
     return {"variant": variant, "eta": eta, "theta": theta, **{k: s[k] for k in KEYS},
@@ -109,7 +112,7 @@ def main():
         have = set()
         if out.exists():
             have = {(r["variant"], float(r["eta"]), float(r["theta"])) for r in csv.DictReader(out.open())}
-        base = load_case(None, ["output.progress=false"])
+        base = load_case(None, ["output.progress=false"] + [f"{k}={v}" for k, v in PINNED.items()])
         for path in sorted(Path(args.velocity_from, "cases").glob("*.h5")):
             with CaseFile(path) as cf:
                 s, c = cf.summary, cf.config

@@ -1,6 +1,7 @@
 """The stopping rule against the sample size (docs/accuracy.md, "Stopping rule against sample size").
 
-The default case (eta = 1, theta = 0, NSGS) at 400, 1,600 and 6,400 cells under
+The default case (eta = 1, theta = 0, plain NSGS: solver.acceleration=none, the solver of the
+recorded study; a --set solver.acceleration=momentum after it measures the default) at 400, 1,600 and 6,400 cells under
 several stopping tests: the Quad tol, the Quad tol plus the platens' force
 balance (solver.balance_tol), the size-scaled Quad tol (solver.tol_ref_cells).
 Each run writes its case file and a JSON sidecar with its CPU time; `table`
@@ -55,7 +56,8 @@ def cmd_run(args) -> None:
     out = Path(args.dir)
     out.mkdir(parents=True, exist_ok=True)
     name = label(args.cells, args.sets)
-    cfg = load_case(None, [f"sample.n_cells={args.cells}", "output.progress=false"] + args.sets)
+    cfg = load_case(None, [f"sample.n_cells={args.cells}", "output.progress=false", "solver.acceleration=none"]
+                    + args.sets)
     c0, w0 = time.process_time(), time.perf_counter()
     result = run_method(cfg, progress=False)
     write_case(result, out / f"{name}.h5")
