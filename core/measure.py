@@ -152,7 +152,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         loaded = np.interp(t_step, time_, reaction) >= 0.5 * F_c
         window = loaded[:steps_to_c]
         # a step counts as unconverged if it hit the cap with its error still
-        # above 3 tol (a tenfold tighter tol moved F_c by 0.35 %: docs/run.md)
+        # above 3 tol (a tenfold tighter tol moved F_c by +0.38 % on the default case: docs/run.md)
         bad = (stats["converged"][:steps_to_c] == 0) & (stats["error"][:steps_to_c] > 3.0 * tol_used)
         nonconv = float(bad[window].mean()) if window.any() else 0.0
     else:

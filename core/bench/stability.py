@@ -71,19 +71,13 @@ CRITERIA = {
 
 
 def method_overrides(spec: str) -> dict:
-    """A part (e) method: 'nsgs' / 'newton' (a solver.method value) or 'KEY=V+KEY=V' overrides."""
-    from rockcd.core.bench.variants import _parse_scalar
+    """A part (e) method: 'nsgs' / 'newton' (a solver.method value) or 'KEY=V+KEY=V' overrides (as --set)."""
+    from rockcd.core.config.overrides import parse_overrides
 
     spec = str(spec).strip()
-    if "=" not in spec:
-        return {"solver.method": spec}
-    out = {}
-    for item in spec.split("+"):
-        k, sep, v = item.partition("=")
-        if not sep or not k.strip() or not v.strip():
-            raise ValueError(f"stability method {spec!r}: expected a solver.method value or KEY=V joined by '+'")
-        out[k.strip()] = _parse_scalar(v)
-    return out
+    return dict(parse_overrides(spec.split("+"))) if "=" in spec else {"solver.method": spec}
+
+
 STABILITY_BASE = {"sample.n_cells": 150, "sample.exact_cells": True, "output.progress": False}
 
 
