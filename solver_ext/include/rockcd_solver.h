@@ -67,7 +67,6 @@ typedef enum rcd_drive_mode {
     RCD_DRIVE_VELOCITY = 1 /* velocity: v(t) = drive_rate * min(1, t / drive_ramp) */
 } rcd_drive_mode;
 
-/* Bond state of one contact point (rcd_get_bonds, state[]). */
 /* Method for the one-step contact problem (rcd_settings.method). */
 typedef enum rcd_method {
     RCD_METHOD_NSGS = 0,   /* nonsmooth Gauss–Seidel on the local form (the reference) */
@@ -75,6 +74,7 @@ typedef enum rcd_method {
                               with a tiny compliance; falls back to NSGS if it fails */
 } rcd_method;
 
+/* Bond state of one contact point (rcd_get_bonds, state[]). */
 typedef enum rcd_bond_state {
     RCD_BOND_INTACT = 0,
     RCD_BOND_BROKEN_TRACTION = 1, /* g_n reached delta_c first */

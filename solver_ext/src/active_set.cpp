@@ -132,11 +132,7 @@ ActiveSetResult ActiveSetSolver::solve(std::vector<Contact>& contacts, const std
                                        int max_iter) {
     ActiveSetResult res;
     const int nc = static_cast<int>(contacts.size());
-    if (nc == 0) {
-        for (Contact& c : contacts) {
-            c.rn = c.rt = 0.0;
-            c.status = 1;
-        }
+    if (nc == 0) {  // nothing to solve
         res.converged = true;
         return res;
     }

@@ -111,7 +111,7 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
         L.bt = target ? target[2 * c + 1] : 0.0;
         check(std::isfinite(L.bn) && std::isfinite(L.bt), at("target", c) + " is not finite");
     }
-    // the sweeps, as in World::solve (Gauss–Seidel, relaxation omega)
+    // the sweeps, as in World::nsgs (Gauss–Seidel, relaxation omega)
     const double omega = cfg.omega;
     int sweep = 0;
     double err = 0.0;

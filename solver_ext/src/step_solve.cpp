@@ -247,7 +247,6 @@ void World::nsgs(rcd_step_stats& st) {
     st.converged = conv ? 1 : 0;
     st.error = err;
     st.residual = imbalance();  // also for a step stopped at the cap before the balance was tested
-    st.n_contacts = nc;
     last_sweeps = sweep;
     last_error = err;
 }
