@@ -128,9 +128,29 @@ bool SweepAccelerator::next() {
     return true;
 }
 
+double FusedMomentum::next(double fn) {
+    if (count < 2) ++count;
+    ++since;
+    bool fresh = false;
+    if (!(fn <= SweepAccelerator::kMomentumGrowth * best) && std::isfinite(best)) {
+        count = 1;  // the residual grew: restart the sequence
+        since = 1;
+        best = fn;
+        fresh = true;
+    }
+    if (fn < best) best = fn;
+    if (fresh || count < 2 || since <= SweepAccelerator::kWarmup) return 0.0;
+    return double(since - 1) / double(since + 2);
+}
+
 // ---- the hooks of World::nsgs ---------------------------------------------
 
 void World::accel_begin() {
+    if (fused_momentum()) {
+        mom.begin();
+        mom_prev.resize(2 * hot.size() + 3 * state.size());
+        return;
+    }
     const int nc = static_cast<int>(hot.size());
     accel_buf.resize(5 * static_cast<size_t>(nc));
     double* x0 = accel_buf.data();
@@ -145,9 +165,37 @@ void World::accel_begin() {
     accel.begin(cfg.momentum ? 0 : cfg.anderson, nc, 3 * static_cast<int>(state.size()), w3, x0);
 }
 
-void World::accel_after_sweep() {
+void World::accel_after_sweep(double num) {
     const int nc = static_cast<int>(hot.size());
     const int nb = static_cast<int>(state.size());
+    if (fused_momentum()) {
+        // x = (1 + beta) G_k - beta G_{k-1}, element by element as SweepAccelerator's mix; the
+        // sweep's output is kept as G_{k-1} of the next one (beta = 0: no mixing, output kept)
+        const double beta = mom.next(std::sqrt(num)), a = 1.0 + beta;
+        double* p = mom_prev.data();
+        for (int i = 0; i < nc; ++i, p += 2) {
+            const double gn = hot[i].rn, gt = hot[i].rt;
+            if (beta != 0.0) {
+                hot[i].rn = a * gn - beta * p[0];
+                hot[i].rt = a * gt - beta * p[1];
+            }
+            p[0] = gn;
+            p[1] = gt;
+        }
+        for (int i = 0; i < nb; ++i, p += 3) {
+            BodyState& s = state[i];
+            const double vx = s.v.x(), vy = s.v.y(), w = s.w;
+            if (beta != 0.0) {
+                s.v.x() = a * vx - beta * p[0];
+                s.v.y() = a * vy - beta * p[1];
+                s.w = a * w - beta * p[2];
+            }
+            p[0] = vx;
+            p[1] = vy;
+            p[2] = w;
+        }
+        return;
+    }
     double* g = accel.slot();
     double* v = accel.vslot();
     for (int i = 0; i < nc; ++i) {

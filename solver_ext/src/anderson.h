@@ -27,8 +27,26 @@
 #define ROCKCD_ANDERSON_H
 
 #include <Eigen/Core>
+#include <cmath>
 
 namespace rcd {
+
+// Momentum on plain (non-symmetric) sweeps, fused into one pass over the rows
+// and one over the bodies: the same restart rule and sequence as
+// SweepAccelerator's momentum, with the sweep's residual norm taken from the
+// sweep's own Quad numerator (sum of dr^T W_cc dr = |G(x) - x|^2 in the same
+// norm), so it needs no history beyond the last sweep's output.
+struct FusedMomentum {
+    int count = 0, since = 0;   // valid outputs (<= 2), sweeps since a restart
+    double best = 0.0;          // best residual norm since the last restart
+    void begin() {
+        count = 0;
+        since = 0;
+        best = INFINITY;
+    }
+    // after a sweep whose change had norm fn: the beta to mix with, or 0 for no mixing
+    double next(double fn);
+};
 
 class SweepAccelerator {
 public:

@@ -235,7 +235,7 @@ void World::nsgs(rcd_step_stats& st) {
         if (conv && cfg.balance_tol > 0.0) conv = (bal = imbalance()) <= cfg.balance_tol;
         // the next sweep starts from the mixed iterate (symmetric: after each forward-backward pair)
         if (accel_on && !conv && sweep < cfg.max_sweeps && !(cfg.symmetric && (sweep & 1)))
-            accel_after_sweep();
+            accel_after_sweep(num);
     }
     for (int i = 0; i < nc; ++i) {
         Contact& c = contacts[order[i]];

@@ -82,6 +82,8 @@ struct World {
     ActiveSetSolver newton;
     SweepAccelerator accel;                // settings.anderson / momentum: NSGS accelerated (anderson.cpp)
     std::vector<double> accel_buf;         // its start-of-step impulses and W_cc blocks
+    FusedMomentum mom;                     // momentum on plain sweeps (anderson.cpp)
+    std::vector<double> mom_prev;          // the last sweep's impulses (2 a row) and velocities (3 a body)
     int driven = -1;
     Vec2 drive_dir{0.0, -1.0};
     double driven_x0 = 0.0;  // initial position along drive_dir
@@ -198,7 +200,8 @@ struct World {
     // acceleration of the sweeps (anderson.cpp): start of a step, and after
     // a sweep (the next sweep may start from a mixed iterate)
     void accel_begin();
-    void accel_after_sweep();
+    void accel_after_sweep(double num);  // num: the sweep's Quad numerator, |G(x) - x|^2 in the W_cc norm
+    bool fused_momentum() const { return cfg.momentum && !cfg.symmetric; }
 
     // ---- phase 5: energies, bond states, stored impulses ------------------
     int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before);
