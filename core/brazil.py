@@ -40,8 +40,7 @@ class BrazilianScene:
 def brazilian_scene(sample, density: float, platen_mass: float | None = None) -> BrazilianScene:
     """Cells (free), bonds, bottom platen (fixed) and top platen (driven)."""
     b = SceneBuilder()
-    for k in range(sample.n_cells):
-        b.add_polygon(sample.cell(k), kind="free", density=density)
+    b.add_polygons(sample.vertices, sample.offsets, kind="free", density=density)
     b.add_bonds(sample.bonds, sample.bond_ends)
     d = sample.diameter
     y = sample.vertices[:, 1]

@@ -113,6 +113,7 @@ class FailureDetector:
         self.bonds_fail = self.pose_fail = None   # last chunk end on the plateau carrying F_c
         self.bonds_split = None                   # bond state when the crack split the sample
         self._split = False
+        self._holding = -1                        # interfaces holding at the last split test
 
     def observe(self, time: float, ser: np.ndarray, bonds: dict, pose: np.ndarray) -> bool:
         """One chunk; True when the collapse is declared on it."""
@@ -122,7 +123,12 @@ class FailureDetector:
         reaction = ser[:, col["F_fixed"]]
         disp = float(ser[-1, col["disp"]])
         if self.split_at is None:
-            self._split = largest_bonded_fraction(self.n_cells, self.pairs, bonds["state"]) < SPLIT_FRACTION
+            # bonds only ever break: while as many interfaces hold as at the last
+            # look, the same ones hold and the bonded groups are the same
+            holding = int((np.asarray(bonds["state"]).reshape(-1, 2) == BOND_INTACT).any(axis=1).sum())
+            if holding != self._holding:
+                self._holding = holding
+                self._split = largest_bonded_fraction(self.n_cells, self.pairs, bonds["state"]) < SPLIT_FRACTION
         collapsed = False
         if self.failed_at is None:
             self.peak = max(self.peak, float(reaction.max()))

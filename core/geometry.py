@@ -104,9 +104,16 @@ def polygon_mass_properties(xy, density: float = 2700.0):
 
     mass [kg/m] = density * |area|; inertia [kg m^2 / m] = density * (Ixx + Iyy).
     """
-    ixx, iyy, _ = polygon_second_moments(xy)
-    area = abs(polygon_area(xy))
-    return density * area, polygon_centroid(xy), density * (ixx + iyy)
+    # one pass of the shoelace sums; the same arithmetic as polygon_area,
+    # polygon_centroid and polygon_second_moments
+    p = _as_polygon(xy)
+    ref, a, sx, sy, jxx, jyy, _ = _raw_moments(p)
+    if a == 0.0:
+        raise ValueError("degenerate polygon: zero area")
+    s = np.sign(a)
+    ixx = float(s * (jxx - sy * sy / a))
+    iyy = float(s * (jyy - sx * sx / a))
+    return density * abs(float(a)), ref + np.array([sx / a, sy / a]), density * (ixx + iyy)
 
 
 def is_convex_ccw(xy, tol: float = 1e-12) -> bool:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rockcd.core.geometry import ensure_ccw, is_convex_ccw, polygon_mass_properties
+from rockcd.core.geometry import polygon_mass_properties, ragged_is_convex, ragged_moments
 from rockcd.solver_ext.binding import BODY_DRIVEN, BODY_FIXED, BODY_FREE, SceneArrays
 
 _KINDS = {"free": BODY_FREE, "fixed": BODY_FIXED, "driven": BODY_DRIVEN}
@@ -34,22 +34,52 @@ class SceneBuilder:
 
         ``mass`` overrides density * area (the inertia is scaled with it).
         """
+        p = np.asarray(xy, dtype=np.float64)
+        k = int(self.add_polygons(p, [0, len(p)], kind=kind, density=density, velocity=velocity)[0])
+        if mass is not None:
+            self._inertia[k] *= mass / self._mass[k]
+            self._mass[k] = float(mass)
+        return k
+
+    def add_polygons(self, vertices, offsets, kind: str = "free", density: float = 2700.0,
+                     velocity=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Add many convex polygons at once; returns their indices.
+
+        Polygon ``k`` is ``vertices[offsets[k]:offsets[k + 1]]`` (world
+        coordinates [m], either orientation). Each gets the mass properties
+        :func:`~rockcd.core.geometry.polygon_mass_properties` gives it; the
+        orientation and convexity tests run on all of them at once.
+        """
         if kind not in _KINDS:
             raise ValueError(f"body kind must be one of {sorted(_KINDS)}, got {kind!r}")
-        p = ensure_ccw(np.asarray(xy, dtype=np.float64))
-        if not is_convex_ccw(p):
-            raise ValueError(f"body {self.n_bodies}: polygon is not convex")
-        m, c, inertia = polygon_mass_properties(p, density)
-        if mass is not None:
-            inertia *= mass / m
-            m = float(mass)
-        self._kind.append(_KINDS[kind])
-        self._mass.append(m)
-        self._inertia.append(inertia)
-        self._pose.append((c[0], c[1], 0.0))
-        self._vel.append(tuple(float(v) for v in velocity))
-        self._verts.append(p - c)
-        return self.n_bodies - 1
+        v = np.asarray(vertices, dtype=np.float64)
+        off = np.asarray(offsets, dtype=np.int64)
+        if v.ndim != 2 or v.shape[1] != 2 or off.ndim != 1 or off.size < 2 or off[0] != 0 or off[-1] != len(v):
+            raise ValueError(f"polygons must be (n, 2) vertices with offsets from 0 to n, got vertices "
+                             f"of shape {v.shape} and offsets {off[:1].tolist()}..{off[-1:].tolist()}")
+        if np.any(np.diff(off) < 3):
+            k = int(np.argmax(np.diff(off) < 3))
+            raise ValueError(f"body {self.n_bodies + k}: a polygon needs at least 3 vertices")
+        if not np.all(np.isfinite(v)):
+            raise ValueError("polygon vertices must be finite numbers")
+        polys = [v[off[k]:off[k + 1]] for k in range(off.size - 1)]
+        # counter-clockwise copies (ensure_ccw), then one convexity test for all
+        area = ragged_moments(v, off)[0]
+        polys = [p[::-1].copy() if a < 0 else p.copy() for p, a in zip(polys, area)]
+        convex = ragged_is_convex(np.concatenate(polys), off)
+        if not np.all(convex):
+            raise ValueError(f"body {self.n_bodies + int(np.argmin(convex))}: polygon is not convex")
+        first = self.n_bodies
+        vel = tuple(float(x) for x in velocity)
+        for p in polys:
+            m, c, inertia = polygon_mass_properties(p, density)
+            self._kind.append(_KINDS[kind])
+            self._mass.append(m)
+            self._inertia.append(inertia)
+            self._pose.append((c[0], c[1], 0.0))
+            self._vel.append(vel)
+            self._verts.append(p - c)
+        return np.arange(first, self.n_bodies)
 
     def add_box(self, center, width: float, height: float, **kw) -> int:
         cx, cy = center
