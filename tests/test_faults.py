@@ -331,6 +331,8 @@ def test_sigterm_stops_a_sweep_like_ctrl_c(tmp_path):
     rows = {r["case_id"]: r for r in read_index(tmp_path / "res")}
     on_disk = {p.stem for p in cases.glob("*.h5")}
     assert {c for c, r in rows.items() if r["status"] in ("ok", "flagged")} == on_disk   # index agrees with files
+    assert all(r["status"] == ("flagged" if r["flags"] else "ok") and r["wall_s"] for c, r in rows.items()
+               if c in on_disk)
     assert tmp_files(tmp_path / "res") == []
 
 

@@ -46,6 +46,7 @@ def test_ci_sweep_then_report_end_to_end(ci_run):
     rows = read_index(out)
     assert [r["case_id"] for r in rows] == ids
     assert {r["status"] for r in rows} <= {"ok", "flagged"}
+    assert all(r["status"] == ("flagged" if r["flags"] else "ok") and r["wall_s"] for r in rows)
     assert all(r["sample.eta"] and r["loading.theta"] and r["sigma_c_over_Cn"] for r in rows)
     assert not (out / "errors").exists() or not list((out / "errors").iterdir())
 
@@ -83,7 +84,10 @@ def test_rerun_skips_every_finished_case(ci_run):
     assert summary["counts"]["skipped"] == 4 and summary["counts"]["computed"] == 0
     assert summary["counts"]["done"] == 4 and summary["out_dir"] == str(out)
     assert _mtimes(out) == before
-    assert {r["run"] for r in read_index(out)} == {"skipped"}
+    rows = read_index(out)
+    assert {r["run"] for r in rows} == {"skipped"}
+    # a case read back from its file keeps its status (flagged when it has flags) and its wall time
+    assert all(r["status"] == ("flagged" if r["flags"] else "ok") and r["wall_s"] for r in rows)
     # with no terminal the progress gives way to plain log lines on stderr
     assert "4 finished already (skipped)" in res.stderr
 

@@ -43,9 +43,7 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
         if not force:
             summary, why = finished_summary(case_path(out_dir, case_id), cs.hash)
             if summary is not None:
-                cs.summary, cs.run = summary, "skipped"
-                cs.status = "flagged" if summary["flags"] else "ok"
-                cs.wall_s = summary.get("wall_s")
+                cs.finished(summary, "skipped")
                 continue
             if why:
                 notes.append(why)
@@ -129,9 +127,7 @@ def _collect_unreported(todo, out_dir: Path) -> None:
         if cs.run == "todo":
             summary, _ = finished_summary(case_path(out_dir, cs.case_id), cs.hash)
             if summary is not None:
-                cs.summary, cs.run = summary, "computed"
-                cs.status = "flagged" if summary["flags"] else "ok"
-                cs.wall_s = summary.get("wall_s")
+                cs.finished(summary, "computed")
 
 
 class _Aborted(RuntimeError):

@@ -19,6 +19,11 @@ EXIT_ABORTED = 101      # the run stopped early (a worker process died, the clus
 STATUSES = ("ok", "flagged", "error", "pending")
 
 
+def finished_status(summary: dict) -> str:
+    """The status of a case that finished with this summary: flagged when it has flags, else ok."""
+    return "flagged" if summary["flags"] else "ok"
+
+
 # ---------------------------------------------------------------------------
 # Results
 # ---------------------------------------------------------------------------
@@ -34,6 +39,12 @@ class CaseStatus:
     summary: dict | None = None  # the INDEX_SUMMARY_KEYS subset + flags
     error: str | None = None
     wall_s: float | None = None
+
+    def finished(self, summary: dict, run: str) -> None:
+        """Record the case as finished with this summary (a case file's); run: skipped or computed."""
+        self.summary, self.run = summary, run
+        self.status = finished_status(summary)
+        self.wall_s = summary.get("wall_s")
 
     @property
     def flags(self) -> list[str]:

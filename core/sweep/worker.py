@@ -15,6 +15,7 @@ from rockcd.core.files import atomic_write_text
 from rockcd.core.methods import run_method
 from rockcd.core.sweep.store import finished_summary, summary_subset
 from rockcd.core.sweep.guard import ORPHAN_EXIT, parent_alive, watch_parent
+from rockcd.core.sweep.status import finished_status
 
 
 def write_error(err_path: Path, case_id: str, case_hash: str, exc_type: str, message: str, tb: str,
@@ -45,8 +46,7 @@ def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, reus
         case_hash = cfg.hash()
         done = finished_summary(Path(path), case_hash)[0] if reuse else None
         if done is not None:
-            return {"case_id": case_id, "status": "flagged" if done["flags"] else "ok", "summary": done,
-                    "wall_s": done.get("wall_s"), "reused": True}
+            return _finished(case_id, done, done.get("wall_s"), reused=True)
         result = run_method(cfg, progress=False)
         if not parent_alive(parent_pid):
             os._exit(ORPHAN_EXIT)   # the sweep is gone: nobody would index this file
@@ -64,8 +64,11 @@ def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, reus
         os.unlink(err_path)  # a stale record from an earlier failed attempt
     except FileNotFoundError:
         pass
-    summary = summary_subset(result.summary)
-    return {"case_id": case_id, "status": "flagged" if summary["flags"] else "ok", "summary": summary,
-            "wall_s": time.perf_counter() - t0}
+    return _finished(case_id, summary_subset(result.summary), time.perf_counter() - t0)
+
+
+def _finished(case_id: str, summary: dict, wall_s: float | None, **extra) -> dict:
+    """The result dict of a case that finished (now, or before: ``reused=True``)."""
+    return {"case_id": case_id, "status": finished_status(summary), "summary": summary, "wall_s": wall_s, **extra}
 
 
