@@ -183,3 +183,19 @@ def test_a_corrupt_or_missing_case_file_is_reported_not_a_crash(ci_sweep_copy):
 def test_report_of_a_directory_that_is_not_a_results_dir(tmp_path):
     res = CliRunner().invoke(report_cmd, [str(tmp_path)])
     assert res.exit_code != 0 and "not a results directory" in res.output
+
+
+def test_strength_and_replicate_figures_have_two_panels_saying_no_data_when_empty():
+    from rockcd.core.report.figures import fig_replicates, fig_strength
+    from rockcd.core.report.stats import intervals
+
+    df = table(Ec_over_2gamma_d=lambda e, t: 3.0 + e, Z_star=lambda e, t: 4.0 - 0.1 * e,
+               sigma_y_over_Cn=lambda e, t: 0.5)
+    iv = intervals(df)
+    for fig_of, shared in ((fig_strength, True), (fig_replicates, False)):   # σ_y, σ_c: one scale; E_c, Z*: two
+        fig, _ = fig_of(df, iv)
+        a1, a2 = fig.axes
+        assert a1.get_shared_y_axes().joined(a1, a2) is shared, fig_of.__name__
+        assert len(a1.lines) > 0 and len(a2.lines) > 0 and not a1.texts
+        fig, notes = fig_of(df.iloc[:0], intervals(df.iloc[:0]))
+        assert notes == [] and [t.get_text() for ax in fig.axes for t in ax.texts] == ["no data", "no data"]

@@ -138,10 +138,10 @@ def _interval_note(iv: pd.DataFrame, col: str, has_err: bool) -> str:
     return f"error bars: 95 % t interval of the mean over {n.min()}–{n.max()} replicates (sample seeds)"
 
 
-def _two_panels(size, empty: bool):
-    """A figure of two side-by-side panels sharing y; both say "no data" when there is none."""
+def _two_panels(size, empty: bool, sharey: bool = True):
+    """A figure of two side-by-side panels (sharing y unless told not to); both say "no data" when there is none."""
     fig = _figure(size)
-    a1, a2 = fig.subplots(1, 2, sharey=True)
+    a1, a2 = fig.subplots(1, 2, sharey=sharey)
     if empty:
         _no_data(a1)
         _no_data(a2)
@@ -169,11 +169,8 @@ def fig_strength(df: pd.DataFrame, iv: pd.DataFrame):
 
 def fig_replicates(df: pd.DataFrame, iv: pd.DataFrame):
     """E_c/(2 gamma d) and Z* against theta with 95 % intervals over the replicates."""
-    fig = _figure((10.0, 4.0))
-    a1, a2 = fig.subplots(1, 2)
+    fig, a1, a2 = _two_panels((10.0, 4.0), iv.empty, sharey=False)   # two quantities: each its own y axis
     if iv.empty:
-        _no_data(a1)
-        _no_data(a2)
         return fig, []
     colors = _eta_colors(iv["eta"].unique())
     e1 = _interval_panel(a1, iv, "Ec_over_2gamma_d", colors, "E_c / (2γd)")
