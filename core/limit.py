@@ -431,10 +431,10 @@ def limit_load_for(sample, cfg, platen_tol: float | None = None) -> LimitResult:
     from rockcd.core.sample.checks import check_load_path
 
     m = cfg.material
-    check_load_path(sample.rotated(cfg.loading.theta),
-                    where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
-    return limit_load(sample, m.cn, m.ct, m.mu_wall, theta_deg=cfg.loading.theta, platen_tol=platen_tol,
-                      mu_bond=m.mu if m.mohr_coulomb else None)
+    theta = float(cfg.loading.theta)
+    loaded = sample.rotated(theta) if theta != 0.0 else sample   # rotated once: the check and the LP see the same
+    check_load_path(loaded, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
+    return limit_load(loaded, m.cn, m.ct, m.mu_wall, platen_tol=platen_tol, mu_bond=m.mu if m.mohr_coulomb else None)
 
 
 def limit_map(etas, thetas, n_cells: int = 400, seed: int = 1, cn: float = 1e4, ct: float = 1e4,

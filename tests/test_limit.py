@@ -285,6 +285,18 @@ def test_cli_json_png_and_sample_file(tmp_path, sample400):
     assert d2["F_LA"] == pytest.approx(2 * limit_load(sample400, CN, CN, 0.5).F_LA, rel=1e-6)
 
 
+def test_limit_load_for_is_limit_load_of_the_case_at_its_theta(sample400):
+    from rockcd.core.config import CaseConfig
+    from rockcd.core.limit import limit_load_for
+
+    for theta in (0.0, 30.0):
+        cfg = CaseConfig.from_dict({"material": {"cn": CN, "ct": CN, "mu_wall": 0.5}, "loading": {"theta": theta}})
+        r = limit_load_for(sample400, cfg)
+        ref = limit_load(sample400, CN, CN, 0.5, theta_deg=theta)
+        assert r.F_LA == ref.F_LA and r.theta_deg == ref.theta_deg == theta
+        assert np.array_equal(r.sample.vertices, ref.sample.vertices)
+
+
 def test_cli_generated_text():
     res = CliRunner().invoke(limit, ["--eta", "1", "--seed", "3", "--cells", "40"])
     assert res.exit_code == 0, res.output
