@@ -40,6 +40,20 @@ def test_weibull_fit_recovers_a_known_modulus_and_scale_within_its_interval():
     assert f["modulus_hi"] - f["modulus_lo"] < 2.0   # and the interval is informative
 
 
+def test_strength_mean_table_by_hand():
+    from rockcd.core.report.tables import tables
+
+    df = pd.DataFrame({"eta": [1.0, 1.0, 1.0, 2.0], "theta": [0.0, 0.0, 0.0, 30.0],
+                       "sigma_c_over_Cn": [0.9, 1.0, 1.1, 0.5]})
+    sm = tables(df)["strength_mean"]
+    assert list(sm.columns) == ["eta", "theta", "n", "sigma_c_over_Cn_mean", "sigma_c_over_Cn_std"]
+    a, b = sm.iloc[0], sm.iloc[1]
+    assert (a["eta"], a["theta"], a["n"], b["eta"], b["theta"], b["n"]) == (1.0, 0.0, 3, 2.0, 30.0, 1)
+    assert a["sigma_c_over_Cn_mean"] == pytest.approx(1.0) and a["sigma_c_over_Cn_std"] == pytest.approx(0.1)
+    assert b["sigma_c_over_Cn_mean"] == 0.5 and math.isnan(b["sigma_c_over_Cn_std"])   # one case: no spread
+    assert tables(df.iloc[:0])["strength_mean"].empty
+
+
 def test_weibull_intervals_cover_the_true_modulus_about_95_percent_of_the_time():
     rng = np.random.default_rng(5)
     hits = [weibull_fit(stats.weibull_min.rvs(10.0, scale=1.3, size=100, random_state=rng))
@@ -97,6 +111,20 @@ def test_spread_beside_a_verdict_is_the_interval_of_the_deciding_mean():
     txt = spread_text(df, 1)
     assert "±0.0248" in txt and "3–3 replicates" in txt
     assert "no interval" in spread_text(df[df["seed"] == 1], 1)
+
+
+def test_the_findings_table_shows_each_findings_spread_on_both_strengths():
+    from rockcd.core.report.html import _findings_html
+
+    df = _table(sig_c=[1.0, 1.1, 0.9, 1.2], sig_y=[0.6, 0.5, 0.7, 0.6])
+    df.loc[df["seed"] == 2, "Z_y"] = 5.8          # the yield view's Z spread differs from the peak's
+    page = _findings_html(evaluate(df), df, len(df), 0)
+    for k in range(1, 9):
+        assert f"spread: {spread_text(df, k)}</span>" in page, k
+        y = spread_text(strength_view(df, "yield"), k).replace("sigma_c_over_Cn", "sigma_y_over_Cn").replace(
+            "Z_star", "Z_y").replace("share_before_tc", "share_before_ty")
+        assert f"spread: {y}</span>" in page, k
+    assert "±0.0248" in page and "Z_y" in page
 
 
 def test_report_of_a_sweep_writes_both_strengths_intervals_and_weibull(ci_sweep_copy):

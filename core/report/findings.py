@@ -377,13 +377,22 @@ def strength_view(df: pd.DataFrame, strength: str) -> pd.DataFrame:
 def spread_text(df: pd.DataFrame, number: int) -> str:
     """The replicate spread of the quantity that decides a finding: the 95 % interval half-widths of its
     mean over the (eta, theta) points (median and largest), and the replicates per point."""
+    return spread_texts(df, (number,))[number]
+
+
+def spread_texts(df: pd.DataFrame, numbers=tuple(SPREAD_OF)) -> dict[int, str]:
+    """spread_text of each finding in ``numbers``, from one table of intervals."""
     from rockcd.core.report.stats import intervals
 
-    col = SPREAD_OF[number]
-    d = _energy_shares(df) if col == "share_before_tc" else df
-    if col not in d or d.empty:
+    d = _energy_shares(df)
+    cols = tuple(dict.fromkeys(SPREAD_OF[k] for k in numbers))
+    iv = intervals(d, cols) if not d.empty else None
+    return {k: _spread_of(iv, SPREAD_OF[k]) for k in numbers}
+
+
+def _spread_of(iv: pd.DataFrame | None, col: str) -> str:
+    if iv is None or f"{col}_ci" not in iv:
         return "n/a"
-    iv = intervals(d, (col,))
     h = iv[f"{col}_ci"].to_numpy(float)
     n = iv[f"{col}_n"].to_numpy(int)
     if not np.isfinite(h).any():

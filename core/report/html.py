@@ -12,7 +12,7 @@ import pandas as pd
 
 from rockcd.core.flags import flag_text
 from rockcd.core.report.figures import FIGURES
-from rockcd.core.report.findings import NOT_ENOUGH, NOT_SUPPORTED, SUPPORTED, Finding, spread_text, strength_view
+from rockcd.core.report.findings import NOT_ENOUGH, NOT_SUPPORTED, SUPPORTED, Finding, spread_texts, strength_view
 from rockcd.core.report.load import Results
 from rockcd.core.report.tables import TABLES
 
@@ -50,10 +50,11 @@ def _parts_html(f: Finding) -> str:
 def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -> str:
     peak, yld = both["peak"], both["yield"]
     rows = []
+    spreads = {s: spread_texts(strength_view(df, s)) for s in ("peak", "yield")}   # once, not per finding
     for fp, fy in zip(peak, yld):
         cp, cy = fp.verdict.replace(" ", "-"), fy.verdict.replace(" ", "-")
-        spread = spread_text(strength_view(df, "peak"), fp.number)
-        spread_y = spread_text(strength_view(df, "yield"), fy.number).replace(
+        spread = spreads["peak"][fp.number]
+        spread_y = spreads["yield"][fy.number].replace(
             "sigma_c_over_Cn", "sigma_y_over_Cn").replace("Z_star", "Z_y").replace("share_before_tc", "share_before_ty")
         rows.append(f"<tr><td>{fp.number}</td><td class='l'><b>Finding {fp.number}.</b> {_e(fp.claim)}</td>"
                     f"<td class='l {cy}'><b>{_e(fy.verdict)}</b></td><td class='l'>{_parts_html(fy)}"

@@ -31,17 +31,11 @@ def tables(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
     out = {}
     for name, cols in _TABLE_COLS.items():
         out[name] = pd.DataFrame({c: d[c] if c in d else pd.Series([np.nan] * len(d), dtype=float) for c in cols})
-    if len(d):
-        g = d.groupby(["eta", "theta"])["sigma_c_over_Cn"]
-        sm = g.agg(["count", "mean"]).reset_index()
-        sm["std"] = g.std(ddof=1).to_numpy() if (sm["count"] > 1).any() else np.nan
-        sm.loc[sm["count"] < 2, "std"] = np.nan
-        out["strength_mean"] = sm.rename(columns={"count": "n", "mean": "sigma_c_over_Cn_mean",
-                                                  "std": "sigma_c_over_Cn_std"})
-    else:
-        out["strength_mean"] = pd.DataFrame(columns=["eta", "theta", "n", "sigma_c_over_Cn_mean",
-                                                     "sigma_c_over_Cn_std"])
-    out["intervals"] = intervals(d)
+    iv = intervals(d)
+    # strength_mean: the peak strength's n, mean and std per (eta, theta), read from the intervals
+    out["strength_mean"] = iv.reindex(columns=["eta", "theta", "sigma_c_over_Cn_n", "sigma_c_over_Cn_mean",
+                                               "sigma_c_over_Cn_std"]).rename(columns={"sigma_c_over_Cn_n": "n"})
+    out["intervals"] = iv
     out["weibull"] = weibull_table(d)
     return out
 
