@@ -40,10 +40,10 @@ def tmp_files(d: Path) -> list:
     return sorted(p.name for p in Path(d).rglob(".*.tmp"))
 
 
-@pytest.fixture
-def enospc(monkeypatch):
-    """os.write fails with ENOSPC on the temporary files of HDF5 outputs (the case, sample, FCLIB files):
-    a full disk as the writer sees it, without needing a small file system."""
+def full_disk(monkeypatch, matches, nth: int | None = None) -> list:
+    """os.write fails with ENOSPC on the files whose name (read from /proc/self/fd) ``matches``: on every
+    write to them, or only on the ``nth`` such write (1-based). A full disk as the writer sees it, without
+    needing a small file system. Returns the names of the writes that matched, as they come."""
     real = os.write
     hits = []
 
@@ -52,13 +52,25 @@ def enospc(monkeypatch):
             name = os.readlink(f"/proc/self/fd/{fd}")
         except OSError:
             name = ""
-        if name.endswith(".tmp") and ".h5." in name:
+        if matches(name):
             hits.append(name)
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            if nth is None or len(hits) == nth:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real(fd, data)
 
     monkeypatch.setattr(os, "write", fake)
     return hits
+
+
+def h5_tmp(name: str) -> bool:
+    """The temporary file of an HDF5 output (the case, sample, FCLIB files)."""
+    return name.endswith(".tmp") and ".h5." in name
+
+
+@pytest.fixture
+def enospc(monkeypatch):
+    """Every write to the temporary file of an HDF5 output fails with ENOSPC."""
+    return full_disk(monkeypatch, h5_tmp)
 
 
 @pytest.fixture
@@ -120,21 +132,7 @@ def test_a_temporary_file_a_killed_writer_left_is_removed_by_the_next_write(tmp_
 def test_sweep_on_a_full_disk_keeps_the_other_cases_and_records_the_error(tmp_path, monkeypatch):
     from rockcd.core.case_io import CaseFile
 
-    real = os.write
-    count = {"h5": 0}
-
-    def fake(fd, data):     # the second case file to be written hits a full disk
-        try:
-            name = os.readlink(f"/proc/self/fd/{fd}")
-        except OSError:
-            name = ""
-        if name.endswith(".tmp") and ".h5." in name:
-            count["h5"] += 1
-            if count["h5"] == 2:
-                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        return real(fd, data)
-
-    monkeypatch.setattr(os, "write", fake)
+    full_disk(monkeypatch, h5_tmp, nth=2)     # the second case file to be written hits a full disk
     cfg = tmp_path / "s.yaml"
     cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
                                    "grid": {"product": {"loading.theta": [0, 45, 90]}},
@@ -498,18 +496,7 @@ def test_a_full_disk_that_also_takes_the_error_record_still_reports_the_case(tmp
     from rockcd.core.config import load_case
     from rockcd.core.sweep import run_case_worker
 
-    real = os.write
-
-    def fake(fd, data):     # every temporary file fails: the case file and the error record
-        try:
-            name = os.readlink(f"/proc/self/fd/{fd}")
-        except OSError:
-            name = ""
-        if name.endswith(".tmp"):
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        return real(fd, data)
-
-    monkeypatch.setattr(os, "write", fake)
+    full_disk(monkeypatch, lambda name: name.endswith(".tmp"))   # every temporary file: case file and error record
     cfg = load_case(None, ["sample.n_cells=20", "sample.exact_cells=true", "output.progress=false"])
     res = run_case_worker("c", cfg.to_dict(), str(tmp_path / "c.h5"), str(tmp_path / "errors" / "c.json"))
     assert res["status"] == "error" and "no space left on device" in res["error"]
