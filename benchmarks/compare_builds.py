@@ -17,24 +17,10 @@ import subprocess
 import sys
 
 CHILD = r"""
-import statistics, sys, time
-import numpy as np
-from rockcd.core.bench import grid_scene
-from rockcd.solver_ext import DRIVE_FORCE, World, make_settings
+import sys, time
+from rockcd.core.bench import measure_rate
 n, sweeps = int(sys.argv[1]), 50
-steps = max(2, int(2e7 / (4 * n * n * sweeps)))
-arrays = grid_scene(n)
-rates = []
-for _ in range(5):
-    s = make_settings(h=1e-3, drive_mode=DRIVE_FORCE, drive_rate=1e6, tol=1e-300, max_sweeps=sweeps, alert=1e-4,
-                      record_every=1000)
-    with World(s, arrays) as w:
-        w.advance(2)
-        t0 = time.process_time()
-        _, st = w.advance(steps)
-        dt = time.process_time() - t0
-    rates.append(float((st["sweeps"].astype(np.int64) * st["n_contacts"]).sum()) / dt)
-print(int(st["n_contacts"][0]), statistics.median(rates), min(rates), max(rates))
+print(*measure_rate(n, max(2, int(2e7 / (4 * n * n * sweeps))), sweeps, 5, clock=time.process_time))
 """
 
 

@@ -142,6 +142,17 @@ def test_bench_stability_rejects_an_unknown_grid_key(tmp_path):
     assert res.exit_code != 0 and "unknown stability grid key" in res.output
 
 
+def test_measure_rate_counts_every_sweep_of_every_contact_on_the_clock_it_is_given():
+    ticks = iter(range(100))
+    # a clock that moves 1 s from one reading to the next: each timed advance lasts exactly 1 s, so the
+    # rate is the update count, 5 sweeps (tol is unreachable) x the contact points of each of the 3 steps
+    # (about the first step's: a few contacts come and go from step to step)
+    points, med, lo, hi = B.measure_rate(4, steps=3, sweeps=5, repeats=2, clock=lambda: float(next(ticks)))
+    assert points > 4 * 4 * 4          # 64 bond points of the 4 x 4 grid, and the cell/platen contacts
+    assert med == lo == hi             # the same count in both repeats (deterministic solver)
+    assert med % 5 == 0 and 0.9 * 3 * 5 * points <= med <= 1.1 * 3 * 5 * points
+
+
 def test_bench_solver_on_two_sizes(tmp_path):
     out = tmp_path / "solver.csv"
     res = CliRunner().invoke(bench, ["solver", "--points", "1e3,4e3", "--repeats", "1", "--updates", "2e6",

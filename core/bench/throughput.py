@@ -51,12 +51,14 @@ def machine() -> str:
     return f"{platform.node()} | {cpu} | {os.cpu_count()} cores"
 
 
-def measure_rate(n: int, steps: int, sweeps: int, repeats: int) -> tuple[int, float, float, float]:
+def measure_rate(n: int, steps: int, sweeps: int, repeats: int,
+                 clock=time.perf_counter) -> tuple[int, float, float, float]:
     """(contact points, median, min, max updates/s) of an n x n grid scene, every step max_sweeps sweeps.
 
     One update = one exact local solve of one contact point. The scene is
     under a constant compressive load (no failure) and tol is unreachable,
     so every step sweeps exactly ``sweeps`` times over the same contacts.
+    clock: the seconds the rate is per (wall time; time.process_time: CPU time).
     """
 
     arrays = grid_scene(n)
@@ -67,9 +69,9 @@ def measure_rate(n: int, steps: int, sweeps: int, repeats: int) -> tuple[int, fl
                           alert=1e-4, record_every=1000)
         with World(s, arrays) as w:
             w.advance(2)  # contacts detected, impulses warm
-            t0 = time.perf_counter()
+            t0 = clock()
             _, st = w.advance(steps)
-            dt = time.perf_counter() - t0
+            dt = clock() - t0
         updates = float((st["sweeps"].astype(np.int64) * st["n_contacts"]).sum())
         points = int(st["n_contacts"][0])
         rates.append(updates / dt)
