@@ -30,21 +30,11 @@ import time
 from pathlib import Path
 
 from _results import RESULTS, append_rows
+from rockcd.core.bench import machine
 
 HERE = Path(__file__).resolve().parent
 YADE_SCRIPT = HERE / "yade_disc.py"
 ONE_CORE = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-
-
-def machine() -> str:
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        for line in out.splitlines():
-            if line.startswith("Model name"):
-                return line.split(":", 1)[1].strip()
-    except (OSError, subprocess.CalledProcessError):
-        pass
-    return "unknown"
 
 
 def timed(cmd: list[str], env: dict) -> tuple[str, float, float]:
