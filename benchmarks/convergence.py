@@ -22,7 +22,7 @@ from joblib import Parallel, delayed
 
 from _results import append_rows
 from rockcd.core.config import load_case
-from rockcd.core.measure import yield_point
+from rockcd.core.measure import yield_fields
 from rockcd.core.run import run_case
 
 
@@ -39,13 +39,10 @@ def variants(cfg):
 
 
 def yield_at(r, share):
-    """F_y of a finished run read with the offset share * delta_c (the rule of rockcd.core.measure)."""
-    col = {c: k for k, c in enumerate(r.columns)}
-    t_fail = r.summary["t_fail"]
-    upto = int((r.series[:, col["time"]] <= (t_fail if t_fail is not None else float("inf"))).sum()) - 1
-    u, f, off = r.series[:, col["disp"]], r.series[:, col["F_fixed"]], share * r.config.delta_c
-    hit = yield_point(u, f, off, upto=upto)
-    return float("nan") if hit is None else hit[1]
+    """F_y of a finished run read with the offset share * delta_c: the summary's own rule
+    (rockcd.core.measure.yield_fields) with loading.yield_offset = share."""
+    cfg = r.config.with_overrides({"loading.yield_offset": share})
+    return yield_fields(cfg, r.columns, r.series, r.summary["t_fail"], r.sample.diameter, r.sample.n_cells)["F_y"]
 
 
 def one(base, name, over, offsets=()):
