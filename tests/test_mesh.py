@@ -248,6 +248,20 @@ def test_non_convex_cell_rejected_naming_it():
         sample_from_cells(cells)
 
 
+@pytest.mark.parametrize("bad, needle", [(float("nan"), "got nan"), (float("-inf"), "got -inf"),
+                                         (2e6, "beyond 1e+06 m")])
+def test_a_non_finite_or_absurd_coordinate_is_named_with_its_cell(bad, needle):
+    cells = [[[0, 0], [1, 0], [1, 1], [0, 1]], [[1, 0], [2, 0], [2, 1], [1, 1]], [[0, 1], [1, 1], [bad, 2]]]
+    with pytest.raises(ValueError, match="cell 2: ") as e:
+        sample_from_cells(cells)
+    assert needle in str(e.value)
+    with pytest.raises(ValueError, match="vertices: .*row 2"):   # the Sample's own check names the array
+        s = sample_from_cells(cells[:2])
+        v = s.vertices.copy()
+        v[2, 0] = bad
+        Sample(v, s.offsets, s.bonds, s.bond_ends, s.bond_length, s.diameter, s.center)
+
+
 def test_overlapping_cells_rejected_naming_both():
     cells = [
         [[0, 0], [1, 0], [1, 1], [0, 1]],

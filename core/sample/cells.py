@@ -9,19 +9,24 @@ from scipy.spatial import cKDTree
 
 from rockcd.core import geometry as geo
 from rockcd.core.sample.checks import check_diameter
-from rockcd.core.sample.model import FORMAT_VERSION, Sample
+from rockcd.core.sample.model import FORMAT_VERSION, Sample, check_coordinates
 
 
-def _clean_polygon(k: int, c, tol: float) -> np.ndarray:
-    """Cell k as a CCW convex (m, 2) array without repeated vertices, or ValueError naming k."""
+def _cell_array(k: int, c) -> np.ndarray:
+    """Cell k's vertices as an (m, 2) float array of finite coordinates within MAX_COORD, or ValueError naming k."""
     try:
         a = np.asarray(c, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"cell {k}: vertices must be a list of [x, y] number pairs") from None
     if a.ndim != 2 or a.shape[1] != 2:
         raise ValueError(f"cell {k}: expected a list of [x, y] pairs, got an array of shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"cell {k}: vertices must be finite numbers (found NaN or inf)")
+    check_coordinates(a, f"cell {k}")
+    return a
+
+
+def _clean_polygon(k: int, a: np.ndarray, tol: float) -> np.ndarray:
+    """Cell k (an array from _cell_array) as a CCW convex (m, 2) array without repeated vertices, or ValueError
+    naming k."""
     # drop repeated vertices (also a closing copy of the first vertex)
     nxt = np.roll(a, -1, axis=0)
     a = a[np.linalg.norm(nxt - a, axis=1) > tol]
@@ -168,17 +173,8 @@ def sample_from_cells(cells, diameter: float | None = None, tol: float | None = 
         cells = list(cells)
     if not isinstance(cells, (list, tuple)) or len(cells) == 0:
         raise ValueError("cells must be a non-empty list of polygons")
-    raw = []
-    for k, c in enumerate(cells):
-        try:
-            a = np.asarray(c, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"cell {k}: vertices must be a list of [x, y] number pairs") from None
-        if a.ndim != 2 or a.shape[1] != 2 or not np.all(np.isfinite(a)):
-            raw.append(None)
-        else:
-            raw.append(a)
-    good = [a for a in raw if a is not None and a.size]
+    raw = [_cell_array(k, c) for k, c in enumerate(cells)]   # checked before they size the tolerance
+    good = [a for a in raw if a.size]
     allv = np.vstack(good) if good else np.zeros((1, 2))
     size = float(np.max(np.ptp(allv, axis=0))) if good else 0.0
     if tol is None:
@@ -186,7 +182,7 @@ def sample_from_cells(cells, diameter: float | None = None, tol: float | None = 
     tol = float(tol)
     if not (math.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a positive length [m], got {tol!r}")
-    polys = [_clean_polygon(k, c, tol) for k, c in enumerate(cells)]
+    polys = [_clean_polygon(k, a, tol) for k, a in enumerate(raw)]
     counts = np.array([p.shape[0] for p in polys])
     offsets = np.concatenate([[0], np.cumsum(counts)])
     vertices = np.vstack(polys)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import h5py
@@ -11,7 +10,7 @@ import numpy as np
 
 from rockcd.core.files import atomic_h5, json_safe, open_h5, write_bytes_atomic
 from rockcd.core.sample.cells import sample_from_cells
-from rockcd.core.sample.model import FORMAT_VERSION, MAX_COORD, Sample
+from rockcd.core.sample.model import FORMAT_VERSION, Sample
 
 
 class SampleFileError(ValueError):
@@ -64,10 +63,7 @@ def load_json(path) -> Sample:
             for v in q:
                 if isinstance(v, bool) or not isinstance(v, (int, float)):
                     raise SampleFileError(f"{p}: cell {k}: coordinates must be numbers, got {v!r}")
-                if not math.isfinite(v):
-                    raise SampleFileError(f"{p}: cell {k}: coordinates must be finite, got {v!r}")
-                if abs(v) > MAX_COORD:
-                    raise SampleFileError(f"{p}: cell {k}: coordinate {v!r} m is beyond {MAX_COORD:g} m")
+    # finite and within MAX_COORD: sample_from_cells checks (naming the cell and the value)
     diameter = data.get("diameter")
     if diameter is not None and (isinstance(diameter, bool) or not isinstance(diameter, (int, float))):
         raise SampleFileError(f'{p}: "diameter" must be a number [m], got {diameter!r}')

@@ -26,6 +26,20 @@ def _readonly(a, dtype):
 MAX_COORD = 1e6   # [m]: a coordinate beyond this is an error (a disc of a thousand km is not a rock sample)
 
 
+def check_coordinates(arr, where: str) -> None:
+    """ValueError naming ``where``, the row and the value of the first coordinate in arr that is not a finite
+    number within MAX_COORD of the origin."""
+    a = np.asarray(arr, dtype=np.float64)
+    bad = ~np.isfinite(a)
+    if bad.any():
+        at = tuple(np.argwhere(bad)[0])
+        raise ValueError(f"{where}: non-finite coordinate (NaN or inf) at row {at[0]}: got {float(a[at])!r}")
+    big = np.abs(a) > MAX_COORD
+    if big.any():
+        at = tuple(np.argwhere(big)[0])
+        raise ValueError(f"{where}: coordinate {float(a[at]):g} m at row {at[0]} is beyond {MAX_COORD:g} m")
+
+
 def check_sample_values(s) -> None:
     """ValueError naming the first nonsense in a sample's arrays: non-finite or absurd numbers,
     a non-positive diameter, bonds naming cells that do not exist, negative bond lengths."""
@@ -33,15 +47,7 @@ def check_sample_values(s) -> None:
     if not (math.isfinite(d) and 0.0 < d <= 2 * MAX_COORD):
         raise ValueError(f"diameter must be a positive finite length [m], got {d!r}")
     for name, arr in (("vertices", s.vertices), ("bond_ends", s.bond_ends), ("center", s.center)):
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            k = int(np.argwhere(bad)[0][0])
-            raise ValueError(f"{name}: non-finite coordinate (NaN or inf) at row {k}")
-        big = np.abs(arr) > MAX_COORD
-        if big.any():
-            k = int(np.argwhere(big)[0][0])
-            raise ValueError(f"{name}: coordinate {float(arr[tuple(np.argwhere(big)[0])]):g} m at row {k} is beyond "
-                             f"{MAX_COORD:g} m")
+        check_coordinates(arr, name)
     if np.any(np.diff(s.offsets) < 0):
         raise ValueError("offsets must be non-decreasing")
     n = s.offsets.size - 1
