@@ -57,7 +57,11 @@ def measure_rate(n: int, steps: int, sweeps: int, repeats: int,
 
     One update = one exact local solve of one contact point. The scene is
     under a constant compressive load (no failure) and tol is unreachable,
-    so every step sweeps exactly ``sweeps`` times over the same contacts.
+    so every step sweeps exactly ``sweeps`` times over its contacts. The
+    contact set changes a little from step to step (a 26 x 26 grid at 50
+    sweeps: 5,080, 5,104, 5,064 points in its first three timed steps):
+    the rate counts each step's own; the points returned are the first
+    timed step's.
     clock: the seconds the rate is per (wall time; time.process_time: CPU time).
     """
 
