@@ -43,6 +43,31 @@ def test_pareto_front_on_a_synthetic_set():
     assert B.pareto_front([], []).tolist() == []
 
 
+def test_log_axis_inside_one_decade_is_labelled():
+    # wall times of 1.3-5.4 s hold no power of ten: matplotlib's default labels none of the ticks
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rockcd.core.bench.accuracy import label_log_axis
+
+    fig, ax = plt.subplots()
+    ax.plot([1.3, 5.4], [0.03, 0.25])
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    label_log_axis(ax.xaxis)
+    label_log_axis(ax.yaxis)
+    fig.canvas.draw()
+    lo, hi = ax.get_xlim()
+    shown = [t.get_text() for t in ax.get_xticklabels() if t.get_text() and lo <= t.get_position()[0] <= hi]
+    assert shown == ["2", "5"]
+    lo, hi = ax.get_ylim()
+    shown = [t.get_text() for t in ax.get_yticklabels() if t.get_text() and lo <= t.get_position()[1] <= hi]
+    assert shown == ["0.05", "0.1", "0.2"]
+    plt.close(fig)
+
+
 def test_grid_option_parsing():
     g = B.parse_grid_option(["solver.h=*2,0.001", "solver.warm_start=false", "solver.max_sweeps=100"])
     assert g == {"solver.h": ["*2", 0.001], "solver.warm_start": [False], "solver.max_sweeps": [100]}
@@ -135,6 +160,23 @@ def test_bench_stability_on_a_tiny_map(tmp_path):
     assert all(b["criterion"] and b["boundary"] for b in bounds)
     assert (tmp_path / "stability.png").stat().st_size > 10_000
     assert "criterion" in res.output
+
+
+def test_a_run_that_makes_energy_is_diverged():
+    # Jacobi at omega = 0.4 with momentum blows up on the 40-cell case without overflowing the poses:
+    # F_c comes out finite, ~10x a real one, with a kinetic energy thousands of times the work the
+    # platens did. A passive, dissipative assembly cannot hold more kinetic energy than the work put
+    # in, so the run is a divergence; the Gauss-Seidel run of the same case is not.
+    from rockcd.core.bench.variants import _run_one
+
+    base = CaseConfig().with_overrides({"sample.n_cells": 40, "sample.exact_cells": True, "solver.h": 0.008,
+                                        "output.progress": False})
+    smp = load_or_generate_sample(base)
+    jac = _run_one({}, base.with_overrides({"solver.jacobi": True, "solver.omega": 0.4}).to_dict(), smp)
+    assert jac["error"] == "" and np.isfinite(jac["F_c"]) and "overflow" not in jac["warnings"]
+    assert jac["kinetic_ratio_at_Fc"] > 1.0 and jac["diverged"]
+    gs = _run_one({}, base.to_dict(), smp)
+    assert gs["kinetic_ratio_at_Fc"] < 0.05 and not gs["diverged"]
 
 
 def test_bench_stability_rejects_an_unknown_grid_key(tmp_path):

@@ -140,6 +140,19 @@ def pareto_front(cost: Sequence[float], error: Sequence[float]) -> np.ndarray:
     return out
 
 
+def label_log_axis(axis) -> None:
+    """Labelled ticks at 1, 2 and 5 of every decade on a log axis.
+
+    Matplotlib's default labels only the powers of ten; a range inside one
+    decade (e.g. wall times of 1.3-5.4 s) then has no label at all.
+    """
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FormatStrFormatter("%g"))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def _floor(v, lo=1e-5):
     return np.maximum(np.nan_to_num(np.asarray(v, float), nan=np.nan), lo)
 
@@ -150,8 +163,6 @@ def plot_accuracy(rows: Sequence[Mapping], info: Mapping, path: str | Path, titl
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.ticker import NullFormatter
-
     cands = [r for r in rows if r["kind"] != "reference" and math.isfinite(r["wall_s"])]
     fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), layout="constrained")
     lo = 1e-5
@@ -179,8 +190,8 @@ def plot_accuracy(rows: Sequence[Mapping], info: Mapping, path: str | Path, titl
             ax.axhline(nf, color="0.5", ls=":", lw=1, label="ordering noise floor")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.yaxis.set_minor_formatter(NullFormatter())
+        for axis in (ax.xaxis, ax.yaxis):
+            label_log_axis(axis)
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel(f"|error of {name}| vs the reference run")
         ax.grid(True, which="both", alpha=0.25)

@@ -14,7 +14,7 @@ import math
 import time
 import warnings
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import joblib
 import numpy as np
@@ -132,11 +132,18 @@ def _run_one(meta: dict, cfg_dict: dict, sample) -> dict:
     row["max_error"] = float(np.max(err)) if len(err) else math.nan
     row["flags"] = ";".join(s.get("flags", []))
     row["error"] = ""
-    # diverged: the poses overflowed, or the sample never carried a load (a blown-up assembly)
-    d = cfg.sample.diameter
-    row["diverged"] = bool("overflow" in row["warnings"] or not math.isfinite(row["F_c"])
-                           or row["F_c"] < 1e-3 * cfg.material.cn * d)
+    row["diverged"] = diverged(row, cfg)
     return row
+
+
+def diverged(row: Mapping, cfg) -> bool:
+    """A blown-up run: the poses overflowed, the sample never carried a load, or the kinetic energy
+    at F_c exceeds the work the platens did (energy a passive, dissipative assembly cannot have:
+    the solver made it; seen with Jacobi and momentum, F_c ~1e28 N/m in 6 steps)."""
+    d = cfg.sample.diameter
+    k = row.get("kinetic_ratio_at_Fc", math.nan)
+    return bool("overflow" in row.get("warnings", "") or not math.isfinite(row["F_c"])
+                or row["F_c"] < 1e-3 * cfg.material.cn * d or (math.isfinite(k) and k > 1.0))
 
 
 def run_variants(jobs: Sequence[tuple[dict, Any, Any]], n_jobs: int = 2,
