@@ -19,6 +19,8 @@ same result): ``--velocity-from results/paper_replicates`` copies them instead o
     python benchmarks/paper_definition.py [--n-jobs 2] [--only "force 20000;force 40000"]
     python benchmarks/paper_definition.py --velocity-from results/paper_replicates
     python benchmarks/paper_definition.py --table
+    python benchmarks/paper_definition.py --solver momentum [--n-jobs 2]   # NSGS + momentum, its own CSV
+    python benchmarks/paper_definition.py --solver momentum --table
 """
 
 from __future__ import annotations
@@ -49,14 +51,17 @@ VARIANTS = {
     "force 5000": {"loading.mode": "force", "loading.force_rate": 5000.0},
 }
 # the solver of the recorded study (benchmarks/results/paper_definition.csv, 2026-12-14): plain NSGS, the
-# default then; pinned so that a resumed study does not mix rows of the momentum default into that CSV
-PINNED = {"solver.acceleration": "none"}
+# default then; pinned so that a resumed study does not mix rows of the momentum default into that CSV.
+# --solver momentum runs the same study with the default NSGS + momentum into its own CSV.
+SOLVERS = {"plain": ({"solver.acceleration": "none"}, OUT),
+           "momentum": ({"solver.acceleration": "momentum"}, OUT.with_name("paper_definition_momentum.csv"))}
+PINNED = SOLVERS["plain"][0]
 KEYS = ("sigma_y_over_Cn", "disp_y", "sigma_c_over_Cn", "disp_c", "t_c", "Ec_over_2gamma_d", "Z_star",
         "kinetic_ratio_at_Fc", "nonconverged_fraction", "steps", "sweeps", "wall_s")
 
 
-def one(variant: str, eta: float, theta: float) -> dict:
-    over = {"sample.eta": eta, "loading.theta": theta, "output.progress": False, **PINNED, **VARIANTS[variant]}
+def one(variant: str, eta: float, theta: float, pinned: dict = PINNED) -> dict:
+    over = {"sample.eta": eta, "loading.theta": theta, "output.progress": False, **pinned, **VARIANTS[variant]}
     cfg = load_case(None, [f"{k}={v}" for k, v in over.items()])
     s = run_case(cfg, progress=False).summary
     return {"variant": variant, "eta": eta, "theta": theta, **{k: s[k] for k in KEYS},
@@ -98,11 +103,17 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n-jobs", type=int, default=1)
     ap.add_argument("--only", default="", help="variant names separated by ';' (default: all)")
-    ap.add_argument("--out", default=str(OUT))
+    ap.add_argument("--solver", choices=list(SOLVERS), default="plain",
+                    help="plain NSGS (the recorded study) or NSGS + momentum (the default since 2026-12-15)")
+    ap.add_argument("--out", default=None, help="CSV to append to [default: the --solver's own CSV]")
     ap.add_argument("--table", action="store_true", help="print the markdown table of --out and stop")
     ap.add_argument("--velocity-from", default=None, help="a results directory whose seed-1 cases are the velocity runs")
     args = ap.parse_args()
-    out = Path(args.out)
+    pinned, own = SOLVERS[args.solver]
+    out = Path(args.out) if args.out else own
+    other = [o for name, (_, o) in SOLVERS.items() if name != args.solver]
+    if out.resolve() in [o.resolve() for o in other]:
+        sys.exit(f"{out} holds the rows of another solver; --solver {args.solver} writes {own}")
     if args.table:
         print(table(out))
         return
@@ -112,7 +123,7 @@ def main():
         have = set()
         if out.exists():
             have = {(r["variant"], float(r["eta"]), float(r["theta"])) for r in csv.DictReader(out.open())}
-        base = load_case(None, ["output.progress=false"] + [f"{k}={v}" for k, v in PINNED.items()])
+        base = load_case(None, ["output.progress=false"] + [f"{k}={v}" for k, v in pinned.items()])
         for path in sorted(Path(args.velocity_from, "cases").glob("*.h5")):
             with CaseFile(path) as cf:
                 s, c = cf.summary, cf.config
@@ -140,7 +151,7 @@ def main():
         done = {(r["variant"], float(r["eta"]), float(r["theta"])) for r in csv.DictReader(out.open())}
     jobs = [(v, float(e), float(t)) for v in names for e, t in SAMPLES if (v, float(e), float(t)) not in done]
     print(f"{len(jobs)} runs to do ({len(done)} in {out} already)", flush=True)
-    for row in Parallel(n_jobs=args.n_jobs, return_as="generator_unordered")(delayed(one)(*j) for j in jobs):
+    for row in Parallel(n_jobs=args.n_jobs, return_as="generator_unordered")(delayed(one)(*j, pinned) for j in jobs):
         append_rows(out, [row])
         print(f"{row['variant']:32s} eta={row['eta']:g} theta={row['theta']:g}  sigma_y/C_n={row['sigma_y_over_Cn']:.3f}"
               f"  sigma_c/C_n={row['sigma_c_over_Cn']:.3f}  {row['wall_s']:.0f} s  {row['flags']}", flush=True)
