@@ -45,21 +45,23 @@ THRESHOLDS = {
 }
 RELIABILITY_TEXT = {
     "loose_tolerance": "solver.tol above {max_tol:g}: the unconverged NSGS iterate acts as a compliance and the "
-                       "sample fails early (F_c -9 % at 3e-4, -16 % at 1e-3; stability map part b)",
+                       "sample fails early (F_c -5 % at 3e-4, -23 % at 1e-3; plain NSGS -9 %, -16 %; stability map part b)",
     "few_sweeps": "solver.max_sweeps below {min_max_sweeps:g}: steps stop at the cap, the rigid cells turn "
-                  "'elastic' and the sample weaker (-10 % at 300, -17 % at 100 sweeps; map part b)",
+                  "'elastic' and the sample weaker (-14 % at 30 sweeps; at 100-300, 9-69 % of the steps stop at the cap; "
+                  "plain NSGS: -10 % at 300, -17 % at 100; map part b)",
     "force_ramp_inertia": "loading.mode force: once the first mechanism forms the platen accelerates and the "
-                          "peak reaction carries inertia (kinetic energy 6-13 % of the work, F_c +5 to +33 %; "
+                          "peak reaction carries inertia (kinetic energy 6-15 % of the work, F_c +4 to +31 %; "
                           "map part a)",
     "fast_loading": "platen speed above {max_velocity:g} m/s: the reaction carries inertia and rate effects "
-                    "(F_c +7 to +49 % at 0.08-0.16 m/s; map part a)",
+                    "(F_c up to +17 % at 0.08 m/s, +12 to +63 % at 0.16 m/s; map part a)",
     "coarse_step": "solver.h above {max_h:g} s or platen travel per step above {max_travel_per_step:g} delta_c: "
-                   "too few steps per bond failure (F_c -4 to -12 % at h = 8-16 ms; +10 % and a 42 % spread over "
-                   "contact orderings for a brittle delta_c at the default h; map parts a, c)",
-    "jacobi_unstable": "solver.jacobi: Jacobi sweeps diverge (omega >= 0.6), stall at the sweep cap (0.4) or "
-                       "converge to a much weaker sample (0.2: F_c -21 %); map part d",
+                   "too few steps per bond failure (F_c -3 % at h = 8 ms, -6 to -7 % at 16 ms; -16 % and a 30 % spread "
+                   "over contact orderings for a brittle delta_c at the default h; map parts a, c)",
+    "jacobi_unstable": "solver.jacobi: Jacobi sweeps diverge (omega >= 0.4; plain NSGS: >= 0.6, stalls at 0.4) or, at "
+                       "omega 0.2, need 2.2 x the sweeps of Gauss-Seidel (plain NSGS: F_c -21 %); map part d",
     "under_relaxed": "solver.omega below {min_omega:g}: smaller updates per sweep meet the tolerance earlier, "
-                     "the sample comes out weaker (Gauss-Seidel: -6 % at 0.6, -11 % at 0.2; map part d)",
+                     "the sample comes out weaker (Gauss-Seidel: -8 % at 0.2, within +3 % at 0.4-0.8; plain NSGS: -6 % "
+                     "at 0.6, -11 % at 0.2; map part d)",
 }
 
 
