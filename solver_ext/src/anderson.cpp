@@ -148,7 +148,7 @@ double FusedMomentum::next(double fn) {
 void World::accel_begin() {
     if (fused_momentum()) {
         mom.begin();
-        mom_prev.resize(2 * hot.size() + 3 * state.size());
+        mom_prev.resize(2 * hot.size() + 3 * state.size());  // rows, then bodies
         return;
     }
     const int nc = static_cast<int>(hot.size());
@@ -169,19 +169,14 @@ void World::accel_after_sweep(double num) {
     const int nc = static_cast<int>(hot.size());
     const int nb = static_cast<int>(state.size());
     if (fused_momentum()) {
-        // x = (1 + beta) G_k - beta G_{k-1}, element by element as SweepAccelerator's mix; the
-        // sweep's output is kept as G_{k-1} of the next one (beta = 0: no mixing, output kept)
+        // x = (1 + beta) G_k - beta G_{k-1}, element by element as SweepAccelerator's mix, with
+        // the sweep's output kept as G_{k-1} of the next one (beta = 0: no mixing, output kept):
+        // here for the bodies' velocities, and for the rows' impulses by the next sweep as it
+        // visits each row (sweep_rows, step_solve.cpp: one walk over the rows fewer)
         const double beta = mom.next(std::sqrt(num)), a = 1.0 + beta;
-        double* p = mom_prev.data();
-        for (int i = 0; i < nc; ++i, p += 2) {
-            const double gn = hot[i].rn, gt = hot[i].rt;
-            if (beta != 0.0) {
-                hot[i].rn = a * gn - beta * p[0];
-                hot[i].rt = a * gt - beta * p[1];
-            }
-            p[0] = gn;
-            p[1] = gt;
-        }
+        mom_beta = beta;
+        mom_rows_pending = true;
+        double* p = mom_prev.data() + 2 * static_cast<size_t>(nc);
         for (int i = 0; i < nb; ++i, p += 3) {
             BodyState& s = state[i];
             const double vx = s.v.x(), vy = s.v.y(), w = s.w;

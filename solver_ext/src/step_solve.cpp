@@ -90,12 +90,31 @@ inline void hot_apply(BodyState* st, const HotRow& c, D2 dr) {
 // the changes (num) and of the impulses (den). A template per variant, so
 // that the row loop carries no branch on the settings; omega = 1 skips the
 // multiplication (1 * x == x exactly: the same numbers).
-template <bool kBack, bool kJacobi, bool kRelax>
-void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, double& num_out, double& den_out) {
+//
+// Momentum (kMom, forward sweeps only; World::accel_after_sweep has already
+// extrapolated the bodies' velocities): each row's impulse G, the last
+// sweep's output, is kept in prev[2k..2k+1] as the next sweep's G_prev when
+// the row is visited, and for kMom == kMomMix first extrapolated to
+// r = (1 + beta) G - beta G_prev, the arithmetic a separate pass over the
+// rows between the sweeps would do (same operations, same bits), without
+// that pass's second walk over the rows.
+enum { kMomOff = 0, kMomKeep = 1, kMomMix = 2 };
+
+template <bool kBack, bool kJacobi, bool kRelax, int kMom>
+void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, double beta, double* prev,
+                double& num_out, double& den_out) {
+    static_assert(!(kBack && kMom != kMomOff), "momentum runs on forward sweeps");
     D2 acc = splat(0.0);  // (num, den)
+    const D2 mom_a = splat(1.0 + beta), mom_b = splat(beta);
     for (int i = 0; i < nc; ++i) {
         const int k = kBack ? nc - 1 - i : i;
         HotRow& c = rows[k];
+        D2 r0 = load2(&c.rn);  // the impulse the local solve starts from
+        if (kMom != kMomOff) {
+            const D2 g = r0;
+            if (kMom == kMomMix) r0 = mom_a * g - mom_b * load2(prev + 2 * k);
+            store2(prev + 2 * k, g);
+        }
         // relative velocity (un, ut) from the bodies' velocities (as rel_vel)
         const BodyState& sa = st[c.a];
         const BodyState& sb = st[c.b];
@@ -105,7 +124,6 @@ void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, d
                      load2(&c.cna) * splat(sa.w);
         // q = u - W r : the contact's velocity without its own impulse
         const D2 w1 = load2(&c.wnn), w2 = load2(&c.wnt);  // (wnn, wnt), (wnt, wtt)
-        const D2 r0 = load2(&c.rn);
         const D2 q = (u - w1 * splat(r0[0])) - w2 * splat(r0[1]);
         // solve_local's first two cases (a separating frictional contact;
         // stick: the commonest) inline with its arithmetic, then its others
@@ -145,14 +163,24 @@ void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, d
     den_out = acc[1];
 }
 
-using SweepFn = void (*)(HotRow*, int, BodyState*, double, double*, double&, double&);
+using SweepFn = void (*)(HotRow*, int, BodyState*, double, double*, double, double*, double&, double&);
 
-SweepFn pick_sweep(bool back, bool jacobi, bool relax) {
-    static const SweepFn table[8] = {
-        sweep_rows<false, false, false>, sweep_rows<false, false, true>, sweep_rows<false, true, false>,
-        sweep_rows<false, true, true>,   sweep_rows<true, false, false>, sweep_rows<true, false, true>,
-        sweep_rows<true, true, false>,   sweep_rows<true, true, true>};
-    return table[(back ? 4 : 0) + (jacobi ? 2 : 0) + (relax ? 1 : 0)];
+template <bool kJacobi, bool kRelax>
+SweepFn pick_forward(int mom) {
+    return mom == kMomMix    ? sweep_rows<false, kJacobi, kRelax, kMomMix>
+           : mom == kMomKeep ? sweep_rows<false, kJacobi, kRelax, kMomKeep>
+                             : sweep_rows<false, kJacobi, kRelax, kMomOff>;
+}
+
+// the variant of a sweep; mom: kMomOff/kMomKeep/kMomMix (forward sweeps only)
+SweepFn pick_sweep(bool back, bool jacobi, bool relax, int mom = kMomOff) {
+    if (back) {
+        static const SweepFn table[4] = {sweep_rows<true, false, false, kMomOff>, sweep_rows<true, false, true, kMomOff>,
+                                         sweep_rows<true, true, false, kMomOff>, sweep_rows<true, true, true, kMomOff>};
+        return table[(jacobi ? 2 : 0) + (relax ? 1 : 0)];
+    }
+    if (jacobi) return relax ? pick_forward<true, true>(mom) : pick_forward<true, false>(mom);
+    return relax ? pick_forward<false, true>(mom) : pick_forward<false, false>(mom);
 }
 
 }  // namespace
@@ -220,15 +248,24 @@ void World::nsgs(rcd_step_stats& st) {
     double err = 0.0, bal = 0.0;
     bool conv = nc == 0;
     // the sweep's variant, chosen once per step (templated: no per-row branch)
-    const SweepFn forward = pick_sweep(false, cfg.jacobi != 0, omega != 1.0);
-    const SweepFn backward = pick_sweep(true, cfg.jacobi != 0, omega != 1.0);
+    const bool jac = cfg.jacobi != 0, relax = omega != 1.0;
+    const SweepFn forward = pick_sweep(false, jac, relax);
+    const SweepFn backward = pick_sweep(true, jac, relax);
+    // fused momentum: the sweeps after the first keep each row's output, and extrapolate it
+    // when accel_after_sweep set mom_beta != 0 (it extrapolates the bodies itself)
+    const SweepFn fwd_keep = pick_sweep(false, jac, relax, kMomKeep);
+    const SweepFn fwd_mix = pick_sweep(false, jac, relax, kMomMix);
     const bool accel_on = (cfg.anderson > 0 || cfg.momentum) && nc > 0;
+    mom_rows_pending = false;  // the first sweep starts from the warm start as it is
+    mom_beta = 0.0;
     if (accel_on) accel_begin();  // Anderson or momentum: anderson.cpp
     while (!conv && sweep < cfg.max_sweeps) {
         // symmetric Gauss–Seidel: every other sweep walks the rows backwards
         const bool back = cfg.symmetric && (sweep & 1);
         double num = 0.0, den = 0.0;
-        (back ? backward : forward)(hot.data(), nc, state.data(), omega, dr.data(), num, den);
+        SweepFn fn = back ? backward : forward;
+        if (mom_rows_pending) fn = mom_beta != 0.0 ? fwd_mix : fwd_keep;
+        fn(hot.data(), nc, state.data(), omega, dr.data(), mom_beta, mom_prev.data(), num, den);
         ++sweep;
         err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
         conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
