@@ -49,6 +49,6 @@ def solver_settings(cfg: CaseConfig, cell_size: float, diameter: float | None = 
         drive_rate=L.force_rate if force else L.velocity,
         drive_ramp=0.0 if force else L.velocity_ramp, drive_dir=(0.0, -1.0),
         record_every=cfg.output.record_every, method=S.method,
-        balance_tol=0.0 if S.balance_tol is None else S.balance_tol * m.cn * d, anderson=S.anderson_memory if S.acceleration == "anderson" else 0,
-        momentum=int(S.acceleration == "momentum"),
+        balance_tol=0.0 if S.balance_tol is None else S.balance_tol * m.cn * d, acceleration=S.acceleration,
+        anderson_memory=S.anderson_memory,
     )

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 3
+ABI_VERSION = 4
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -32,6 +32,9 @@ DRIVE_FORCE, DRIVE_VELOCITY = 0, 1
 BOND_INTACT, BOND_BROKEN_TRACTION, BOND_BROKEN_SHEAR = 0, 1, 2
 METHOD_NSGS, METHOD_NEWTON = 0, 1
 METHODS = {"nsgs": METHOD_NSGS, "newton": METHOD_NEWTON}  # config name -> rcd_method
+ACCEL_NONE, ACCEL_MOMENTUM, ACCEL_ANDERSON = 0, 1, 2
+# config name (solver.acceleration) -> rcd_acceleration
+ACCELERATIONS = {"none": ACCEL_NONE, "momentum": ACCEL_MOMENTUM, "anderson": ACCEL_ANDERSON}
 
 _ERR_LEN = 1024
 
@@ -83,8 +86,8 @@ class Settings(C.Structure):
         ("max_iterations", C.c_int32),
         ("compliance", C.c_double),
         ("balance_tol", C.c_double),
-        ("anderson", C.c_int32),
-        ("momentum", C.c_int32),
+        ("acceleration", C.c_int32),
+        ("anderson_memory", C.c_int32),
     ]
 
 
@@ -271,6 +274,11 @@ def make_settings(**overrides) -> Settings:
             if value not in METHODS:
                 raise ValueError(f"solver setting 'method' must be one of {', '.join(METHODS)}, got {value!r}")
             s.method = METHODS[value]
+        elif key == "acceleration" and isinstance(value, str):
+            if value not in ACCELERATIONS:
+                raise ValueError(f"solver setting 'acceleration' must be one of {', '.join(ACCELERATIONS)}, "
+                                 f"got {value!r}")
+            s.acceleration = ACCELERATIONS[value]
         elif isinstance(getattr(s, key), float):
             setattr(s, key, float(value))
         else:

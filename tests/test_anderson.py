@@ -13,8 +13,9 @@ from test_fclib import _dense_problem
 from test_solver import _column
 
 COL = {name: k for k, name in enumerate(series_columns())}
-PLAIN = {"momentum": 0}
-ACCELERATED = {"anderson": {"anderson": 5, "momentum": 0}, "momentum": {"momentum": 1}}
+PLAIN = {"acceleration": "none"}
+ACCELERATED = {"anderson": {"acceleration": "anderson", "anderson_memory": 5},
+               "momentum": {"acceleration": "momentum"}}
 
 
 def _column_run(n_blocks=10, steps=50, tol=1e-10, **kw):
@@ -87,16 +88,23 @@ def test_a_resting_stack_has_the_same_contact_forces_as_with_plain_nsgs(name):
 
 
 @pytest.mark.parametrize("overrides,named", [
-    ({"anderson": -1}, "settings.anderson"),
-    ({"anderson": 51}, "settings.anderson"),
-    ({"momentum": 2}, "settings.momentum"),
-    ({"momentum": 1, "anderson": 3}, "exclude each other"),
+    ({"acceleration": "anderson", "anderson_memory": 0}, r"settings.anderson_memory must be in \[1, 50\], got 0"),
+    ({"acceleration": "anderson", "anderson_memory": 51}, r"settings.anderson_memory must be in \[1, 50\], got 51"),
+    ({"acceleration": "none", "anderson_memory": -1}, "settings.anderson_memory"),
+    ({"acceleration": 3}, r"settings.acceleration must be 0 \(none\), 1 \(momentum\) or 2 \(anderson\), got 3"),
+    ({"acceleration": -1}, "settings.acceleration .* got -1"),
 ])
 def test_bad_acceleration_settings_are_refused_by_the_solver(overrides, named):
+    # the C boundary's own check (the struct field is a plain int32: any value can reach it)
     b = SceneBuilder()
     b.add_box((0.0, 0.0), 1.0, 1.0)
     with pytest.raises(SolverInputError, match=named):
         World(make_settings(**overrides), b.arrays())
+
+
+def test_an_unknown_acceleration_name_is_refused_by_the_binding_naming_the_choices():
+    with pytest.raises(ValueError, match="'acceleration' must be one of none, momentum, anderson, got 'nesterov'"):
+        make_settings(acceleration="nesterov")
 
 
 @pytest.mark.parametrize("sets,named", [
@@ -115,7 +123,8 @@ def test_momentum_is_the_default_and_each_choice_reaches_the_solver():
 
     cfg = load_case(None, [])
     assert cfg.solver.acceleration == "momentum"
-    for accel, momentum, anderson in (("momentum", 1, 0), ("anderson", 0, 7), ("none", 0, 0)):
+    # the C enum values (rockcd_solver.h: RCD_ACCEL_NONE 0, MOMENTUM 1, ANDERSON 2), written out
+    for accel, code in (("momentum", 1), ("anderson", 2), ("none", 0)):
         c = load_case(None, [f"solver.acceleration={accel}", "solver.anderson_memory=7"])
         s = solver_settings(c, 0.05, 1.0)
-        assert (s.momentum, s.anderson) == (momentum, anderson), accel
+        assert (s.acceleration, s.anderson_memory) == (code, 7), accel

@@ -23,9 +23,10 @@ COL = {name: k for k, name in enumerate(series_columns())}
 # Every test here runs with both methods for the step's contact problem, and
 # with NSGS's two accelerations (Anderson mixing, momentum): the physics
 # asserted does not depend on the method.
-VARIANTS = {"nsgs": {"method": "nsgs", "momentum": 0}, "newton": {"method": "newton", "momentum": 0},
-            "nsgs+anderson": {"method": "nsgs", "anderson": 5, "momentum": 0},
-            "nsgs+momentum": {"method": "nsgs", "momentum": 1}}
+VARIANTS = {"nsgs": {"method": "nsgs", "acceleration": "none"},
+            "newton": {"method": "newton", "acceleration": "none"},
+            "nsgs+anderson": {"method": "nsgs", "acceleration": "anderson", "anderson_memory": 5},
+            "nsgs+momentum": {"method": "nsgs", "acceleration": "momentum"}}
 _METHOD = {"name": "nsgs"}
 
 

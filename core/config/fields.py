@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 from rockcd.core.config.errors import ConfigError, Issue, _Bad, _fmt_num, _show, _suggest, _typename
+from rockcd.solver_ext.binding import ACCELERATIONS as _SOLVER_ACCELERATIONS
 from rockcd.solver_ext.binding import METHODS as _SOLVER_METHODS
 from rockcd.solver_ext.binding import default_settings as _solver_defaults
 
@@ -24,8 +25,7 @@ from rockcd.solver_ext.binding import default_settings as _solver_defaults
 # the solver section of the schema reads them from here.
 _C = _solver_defaults()
 _C_METHOD = {v: k for k, v in _SOLVER_METHODS.items()}[_C["method"]]
-# solver.acceleration from the C fields momentum (0/1) and anderson (memory, 0 = off)
-_C_ACCEL = "momentum" if _C["momentum"] else ("anderson" if _C["anderson"] > 0 else "none")
+_C_ACCEL = {v: k for k, v in _SOLVER_ACCELERATIONS.items()}[_C["acceleration"]]
 
 
 # ---------------------------------------------------------------------------

@@ -138,7 +138,7 @@ class SolverConfig(_Section):
                               "restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares "
                               "mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); "
                               "docs/solver.md, 'Accelerated sweeps'", choices=("momentum", "anderson", "none"))
-    anderson_memory: int = _spec("int", 5, "NSGS: the memory m of acceleration 'anderson' (unused otherwise)",
+    anderson_memory: int = _spec("int", _C["anderson_memory"], "NSGS: the memory m of acceleration 'anderson' (unused otherwise)",
                                  lo=1, hi=50)
 
 

@@ -47,7 +47,7 @@ extern "C" {
 
 /* Bumped whenever a struct layout or a signature below changes; the ctypes
  * binding refuses a library whose version differs from its own. */
-#define RCD_ABI_VERSION 3
+#define RCD_ABI_VERSION 4
 
 typedef enum rcd_status {
     RCD_OK = 0,
@@ -73,6 +73,13 @@ typedef enum rcd_method {
     RCD_METHOD_NEWTON = 1  /* semismooth Newton / active set on the global (velocity) form,
                               with a tiny compliance; falls back to NSGS if it fails */
 } rcd_method;
+
+/* Acceleration of the NSGS sweeps (rcd_settings.acceleration). */
+typedef enum rcd_acceleration {
+    RCD_ACCEL_NONE = 0,     /* plain NSGS: each sweep starts from the last one's output */
+    RCD_ACCEL_MOMENTUM = 1, /* Nesterov momentum, restarted when the Quad norm grows (the default) */
+    RCD_ACCEL_ANDERSON = 2  /* Anderson mixing of the last anderson_memory + 1 sweeps */
+} rcd_acceleration;
 
 /* Bond state of one contact point (rcd_get_bonds, state[]). */
 typedef enum rcd_bond_state {
@@ -117,10 +124,9 @@ typedef struct rcd_settings {
     double balance_tol;  /* NSGS: a step converges only once also the platens' force
                             balance |F_driven - F_fixed + sum m g.d| <= balance_tol
                             [N/m]; 0: off (the Quad norm alone) */
-    int32_t anderson;    /* NSGS: Anderson acceleration of the sweeps with this memory,
-                            in [0, 50]; 0: off (plain NSGS) */
-    int32_t momentum;    /* NSGS: 1: Nesterov momentum on the sweeps, restarted when the
-                            Quad norm grows (the default); 0: off. Set 0 to use anderson */
+    int32_t acceleration;    /* NSGS: rcd_acceleration of the sweeps (RCD_ACCEL_MOMENTUM) */
+    int32_t anderson_memory; /* NSGS: the memory m of RCD_ACCEL_ANDERSON, in [1, 50]
+                                (checked whatever the acceleration; unused by the others) */
 } rcd_settings;
 
 /* Scene description. All arrays are read during rcd_world_create only.

@@ -162,7 +162,7 @@ void World::accel_begin() {
         w3[3 * i + 1] = hot[i].wnt;
         w3[3 * i + 2] = hot[i].wtt;
     }
-    accel.begin(cfg.momentum ? 0 : cfg.anderson, nc, 3 * static_cast<int>(state.size()), w3, x0);
+    accel.begin(cfg.acceleration == RCD_ACCEL_MOMENTUM ? 0 : cfg.anderson_memory, nc, 3 * static_cast<int>(state.size()), w3, x0);
 }
 
 void World::accel_after_sweep(double num) {

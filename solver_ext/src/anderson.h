@@ -1,6 +1,7 @@
 // anderson.h: acceleration of the NSGS fixed-point map (internal):
-// Anderson mixing (settings.anderson = m) or Nesterov momentum with
-// adaptive restart (settings.momentum).
+// Anderson mixing (settings.acceleration RCD_ACCEL_ANDERSON, memory m =
+// settings.anderson_memory) or Nesterov momentum with adaptive restart
+// (RCD_ACCEL_MOMENTUM).
 //
 // One NSGS sweep is a map G: r -> r' on all impulses (two per contact row);
 // the bodies' velocities v = v_free + M^-1 H r are affine in r, so any affine

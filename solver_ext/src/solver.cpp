@@ -108,9 +108,12 @@ void validate_settings(const rcd_settings& s) {
     check(finite(s.compliance) && s.compliance > 0.0 && s.compliance <= 1e-2,
           "settings.compliance must lie in (0, 1e-2]");
     check(finite(s.balance_tol) && s.balance_tol >= 0.0, "settings.balance_tol must be >= 0 N/m (0: off)");
-    check(s.anderson >= 0 && s.anderson <= 50, "settings.anderson (memory) must be in [0, 50] (0: off)");
-    check(s.momentum == 0 || s.momentum == 1, "settings.momentum must be 0 (off) or 1 (on)");
-    check(!(s.momentum && s.anderson > 0), "settings.momentum and settings.anderson exclude each other: set one");
+    check(s.acceleration == RCD_ACCEL_NONE || s.acceleration == RCD_ACCEL_MOMENTUM ||
+              s.acceleration == RCD_ACCEL_ANDERSON,
+          "settings.acceleration must be 0 (none), 1 (momentum) or 2 (anderson), got " +
+              std::to_string(s.acceleration));
+    check(s.anderson_memory >= 1 && s.anderson_memory <= 50,
+          "settings.anderson_memory must be in [1, 50], got " + std::to_string(s.anderson_memory));
 }
 
 static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
@@ -335,8 +338,8 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.max_iterations = 25;
     s.compliance = 1e-8;
     s.balance_tol = 0.0;
-    s.anderson = 0;
-    s.momentum = 1;  // measured: 5.6x fewer sweeps than plain NSGS on the default case (docs/solver.md)
+    s.anderson_memory = 5;
+    s.acceleration = RCD_ACCEL_MOMENTUM;  // measured: 5.6x fewer sweeps than plain NSGS on the default case (docs/solver.md)
     return s;
 }
 

@@ -255,7 +255,7 @@ void World::nsgs(rcd_step_stats& st) {
     // when accel_after_sweep set mom_beta != 0 (it extrapolates the bodies itself)
     const SweepFn fwd_keep = pick_sweep(false, jac, relax, kMomKeep);
     const SweepFn fwd_mix = pick_sweep(false, jac, relax, kMomMix);
-    const bool accel_on = (cfg.anderson > 0 || cfg.momentum) && nc > 0;
+    const bool accel_on = cfg.acceleration != RCD_ACCEL_NONE && nc > 0;
     mom_rows_pending = false;  // the first sweep starts from the warm start as it is
     mom_beta = 0.0;
     if (accel_on) accel_begin();  // Anderson or momentum: anderson.cpp

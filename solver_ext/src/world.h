@@ -80,7 +80,7 @@ struct World {
     double weight_along_drive = 0.0;       // sum of m g.d over free bodies [N/m]
     int n_dofs = 0;
     ActiveSetSolver newton;
-    SweepAccelerator accel;                // settings.anderson / momentum: NSGS accelerated (anderson.cpp)
+    SweepAccelerator accel;                // settings.acceleration: NSGS accelerated (anderson.cpp)
     std::vector<double> accel_buf;         // its start-of-step impulses and W_cc blocks
     FusedMomentum mom;                     // momentum on plain sweeps (anderson.cpp)
     std::vector<double> mom_prev;          // the last sweep's impulses (2 a row) and velocities (3 a body)
@@ -203,7 +203,7 @@ struct World {
     // a sweep (the next sweep may start from a mixed iterate)
     void accel_begin();
     void accel_after_sweep(double num);  // num: the sweep's Quad numerator, |G(x) - x|^2 in the W_cc norm
-    bool fused_momentum() const { return cfg.momentum && !cfg.symmetric; }
+    bool fused_momentum() const { return cfg.acceleration == RCD_ACCEL_MOMENTUM && !cfg.symmetric; }
 
     // ---- phase 5: energies, bond states, stored impulses ------------------
     int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before);
