@@ -18,12 +18,12 @@ int World::update_bonds_and_store(const StepContext& ctx, const std::vector<Body
         const double un = (1.0 - th) * c.un0 + th * un1;  // u^theta
         const double ut = (1.0 - th) * c.ut0 + th * ut1;
         // reactions on the platens (impulse on b is +r, on a is -r)
-        const Vec2 P = c.rn * c.n + c.rt * c.t;
-        const int kb = bodies[c.b].kind, ka = bodies[c.a].kind;
-        if (kb == RCD_BODY_DRIVEN) f_driven -= P.dot(drive_dir) / h;
-        if (ka == RCD_BODY_DRIVEN) f_driven += P.dot(drive_dir) / h;
-        if (kb == RCD_BODY_FIXED) f_fixed += P.dot(drive_dir) / h;
-        if (ka == RCD_BODY_FIXED) f_fixed -= P.dot(drive_dir) / h;
+        const PlatenShare ps = platen_share(bodies[c.a].kind, bodies[c.b].kind);
+        if (ps.any()) {
+            const double f = (c.rn * c.n + c.rt * c.t).dot(drive_dir) / h;
+            if (ps.driven != 0.0) f_driven += ps.driven * f;
+            if (ps.fixed != 0.0) f_fixed += ps.fixed * f;
+        }
         if (c.bond < 0) {
             W_fric -= c.rn * un + c.rt * ut;
             if (c.rn > 0.0) ++n_active;

@@ -230,9 +230,8 @@ void World::nsgs(rcd_step_stats& st) {
     // sign of their share of F_driven - F_fixed (see update_bonds_and_store)
     platen_rows.clear();
     for (int k = 0; k < nc; ++k) {
-        const int ka = bodies[hot[k].a].kind, kb = bodies[hot[k].b].kind;
-        const double s = (kb == RCD_BODY_DRIVEN ? -1.0 : 0.0) + (ka == RCD_BODY_DRIVEN ? 1.0 : 0.0) -
-                         (kb == RCD_BODY_FIXED ? 1.0 : 0.0) + (ka == RCD_BODY_FIXED ? 1.0 : 0.0);
+        const PlatenShare ps = platen_share(bodies[hot[k].a].kind, bodies[hot[k].b].kind);
+        const double s = ps.driven - ps.fixed;
         if (s != 0.0) platen_rows.push_back({k, s});
     }
     auto imbalance = [&]() {

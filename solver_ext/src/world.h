@@ -53,6 +53,20 @@ struct SplitMix64 {
     }
 };
 
+// A row's share of the platens' forces: an impulse P acts +P on body b and
+// -P on body a, so the row adds driven * P.d / h to F_driven (the reaction on
+// the driven body, against d) and fixed * P.d / h to F_fixed (along d). One
+// table for the forces recorded after a step (update_bonds_and_store) and
+// the force balance NSGS may stop on (World::nsgs, F_driven - F_fixed).
+struct PlatenShare {
+    double driven, fixed;  // -1, 0 or +1 each
+    bool any() const { return driven != 0.0 || fixed != 0.0; }
+};
+inline PlatenShare platen_share(int kind_a, int kind_b) {
+    return {(kind_b == RCD_BODY_DRIVEN ? -1.0 : 0.0) + (kind_a == RCD_BODY_DRIVEN ? 1.0 : 0.0),
+            (kind_b == RCD_BODY_FIXED ? 1.0 : 0.0) - (kind_a == RCD_BODY_FIXED ? 1.0 : 0.0)};
+}
+
 struct World {
     rcd_settings cfg;
     std::vector<Body> bodies;
