@@ -47,13 +47,16 @@ def export_fclib(case, step, out, include_bonds):
               help="start from zero impulses or from rockcd's warm start of that step")
 @click.option("--natural-tol", type=float, default=None,
               help="stop on Siconos' natural-map error instead of the Quad norm (laws fclib; tested every 10 sweeps)")
+@click.option("--acceleration", type=click.Choice(["none", "momentum"]), default="none", show_default=True,
+              help="NSGS acceleration, as a run's solver.acceleration (momentum: the run's rule; the report "
+                   "names the acceleration of the run that wrote the file)")
 @click.option("--json", "as_json", is_flag=True, help="print the report as one JSON line")
-def solve_fclib(problem, tol, max_sweeps, omega, laws, start, natural_tol, as_json):
+def solve_fclib(problem, tol, max_sweeps, omega, laws, start, natural_tol, acceleration, as_json):
     """Solve an FCLIB 2D problem with rockcd's NSGS and report sweeps, error and time."""
     from rockcd.core.fclib import format_report
     from rockcd.core.fclib import solve_fclib as solve
 
     with fail_cleanly():
         res = solve(problem, tol=tol, max_sweeps=max_sweeps, omega=omega, laws=laws, start=start,
-                    natural_tol=natural_tol)
+                    natural_tol=natural_tol, acceleration=acceleration)
     click.echo(json.dumps(res.report, sort_keys=True) if as_json else format_report(res.report))

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 4
+ABI_VERSION = 5
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -563,6 +563,7 @@ class LocalSettings(C.Structure):
         ("max_sweeps", C.c_int32),
         ("min_sweeps", C.c_int32),
         ("omega", C.c_double),
+        ("acceleration", C.c_int32),
     ]
 
 
@@ -575,7 +576,8 @@ class LocalStats(C.Structure):
 
 
 def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: float = 1e-8,
-                        max_sweeps: int = 10000, min_sweeps: int = 1, omega: float = 1.0):
+                        max_sweeps: int = 10000, min_sweeps: int = 1, omega: float = 1.0,
+                        acceleration: str | int = "none"):
     """NSGS on an assembled local problem u = W r + q (rcd_solve_local_problem).
 
     W: a (2n, 2n) scipy sparse matrix (or anything scipy.sparse.csr_matrix
@@ -584,8 +586,15 @@ def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: f
     into q; r0 (2n,) the starting impulses (default 0). Contacts are visited in
     order 0 .. n-1. Returns (r, u, stats) with stats a dict: sweeps, converged,
     error (the Quad norm sqrt(sum dr.W_cc dr / sum r.W_cc r) of the last sweep).
+    acceleration: 'none' (plain NSGS) or 'momentum' (a run's momentum rule),
+    or the rcd_acceleration code.
     """
     from scipy.sparse import csr_matrix
+
+    if isinstance(acceleration, str):
+        if acceleration not in ACCELERATIONS:
+            raise ValueError(f"acceleration must be one of {', '.join(ACCELERATIONS)}, got {acceleration!r}")
+        acceleration = ACCELERATIONS[acceleration]
 
     L = lib()
     if not hasattr(L, "rcd_solve_local_problem"):
@@ -606,7 +615,7 @@ def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: f
     mu_a = None if mu is None else _array("mu", mu, np.float64, (n,))
     r = np.zeros(m) if r0 is None else _array("r0", r0, np.float64, (m,)).copy()
     u = np.zeros(m)
-    cfg = LocalSettings(float(tol), int(max_sweeps), int(min_sweeps), float(omega))
+    cfg = LocalSettings(float(tol), int(max_sweeps), int(min_sweeps), float(omega), int(acceleration))
     st = LocalStats()
     err = C.create_string_buffer(_ERR_LEN)
 

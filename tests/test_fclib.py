@@ -212,6 +212,45 @@ def test_assembled_nsgs_repeats_the_body_based_sweep_from_the_same_start(exporte
     assert rep["norm"].startswith("Quad")
 
 
+@pytest.mark.parametrize("step", [5, STEP])
+def test_assembled_nsgs_with_momentum_repeats_a_default_run_step(tiny_case_file, tmp_path, step):
+    # the session's tiny case runs with the default settings (momentum): replayed with the run's
+    # laws, warm start, tol, cap and acceleration, the assembled NSGS (which recomputes u = W r + q
+    # where the run extrapolates the bodies' velocities) takes the run's sweeps to the same impulses
+    out = tmp_path / "momentum.hdf5"
+    export_fclib(tiny_case_file, step, out, include_bonds=True)
+    a = read_fclib(out).rockcd["attrs"]
+    assert a["acceleration"] == B.ACCELERATIONS["momentum"]
+    run = dict(tol=a["tol"], max_sweeps=a["max_sweeps"], laws="rockcd", start="warm")
+    rep = solve_fclib(out, acceleration="momentum", **run).report
+    assert rep["sweeps"] == a["sweeps"]
+    assert rep["error"] == pytest.approx(a["error"], rel=1e-6)
+    assert rep["dist_r"] < 1e-10 and rep["dist_u"] < 1e-10
+    assert rep["acceleration"] == rep["rockcd_acceleration"] == "momentum"
+    # the momentum is what repeats them: plain Gauss-Seidel from the same start needs more sweeps
+    # (measured: 516 against 78 at step 5, 108 against 28 at step 20) and stops elsewhere
+    plain = solve_fclib(out, acceleration="none", **run).report
+    assert plain["sweeps"] > 2 * a["sweeps"]
+    assert plain["dist_r"] > 1e-6
+    # the same from the command line
+    r = CliRunner().invoke(solve_cmd, [str(out), "--laws", "rockcd", "--start", "warm", "--tol", repr(a["tol"]),
+                                       "--max-sweeps", str(a["max_sweeps"]), "--acceleration", "momentum"])
+    assert r.exit_code == 0, r.output
+    assert f"sweeps {a['sweeps']} " in r.output and "acceleration momentum" in r.output
+
+
+def test_an_acceleration_the_assembled_nsgs_lacks_is_refused_by_name(exported_bonds):
+    W, q = sparse.identity(2), [0.0, 0.0]
+    with pytest.raises(SolverInputError, match=r"settings.acceleration must be 0 \(none\) or 1 \(momentum\).*2 \(anderson\)"):
+        B.solve_local_problem(W, q, mu=[0.5], acceleration="anderson")
+    with pytest.raises(SolverInputError, match="settings.acceleration .* got 7"):
+        B.solve_local_problem(W, q, mu=[0.5], acceleration=7)
+    with pytest.raises(ValueError, match="acceleration must be one of none, momentum, anderson, got 'nesterov'"):
+        B.solve_local_problem(W, q, mu=[0.5], acceleration="nesterov")
+    with pytest.raises(FclibError, match="acceleration must be one of none, momentum .* got 'anderson'"):
+        solve_fclib(exported_bonds[0], acceleration="anderson")
+
+
 def test_more_sweeps_on_rockcd_laws_reduce_the_law_residual(exported_bonds):
     path = exported_bonds[0]
     a = read_fclib(path).rockcd["attrs"]

@@ -70,8 +70,11 @@ def _rel(a, b) -> float:
 NATURAL_CHUNK = 10  # sweeps between two tests of the natural-map error (natural_tol)
 
 
+ACCELERATIONS = ("none", "momentum")  # of the assembled NSGS (a run's solver.acceleration, Anderson aside)
+
+
 def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float = 1.0, laws: str = "fclib",
-                start: str = "zero", natural_tol: float | None = None) -> "SolveResult":
+                start: str = "zero", natural_tol: float | None = None, acceleration: str = "none") -> "SolveResult":
     """Solve an FCLIB file with rockcd's NSGS on the assembled W (rcd_solve_local_problem).
 
     laws: 'fclib' solves /fclib_local (Signorini-Coulomb, mu); 'rockcd' solves
@@ -80,8 +83,15 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
     /rockcd). The report names the error norm and, when the file holds
     rockcd's solution, gives the distance to it (relative Euclidean, r and u).
     natural_tol (laws 'fclib' only): stop on Siconos' natural-map error
-    instead of the Quad norm, tested every NATURAL_CHUNK sweeps.
+    instead of the Quad norm, tested every NATURAL_CHUNK sweeps (with momentum,
+    its sequence restarts at each chunk). acceleration: 'none' (plain NSGS) or
+    'momentum', the rule of a run's solver.acceleration (a step exported from a
+    run, solved from its warm start with its laws, tol, sweep cap and
+    acceleration, repeats its sweeps).
     """
+    if acceleration not in ACCELERATIONS:
+        raise FclibError(f"acceleration must be one of {', '.join(ACCELERATIONS)} for the assembled NSGS, "
+                         f"got {acceleration!r}")
     if natural_tol is not None and not (natural_tol > 0):
         raise FclibError(f"natural_tol must be > 0, got {natural_tol!r}")
     if natural_tol is not None and laws != "fclib":
@@ -116,12 +126,14 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
     t0 = time.perf_counter()
     nat = None
     if natural_tol is None:
-        r, u, st = B.solve_local_problem(W, q, r0=r0, tol=tol, max_sweeps=max_sweeps, omega=omega, **kw)
+        r, u, st = B.solve_local_problem(W, q, r0=r0, tol=tol, max_sweeps=max_sweeps, omega=omega,
+                                         acceleration=acceleration, **kw)
     else:  # the same iterates in chunks (the sweep's state is r alone), tested between them
         r, done = (np.zeros(len(q)) if r0 is None else r0), 0
         while True:
             n = min(NATURAL_CHUNK, max_sweeps - done)
-            r, u, st = B.solve_local_problem(W, q, r0=r, tol=1e-300, max_sweeps=n, min_sweeps=n, omega=omega, **kw)
+            r, u, st = B.solve_local_problem(W, q, r0=r, tol=1e-300, max_sweeps=n, min_sweeps=n, omega=omega,
+                                             acceleration=acceleration, **kw)
             done += n
             nat = natural_map_error(r, u, q, p.mu)
             if nat <= natural_tol or done >= max_sweeps:
@@ -138,7 +150,7 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
         "norm": QUAD_NORM, "time_s": wall,
         "law_residual": float(np.abs(res).max() / scale) if r.size else 0.0,
         "law_residual_norm": "max_c |natural-map residual of the law| / max |r| (0 when every law holds)",
-        "stop": "quad" if natural_tol is None else "natural",
+        "stop": "quad" if natural_tol is None else "natural", "acceleration": acceleration,
     }
     if laws == "fclib":
         rep["natural_error"] = natural_map_error(r, u, q, p.mu) if nat is None else nat
@@ -154,6 +166,9 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
         rep["rockcd_sweeps"] = a.get("sweeps")
         rep["rockcd_error"] = a.get("error")
         rep["rockcd_tol"] = a.get("tol")
+        code = a.get("acceleration")  # absent from files written before it was recorded
+        names = {v: k for k, v in B.ACCELERATIONS.items()}
+        rep["rockcd_acceleration"] = None if code is None else names.get(int(code), f"code {int(code)}")
     return SolveResult(rep, r, u)
 
 
@@ -168,6 +183,7 @@ def format_report(rep: dict) -> str:
     lines = [
         f"{rep['file']}: {rep['n_contacts']} contacts, W nnz {rep['nnz']}, laws {rep['laws']}, start {rep['start']}",
         f"  sweeps {rep['sweeps']}  {'converged' if rep['converged'] else 'NOT converged'}  "
+        f"acceleration {rep.get('acceleration', 'none')}  "
         f"error {rep['error']:.3e} (tol {rep['tol']:.1e})  time {rep['time_s'] * 1e3:.2f} ms",
         f"  error norm: {rep['norm']}",
         f"  law residual {rep['law_residual']:.2e} ({rep['law_residual_norm']})",
@@ -180,7 +196,8 @@ def format_report(rep: dict) -> str:
         lines.append(f"  distance to rockcd's solution: r {rep['dist_r']:.3e}, u "
                      f"{'n/a' if du is None else f'{du:.3e}'} ({rep['distance_norm']})")
     if rep.get("rockcd_sweeps") is not None:
+        acc = rep.get("rockcd_acceleration")
         lines.append(f"  rockcd at that step: {rep['rockcd_sweeps']} sweeps, error {rep['rockcd_error']:.3e} "
-                     f"(tol {rep['rockcd_tol']:.1e})")
+                     f"(tol {rep['rockcd_tol']:.1e}" + (f", acceleration {acc})" if acc else ")"))
     return "\n".join(lines)
 

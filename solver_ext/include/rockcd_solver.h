@@ -47,7 +47,7 @@ extern "C" {
 
 /* Bumped whenever a struct layout or a signature below changes; the ctypes
  * binding refuses a library whose version differs from its own. */
-#define RCD_ABI_VERSION 4
+#define RCD_ABI_VERSION 5
 
 typedef enum rcd_status {
     RCD_OK = 0,
@@ -319,6 +319,8 @@ typedef struct rcd_local_settings {
     int32_t max_sweeps;  /* >= 1 */
     int32_t min_sweeps;  /* in [1, max_sweeps] */
     double omega;        /* relaxation, in (0, 2) */
+    int32_t acceleration;/* RCD_ACCEL_NONE or RCD_ACCEL_MOMENTUM (the same rule as a run's
+                            momentum on forward sweeps); RCD_ACCEL_ANDERSON is refused */
 } rcd_local_settings;
 
 typedef struct rcd_local_stats {
@@ -331,7 +333,9 @@ typedef struct rcd_local_stats {
  * 0 .. n_contacts-1, each solved exactly by the same 2x2 local solve as the
  * body-based sweep (with the same 1e-12 relative diagonal shift of W_cc,
  * which acts as a proximal term and leaves the solution unchanged), the same
- * relaxation and the same Quad norm.
+ * relaxation, the same Quad norm and, with settings.acceleration
+ * RCD_ACCEL_MOMENTUM, the same momentum and restart rule as a run's, so that
+ * a step exported from a run repeats its iterations with the run's settings.
  * n_contacts: nc >= 0; W is 2nc x 2nc, rows 2c (normal) and 2c+1 (tangent).
  * row_ptr [2nc + 1], col_idx [row_ptr[2nc]], values [row_ptr[2nc]]: W in CSR
  *   (duplicates are summed; W_cc must be symmetric positive definite).

@@ -7,6 +7,11 @@
 // the 2x2 problem is solved exactly by the same solve_local (local_law.h),
 // with the same 1e-12 relative shift of W_cc's diagonal, the same relaxation
 // and the same Quad norm  sqrt(sum_c dr_c.W_cc dr_c / sum_c r_c.W_cc r_c).
+// With momentum (settings.acceleration), each sweep after the second may start
+// from r = (1 + beta) G - beta G_prev, the last two sweeps' outputs, with the
+// beta and restart rule of a run's momentum (FusedMomentum, anderson.h): u is
+// recomputed from r by the row products, where the body-based sweep
+// extrapolates the bodies' velocities the same way (equal by linearity).
 // The cost of a sweep is O(nnz(W)) instead of O(contacts); it exists to solve
 // problems read from FCLIB files (and to check the export), not for speed.
 #include "rockcd_solver.h"
@@ -20,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "anderson.h"  // FusedMomentum: the run's momentum rule
 #include "c_edge.h"
 #include "local_law.h"
 
@@ -53,6 +59,9 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
     check(cfg.min_sweeps >= 1 && cfg.min_sweeps <= cfg.max_sweeps,
             "settings.min_sweeps must be in [1, max_sweeps]");
     check(std::isfinite(cfg.omega) && cfg.omega > 0.0 && cfg.omega < 2.0, "settings.omega must lie in (0, 2)");
+    check(cfg.acceleration == RCD_ACCEL_NONE || cfg.acceleration == RCD_ACCEL_MOMENTUM,
+          "settings.acceleration must be 0 (none) or 1 (momentum) for the assembled NSGS, got " +
+              std::to_string(cfg.acceleration) + (cfg.acceleration == RCD_ACCEL_ANDERSON ? " (anderson)" : ""));
     const int m = 2 * nc;
     if (nc > 0) {
         check(row_ptr && col_idx && values && q && r, "row_ptr, col_idx, values, q and r must not be NULL");
@@ -111,12 +120,27 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
         L.bt = target ? target[2 * c + 1] : 0.0;
         check(std::isfinite(L.bn) && std::isfinite(L.bt), at("target", c) + " is not finite");
     }
-    // the sweeps, as in World::nsgs (Gauss–Seidel, relaxation omega)
+    // the sweeps, as in World::nsgs (Gauss–Seidel, relaxation omega, momentum)
     const double omega = cfg.omega;
+    const bool momentum = cfg.acceleration == RCD_ACCEL_MOMENTUM;
+    FusedMomentum mom;
+    mom.begin();
+    std::vector<double> prev(momentum ? static_cast<size_t>(m) : 0);  // the last sweep's output
+    bool keep = false;  // after a sweep with momentum: keep its output (and mix with beta != 0)
+    double beta = 0.0;
     int sweep = 0;
     double err = 0.0;
     bool conv = nc == 0;
     while (!conv && sweep < cfg.max_sweeps) {
+        if (keep) {
+            // x = (1 + beta) G_k - beta G_{k-1}, element by element as World's momentum
+            const double a = 1.0 + beta;
+            for (int i = 0; i < m; ++i) {
+                const double g = r[i];
+                if (beta != 0.0) r[i] = a * g - beta * prev[i];
+                prev[i] = g;
+            }
+        }
         double num = 0.0, den = 0.0;
         for (int c = 0; c < nc; ++c) {
             const LocalRow& L = rows[c];
@@ -139,6 +163,10 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
         conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
         if (!std::isfinite(num) || !std::isfinite(den))
             throw NumericalFailure("non-finite impulse at sweep " + std::to_string(sweep));
+        if (momentum && !conv && sweep < cfg.max_sweeps) {  // World::nsgs's condition
+            beta = mom.next(std::sqrt(num));
+            keep = true;
+        }
     }
     if (u)
         for (int i = 0; i < m; ++i) u[i] = row_dot(row_ptr, col_idx, values, r, i) + q[i];
