@@ -86,14 +86,6 @@ void add_body(const BodyDofs& d, double s, const Vec2& dir, double cr, int& nd, 
     }
 }
 
-inline double rel_vel(const std::vector<BodyState>& st, const Contact& c, bool normal) {
-    const BodyState& sa = st[c.a];
-    const BodyState& sb = st[c.b];
-    const Vec2 dv = sb.v - sa.v;
-    return normal ? c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w : c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
-}
-
-
 }  // namespace
 
 bool ActiveSetSolver::factor(int n_dofs, const std::vector<double>& mass) {
@@ -156,7 +148,12 @@ ActiveSetResult ActiveSetSolver::solve(std::vector<Contact>& contacts, const std
     rows_.resize(2 * static_cast<size_t>(nc));
     for (int k = 0; k < nc; ++k) {
         const Contact& c = contacts[k];
+        // eps = 0 (W_cc = 0, no dofs) only for a bond between a fixed body and a velocity-driven
+        // platen: its u = u0 is prescribed and its law's bounds alone decide it (the w.eps <= 0
+        // branches below); a valid scene while the bond is at a limit (in tension or shear)
         const double eps = compliance * 0.5 * (c.wnn + c.wtt);
+        double u0[2];  // (un, ut) at v_free
+        rel_vel(free_state.data(), c, u0[0], u0[1]);
         for (int m = 0; m < 2; ++m) {
             Row& w = rows_[2 * k + m];
             const bool normal = m == 0;
@@ -164,7 +161,7 @@ ActiveSetResult ActiveSetSolver::solve(std::vector<Contact>& contacts, const std
             const Vec2& dir = normal ? c.n : c.t;
             add_body(dofs[c.a], -1.0, dir, normal ? c.cna : c.cta, w.nd, w.dof, w.g);
             add_body(dofs[c.b], 1.0, dir, normal ? c.cnb : c.ctb, w.nd, w.dof, w.g);
-            w.u0 = rel_vel(free_state, c, normal);
+            w.u0 = u0[m];
             w.b = normal ? c.bn : c.bt;
             w.eps = eps;
             w.rho = 1.0 / (normal ? c.wnn : c.wtt);

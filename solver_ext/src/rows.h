@@ -100,6 +100,16 @@ inline void apply_impulse(BodyState* st, const Contact& c, double rn, double rt)
     sa.w -= c.ja_n[2] * rn + c.ja_t[2] * rt;
 }
 
+// (un, ut) = H_c^T v: the relative velocity of contact c's points in the
+// bodies' state st (World::rel_vel, and the Newton method's u at v_free)
+inline void rel_vel(const BodyState* st, const Contact& c, double& un, double& ut) {
+    const BodyState& sa = st[c.a];
+    const BodyState& sb = st[c.b];
+    const Vec2 dv = sb.v - sa.v;
+    un = c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w;
+    ut = c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
+}
+
 struct StepContext {
     double h, theta, t_mid;
 };

@@ -182,13 +182,7 @@ struct World {
         return c.wnn + c.wtt > 0.0;
     }
 
-    inline void rel_vel(const Contact& c, double& un, double& ut) const {
-        const BodyState& sa = state[c.a];
-        const BodyState& sb = state[c.b];
-        const Vec2 dv = sb.v - sa.v;
-        un = c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w;
-        ut = c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
-    }
+    inline void rel_vel(const Contact& c, double& un, double& ut) const { rcd::rel_vel(state.data(), c, un, ut); }
 
     inline void apply(const Contact& c, double drn, double drt) { apply_impulse(state.data(), c, drn, drt); }
 
