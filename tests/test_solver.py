@@ -12,6 +12,7 @@ from rockcd.solver_ext import (
     BOND_BROKEN_TRACTION,
     DRIVE_FORCE,
     DRIVE_VELOCITY,
+    NumericalError,
     SolverInputError,
     World,
     series_columns,
@@ -324,6 +325,17 @@ def test_bad_bond_index_and_bad_settings_rejected():
         World(make_settings(h=0.0), _good_arrays())
     with pytest.raises(ValueError, match="unknown solver setting"):
         make_settings(hh=1.0)
+
+
+def test_a_velocity_driven_platen_pressed_into_a_bonded_base_is_an_error_naming_the_bond():
+    # neither body moves under the bond's impulse: in tension the law's cut-off decides it (the
+    # bonded-pair tests above), in compression no finite impulse does. NSGS divided by W_cc = 0 and
+    # reported a divergence, the Newton method returned a zero impulse; both now say what is wrong
+    w = _bonded_pair((0.0, -1.0))
+    with pytest.raises(NumericalError, match=r"bond point 0 joins a fixed body and the velocity-driven platen, "
+                                             r"which the drive presses together at step 0"):
+        w.advance(3)
+    assert w.step_count == 0  # the world is left at the last good step
 
 
 def test_closed_world_raises_instead_of_crashing():

@@ -94,6 +94,22 @@ void World::integrate_positions(const StepContext& ctx, const std::vector<BodySt
     }
 }
 
+bool World::rigid_bond_compressed() {
+    for (const Contact& c : contacts) {
+        if (c.bond < 0 || c.wnn + c.wtt != 0.0) continue;
+        double un, ut;
+        rel_vel(c, un, ut);  // what every impulse leaves it: neither body moves under one
+        if (un < c.bn) {
+            failure = "bond point " + std::to_string(c.bond) + " joins a fixed body and the velocity-driven platen, "
+                      "which the drive presses together at step " + std::to_string(step) +
+                      ": no finite impulse stops a prescribed motion (bond a free body to the platen, or "
+                      "use force drive)";
+            return true;
+        }
+    }
+    return false;
+}
+
 // one Moreau–Jean step; false on a numerical failure (state restored)
 bool World::do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved) {
     const StepContext ctx{cfg.h, cfg.theta, time + cfg.theta * cfg.h};
@@ -103,6 +119,12 @@ bool World::do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vec
     update_geometry();
     prepare_contacts(ctx);
     free_velocities(ctx);
+    failure.clear();
+    if (rigid_bond_compressed()) {
+        state = before;
+        bodies = saved;
+        return false;
+    }
     solve(st);
     if (!finite_state()) {
         state = before;

@@ -392,11 +392,12 @@ RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double s
         for (int k = 0; k < n_steps; ++k) {
             rcd_step_stats s{};
             if (!w.do_step(s, before, saved)) {
-                write_err(err, err_len,
-                          ("the solver diverged at step " + std::to_string(w.step) +
-                           " (a velocity or the kinetic energy is no longer finite): the time step, the "
-                           "loading rate or solver.omega is too large for this scene")
-                              .c_str());
+                const std::string why =
+                    !w.failure.empty() ? w.failure
+                                       : "the solver diverged at step " + std::to_string(w.step) +
+                                             " (a velocity or the kinetic energy is no longer finite): the time "
+                                             "step, the loading rate or solver.omega is too large for this scene";
+                write_err(err, err_len, why.c_str());
                 st = RCD_NUMERICAL_ERROR;
                 break;
             }

@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -113,6 +114,7 @@ struct World {
     int last_sweeps = 0;
     double last_error = 0.0;
     int n_active = 0;
+    std::string failure;  // why the last do_step failed, when it knows (else the caller's generic message)
 
     static uint64_t pair_key(int i, int j) {
         if (i > j) std::swap(i, j);
@@ -249,7 +251,11 @@ struct World {
         row[RCD_COL_ERROR] = last_error;
     }
 
-    // one Moreau–Jean step; false on a numerical failure (state restored)
+    // a bond row no impulse moves (between a fixed body and a velocity-driven platen: W_cc = 0)
+    // whose prescribed motion closes it: no finite impulse satisfies its law (sets failure)
+    bool rigid_bond_compressed();
+
+    // one Moreau–Jean step; false on a numerical failure (state restored; failure may say why)
     bool do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved);
 };
 
