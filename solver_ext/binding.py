@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 3
+ABI_VERSION = 5
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -32,6 +32,9 @@ DRIVE_FORCE, DRIVE_VELOCITY = 0, 1
 BOND_INTACT, BOND_BROKEN_TRACTION, BOND_BROKEN_SHEAR = 0, 1, 2
 METHOD_NSGS, METHOD_NEWTON = 0, 1
 METHODS = {"nsgs": METHOD_NSGS, "newton": METHOD_NEWTON}  # config name -> rcd_method
+ACCEL_NONE, ACCEL_MOMENTUM, ACCEL_ANDERSON = 0, 1, 2
+# config name (solver.acceleration) -> rcd_acceleration
+ACCELERATIONS = {"none": ACCEL_NONE, "momentum": ACCEL_MOMENTUM, "anderson": ACCEL_ANDERSON}
 
 _ERR_LEN = 1024
 
@@ -83,8 +86,8 @@ class Settings(C.Structure):
         ("max_iterations", C.c_int32),
         ("compliance", C.c_double),
         ("balance_tol", C.c_double),
-        ("anderson", C.c_int32),
-        ("momentum", C.c_int32),
+        ("acceleration", C.c_int32),
+        ("anderson_memory", C.c_int32),
     ]
 
 
@@ -271,6 +274,11 @@ def make_settings(**overrides) -> Settings:
             if value not in METHODS:
                 raise ValueError(f"solver setting 'method' must be one of {', '.join(METHODS)}, got {value!r}")
             s.method = METHODS[value]
+        elif key == "acceleration" and isinstance(value, str):
+            if value not in ACCELERATIONS:
+                raise ValueError(f"solver setting 'acceleration' must be one of {', '.join(ACCELERATIONS)}, "
+                                 f"got {value!r}")
+            s.acceleration = ACCELERATIONS[value]
         elif isinstance(getattr(s, key), float):
             setattr(s, key, float(value))
         else:
@@ -555,6 +563,7 @@ class LocalSettings(C.Structure):
         ("max_sweeps", C.c_int32),
         ("min_sweeps", C.c_int32),
         ("omega", C.c_double),
+        ("acceleration", C.c_int32),
     ]
 
 
@@ -567,7 +576,8 @@ class LocalStats(C.Structure):
 
 
 def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: float = 1e-8,
-                        max_sweeps: int = 10000, min_sweeps: int = 1, omega: float = 1.0):
+                        max_sweeps: int = 10000, min_sweeps: int = 1, omega: float = 1.0,
+                        acceleration: str | int = "none"):
     """NSGS on an assembled local problem u = W r + q (rcd_solve_local_problem).
 
     W: a (2n, 2n) scipy sparse matrix (or anything scipy.sparse.csr_matrix
@@ -576,8 +586,15 @@ def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: f
     into q; r0 (2n,) the starting impulses (default 0). Contacts are visited in
     order 0 .. n-1. Returns (r, u, stats) with stats a dict: sweeps, converged,
     error (the Quad norm sqrt(sum dr.W_cc dr / sum r.W_cc r) of the last sweep).
+    acceleration: 'none' (plain NSGS) or 'momentum' (a run's momentum rule),
+    or the rcd_acceleration code.
     """
     from scipy.sparse import csr_matrix
+
+    if isinstance(acceleration, str):
+        if acceleration not in ACCELERATIONS:
+            raise ValueError(f"acceleration must be one of {', '.join(ACCELERATIONS)}, got {acceleration!r}")
+        acceleration = ACCELERATIONS[acceleration]
 
     L = lib()
     if not hasattr(L, "rcd_solve_local_problem"):
@@ -598,7 +615,7 @@ def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: f
     mu_a = None if mu is None else _array("mu", mu, np.float64, (n,))
     r = np.zeros(m) if r0 is None else _array("r0", r0, np.float64, (m,)).copy()
     u = np.zeros(m)
-    cfg = LocalSettings(float(tol), int(max_sweeps), int(min_sweeps), float(omega))
+    cfg = LocalSettings(float(tol), int(max_sweeps), int(min_sweeps), float(omega), int(acceleration))
     st = LocalStats()
     err = C.create_string_buffer(_ERR_LEN)
 

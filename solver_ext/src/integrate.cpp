@@ -18,12 +18,12 @@ int World::update_bonds_and_store(const StepContext& ctx, const std::vector<Body
         const double un = (1.0 - th) * c.un0 + th * un1;  // u^theta
         const double ut = (1.0 - th) * c.ut0 + th * ut1;
         // reactions on the platens (impulse on b is +r, on a is -r)
-        const Vec2 P = c.rn * c.n + c.rt * c.t;
-        const int kb = bodies[c.b].kind, ka = bodies[c.a].kind;
-        if (kb == RCD_BODY_DRIVEN) f_driven -= P.dot(drive_dir) / h;
-        if (ka == RCD_BODY_DRIVEN) f_driven += P.dot(drive_dir) / h;
-        if (kb == RCD_BODY_FIXED) f_fixed += P.dot(drive_dir) / h;
-        if (ka == RCD_BODY_FIXED) f_fixed -= P.dot(drive_dir) / h;
+        const PlatenShare ps = platen_share(bodies[c.a].kind, bodies[c.b].kind);
+        if (ps.any()) {
+            const double f = (c.rn * c.n + c.rt * c.t).dot(drive_dir) / h;
+            if (ps.driven != 0.0) f_driven += ps.driven * f;
+            if (ps.fixed != 0.0) f_fixed += ps.fixed * f;
+        }
         if (c.bond < 0) {
             W_fric -= c.rn * un + c.rt * ut;
             if (c.rn > 0.0) ++n_active;
@@ -94,6 +94,22 @@ void World::integrate_positions(const StepContext& ctx, const std::vector<BodySt
     }
 }
 
+bool World::rigid_bond_compressed() {
+    for (const Contact& c : contacts) {
+        if (c.bond < 0 || c.wnn + c.wtt != 0.0) continue;
+        double un, ut;
+        rel_vel(c, un, ut);  // what every impulse leaves it: neither body moves under one
+        if (un < c.bn) {
+            failure = "bond point " + std::to_string(c.bond) + " joins a fixed body and the velocity-driven platen, "
+                      "which the drive presses together at step " + std::to_string(step) +
+                      ": no finite impulse stops a prescribed motion (bond a free body to the platen, or "
+                      "use force drive)";
+            return true;
+        }
+    }
+    return false;
+}
+
 // one Moreau–Jean step; false on a numerical failure (state restored)
 bool World::do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved) {
     const StepContext ctx{cfg.h, cfg.theta, time + cfg.theta * cfg.h};
@@ -103,6 +119,12 @@ bool World::do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vec
     update_geometry();
     prepare_contacts(ctx);
     free_velocities(ctx);
+    failure.clear();
+    if (rigid_bond_compressed()) {
+        state = before;
+        bodies = saved;
+        return false;
+    }
     solve(st);
     if (!finite_state()) {
         state = before;

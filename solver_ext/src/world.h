@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -53,6 +54,20 @@ struct SplitMix64 {
     }
 };
 
+// A row's share of the platens' forces: an impulse P acts +P on body b and
+// -P on body a, so the row adds driven * P.d / h to F_driven (the reaction on
+// the driven body, against d) and fixed * P.d / h to F_fixed (along d). One
+// table for the forces recorded after a step (update_bonds_and_store) and
+// the force balance NSGS may stop on (World::nsgs, F_driven - F_fixed).
+struct PlatenShare {
+    double driven, fixed;  // -1, 0 or +1 each
+    bool any() const { return driven != 0.0 || fixed != 0.0; }
+};
+inline PlatenShare platen_share(int kind_a, int kind_b) {
+    return {(kind_b == RCD_BODY_DRIVEN ? -1.0 : 0.0) + (kind_a == RCD_BODY_DRIVEN ? 1.0 : 0.0),
+            (kind_b == RCD_BODY_FIXED ? 1.0 : 0.0) - (kind_a == RCD_BODY_FIXED ? 1.0 : 0.0)};
+}
+
 struct World {
     rcd_settings cfg;
     std::vector<Body> bodies;
@@ -80,10 +95,12 @@ struct World {
     double weight_along_drive = 0.0;       // sum of m g.d over free bodies [N/m]
     int n_dofs = 0;
     ActiveSetSolver newton;
-    SweepAccelerator accel;                // settings.anderson / momentum: NSGS accelerated (anderson.cpp)
+    SweepAccelerator accel;                // settings.acceleration: NSGS accelerated (anderson.cpp)
     std::vector<double> accel_buf;         // its start-of-step impulses and W_cc blocks
     FusedMomentum mom;                     // momentum on plain sweeps (anderson.cpp)
     std::vector<double> mom_prev;          // the last sweep's impulses (2 a row) and velocities (3 a body)
+    double mom_beta = 0.0;                 // the next sweep extrapolates its rows with this beta (0: none)
+    bool mom_rows_pending = false;         // the next sweep keeps (and mixes) its rows' impulses
     int driven = -1;
     Vec2 drive_dir{0.0, -1.0};
     double driven_x0 = 0.0;  // initial position along drive_dir
@@ -97,6 +114,7 @@ struct World {
     int last_sweeps = 0;
     double last_error = 0.0;
     int n_active = 0;
+    std::string failure;  // why the last do_step failed, when it knows (else the caller's generic message)
 
     static uint64_t pair_key(int i, int j) {
         if (i > j) std::swap(i, j);
@@ -166,13 +184,7 @@ struct World {
         return c.wnn + c.wtt > 0.0;
     }
 
-    inline void rel_vel(const Contact& c, double& un, double& ut) const {
-        const BodyState& sa = state[c.a];
-        const BodyState& sb = state[c.b];
-        const Vec2 dv = sb.v - sa.v;
-        un = c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w;
-        ut = c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
-    }
+    inline void rel_vel(const Contact& c, double& un, double& ut) const { rcd::rel_vel(state.data(), c, un, ut); }
 
     inline void apply(const Contact& c, double drn, double drt) { apply_impulse(state.data(), c, drn, drt); }
 
@@ -201,7 +213,7 @@ struct World {
     // a sweep (the next sweep may start from a mixed iterate)
     void accel_begin();
     void accel_after_sweep(double num);  // num: the sweep's Quad numerator, |G(x) - x|^2 in the W_cc norm
-    bool fused_momentum() const { return cfg.momentum && !cfg.symmetric; }
+    bool fused_momentum() const { return cfg.acceleration == RCD_ACCEL_MOMENTUM && !cfg.symmetric; }
 
     // ---- phase 5: energies, bond states, stored impulses ------------------
     int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before);
@@ -239,7 +251,11 @@ struct World {
         row[RCD_COL_ERROR] = last_error;
     }
 
-    // one Moreau–Jean step; false on a numerical failure (state restored)
+    // a bond row no impulse moves (between a fixed body and a velocity-driven platen: W_cc = 0)
+    // whose prescribed motion closes it: no finite impulse satisfies its law (sets failure)
+    bool rigid_bond_compressed();
+
+    // one Moreau–Jean step; false on a numerical failure (state restored; failure may say why)
     bool do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved);
 };
 
