@@ -1,5 +1,5 @@
 """The C++ solver against the physics: break loads, dissipated energy,
-friction, static equilibrium, impacts, momentum, determinism, bad input."""
+friction, static equilibrium, impacts, momentum, determinism (bad input: test_solver_input.py)."""
 
 import math
 
@@ -13,7 +13,6 @@ from rockcd.solver_ext import (
     DRIVE_FORCE,
     DRIVE_VELOCITY,
     NumericalError,
-    SolverInputError,
     World,
     series_columns,
 )
@@ -258,75 +257,6 @@ def test_same_scene_gives_bit_identical_results(shuffle):
     assert a == b
 
 
-# ---- the boundary ------------------------------------------------------------
-
-def _good_arrays():
-    b = SceneBuilder()
-    b.add_box((0.0, 0.0), 1.0, 1.0)
-    b.add_box((1.0, 0.0), 1.0, 1.0)
-    b.add_bond(0, 1, (0.5, -0.5), (0.5, 0.5))
-    return b.arrays()
-
-
-def test_nan_in_arrays_raises_naming_the_array():
-    arr = _good_arrays()
-    arr.pose[1, 0] = np.nan
-    with pytest.raises(ValueError, match="pose"):
-        World(make_settings(), arr)
-
-
-def test_wrong_shape_raises():
-    arr = _good_arrays()
-    arr.vel = np.zeros((2, 2))
-    with pytest.raises(ValueError, match="vel: expected shape"):
-        World(make_settings(), arr)
-
-
-def test_wrong_dtype_raises():
-    arr = _good_arrays()
-    arr.mass = np.array(["a", "b"])
-    with pytest.raises(ValueError, match="mass"):
-        World(make_settings(), arr)
-    arr = _good_arrays()
-    arr.kind = np.array([0.5, 0.0])
-    with pytest.raises(ValueError, match="kind"):
-        World(make_settings(), arr)
-
-
-def test_clockwise_polygon_rejected_by_the_solver():
-    arr = _good_arrays()
-    arr.verts[:4] = arr.verts[:4][::-1].copy()
-    with pytest.raises(SolverInputError, match=r"polygon\[0\] is not convex and counter-clockwise"):
-        World(make_settings(), arr)
-
-
-def test_non_convex_polygon_rejected_by_the_solver():
-    arr = _good_arrays()
-    arr.verts[1] = (-0.3, 0.2)
-    with pytest.raises(SolverInputError, match="not convex"):
-        World(make_settings(), arr)
-
-
-def test_zero_mass_and_negative_cohesion_rejected():
-    arr = _good_arrays()
-    arr.mass[0] = 0.0
-    with pytest.raises(SolverInputError, match=r"mass\[0\]"):
-        World(make_settings(), arr)
-    with pytest.raises(SolverInputError, match="cn"):
-        World(make_settings(cn=-1.0), _good_arrays())
-
-
-def test_bad_bond_index_and_bad_settings_rejected():
-    arr = _good_arrays()
-    arr.bond_bodies[0] = (0, 7)
-    with pytest.raises(SolverInputError, match=r"bond_bodies\[0\]"):
-        World(make_settings(), arr)
-    with pytest.raises(SolverInputError, match="settings.h"):
-        World(make_settings(h=0.0), _good_arrays())
-    with pytest.raises(ValueError, match="unknown solver setting"):
-        make_settings(hh=1.0)
-
-
 def test_a_velocity_driven_platen_pressed_into_a_bonded_base_is_an_error_naming_the_bond():
     # neither body moves under the bond's impulse: in tension the law's cut-off decides it (the
     # bonded-pair tests above), in compression no finite impulse does. NSGS divided by W_cc = 0 and
@@ -336,13 +266,6 @@ def test_a_velocity_driven_platen_pressed_into_a_bonded_base_is_an_error_naming_
                                              r"which the drive presses together at step 0"):
         w.advance(3)
     assert w.step_count == 0  # the world is left at the last good step
-
-
-def test_closed_world_raises_instead_of_crashing():
-    w = World(make_settings(), _good_arrays())
-    w.close()
-    with pytest.raises(ValueError, match="closed"):
-        w.advance(1)
 
 
 @pytest.mark.parametrize("mohr_coulomb", [0, 1])
