@@ -22,6 +22,7 @@ from rockcd.core.failure import PLATEAU_TOL, FailureDetector, lower_sweep_cap
 from rockcd.core.measure import summarize
 from rockcd.core.progress import Progress
 from rockcd.core.result import CaseResult
+from rockcd.core.interrupt import checkpoint, protected
 from rockcd.core.sample import load_or_generate_sample
 from rockcd.core.settings import solver_settings
 from rockcd.solver_ext import binding as B
@@ -55,27 +56,30 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     world = B.World(settings, scene.arrays)
     watch = FailureDetector(cfg, sample, scene.n_cells, world.columns)
     series, stats, snaps = [], [], []
-    try:
-        while world.time < max_time:
-            ser, st = world.advance(chunk)
-            series.append(ser)
-            stats.append(st)
-            pose, _ = world.bodies()
-            bonds = world.bonds()
-            snaps.append((world.step_count, world.time, pose[: scene.n_cells].astype(np.float32),
-                          bonds["state"].astype(np.int8)))
-            if watch.observe(world.time, ser, bonds, pose):
-                lower_sweep_cap(world, cfg)
-            if watch.done(world.time):
-                break
-            frac = world.time / t_guess if watch.failed_at is None else 1.0
-            bar.update(0.95 * frac * t_guess, f"t={world.time:.3g}s")
-        bonds_end = world.bonds()
-        pose_end, _ = world.bodies()
-        contacts_end = world.contacts()
-    finally:
-        world.close()
-        bar.close()
+    # Ctrl-C stops the run between chunks, never inside a call into the solver (rockcd.core.interrupt)
+    with protected():
+        try:
+            while world.time < max_time:
+                ser, st = world.advance(chunk)
+                checkpoint()
+                series.append(ser)
+                stats.append(st)
+                pose, _ = world.bodies()
+                bonds = world.bonds()
+                snaps.append((world.step_count, world.time, pose[: scene.n_cells].astype(np.float32),
+                              bonds["state"].astype(np.int8)))
+                if watch.observe(world.time, ser, bonds, pose):
+                    lower_sweep_cap(world, cfg)
+                if watch.done(world.time):
+                    break
+                frac = world.time / t_guess if watch.failed_at is None else 1.0
+                bar.update(0.95 * frac * t_guess, f"t={world.time:.3g}s")
+            bonds_end = world.bonds()
+            pose_end, _ = world.bodies()
+            contacts_end = world.contacts()
+        finally:
+            world.close()
+            bar.close()
     series = np.concatenate(series) if series else np.zeros((0, len(world.columns)))
     stats = np.concatenate(stats) if stats else np.zeros(0, B.STEP_STATS_DTYPE)
     bonds_fail, pose_fail = watch.bonds_fail, watch.pose_fail

@@ -12,6 +12,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import Delaunay, cKDTree
 
 from rockcd.core import geometry as geo
+from rockcd.core.interrupt import checkpoint
 from rockcd.core.sample.checks import (DEFAULT_LLOYD_TOL, DEFAULT_N_REF_CELLS, DEFAULT_SEED, N_CELLS_MAX,
                                        N_CELLS_MIN, check_count, check_diameter, check_eta, check_lloyd_tol,
                                        check_seed)
@@ -264,6 +265,7 @@ class _CVTEnergy:
 
     def evaluate(self, xs):
         """(energy, gradient (n, 2), centroids (n, 2) stretched, move / h) at seeds xs."""
+        checkpoint()   # Ctrl-C stops a long generation between evaluations (rockcd.core.interrupt)
         s = self.project(xs)
         v, o, _, _ = _tessellate(s, self.scale, self.dom, self.h, with_bonds=False)
         a, c, ixx, iyy, _ = geo.ragged_moments(v, o)

@@ -6,7 +6,7 @@
 - ``watch_parent``: a worker process stops (``os._exit``) as soon as the sweep
   process that started it is gone (``kill -9``, a crash), instead of going on
   writing case files nobody indexes.
-- ``sigterm_as_interrupt``: SIGTERM stops a sweep the way Ctrl-C does.
+- SIGTERM stops a sweep the way Ctrl-C does, at a safe point: ``rockcd.core.interrupt``.
 - ``check_writable``: an unwritable ``cases/`` folder is found before any work.
 """
 
@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import tempfile
 import threading
 from pathlib import Path
 
-__all__ = ["SweepError", "SweepLock", "watch_parent", "parent_alive", "sigterm_as_interrupt", "check_writable",
+__all__ = ["SweepError", "SweepLock", "watch_parent", "parent_alive", "check_writable",
            "ORPHAN_EXIT"]
 
 ORPHAN_EXIT = 75          # a worker's exit status when it stops because its sweep process died
@@ -86,23 +85,6 @@ def watch_parent(parent_pid: int | None) -> None:
                 os._exit(ORPHAN_EXIT)
 
     threading.Thread(target=watch, name="rockcd-parent-watch", daemon=True).start()
-
-
-@contextlib.contextmanager
-def sigterm_as_interrupt():
-    """Within the block, SIGTERM raises KeyboardInterrupt in the main thread (as Ctrl-C does)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    old = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
 
 
 def check_writable(folder: Path, what: str) -> None:

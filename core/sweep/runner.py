@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import time
 import traceback
 from pathlib import Path
@@ -17,7 +18,8 @@ from rockcd.core.sweep.status import CaseStatus, SweepReport
 from rockcd.core.sweep.store import (case_path, error_path, finished_summary, resolved_n_jobs, sweep_yaml_text,
                                      with_execution, write_index)
 from rockcd.core.sweep.worker import run_case_worker, write_error
-from rockcd.core.sweep.guard import SweepLock, check_writable, sigterm_as_interrupt
+from rockcd.core.interrupt import checkpoint, interrupt_guard
+from rockcd.core.sweep.guard import SweepLock, check_writable
 
 
 def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = None, progress: bool = True,
@@ -56,7 +58,8 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
 
     if todo and ex.backend == "dask":
         _require_dask()
-    with SweepLock(out_dir), sigterm_as_interrupt():   # one sweep per directory; SIGTERM stops like Ctrl-C
+    # one sweep per directory; Ctrl-C and SIGTERM stop it at a safe point (rockcd.core.interrupt)
+    with SweepLock(out_dir), interrupt_guard((signal.SIGINT, signal.SIGTERM)):
         check_writable(out_dir / "cases", "case files")
         _run_todo(sweep_cfg, report, statuses, todo, notes, n_workers, progress, reuse=not force)
     report.wall_s = time.perf_counter() - t0
@@ -102,6 +105,7 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
         cs.summary = res.get("summary")
         write_index(out_dir, statuses)
         _case_done(bar, tally, cs)
+        checkpoint()   # a Ctrl-C whose first KeyboardInterrupt was lost stops here
 
     try:
         if jobs:

@@ -12,6 +12,7 @@ from pathlib import Path
 from rockcd.core.case_io import write_case
 from rockcd.core.config import CaseConfig
 from rockcd.core.files import atomic_write_text
+from rockcd.core.interrupt import protected
 from rockcd.core.methods import run_method
 from rockcd.core.sweep.store import finished_summary, summary_subset
 from rockcd.core.sweep.guard import ORPHAN_EXIT, parent_alive, watch_parent
@@ -47,10 +48,12 @@ def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, reus
         done = finished_summary(Path(path), case_hash)[0] if reuse else None
         if done is not None:
             return _finished(case_id, done, done.get("wall_s"), reused=True)
-        result = run_method(cfg, progress=False)
-        if not parent_alive(parent_pid):
-            os._exit(ORPHAN_EXIT)   # the sweep is gone: nobody would index this file
-        write_case(result, path)
+        # a Ctrl-C during the run stops it at its next chunk; one during the writing, once written
+        with protected():
+            result = run_method(cfg, progress=False)
+            if not parent_alive(parent_pid):
+                os._exit(ORPHAN_EXIT)   # the sweep is gone: nobody would index this file
+            write_case(result, path)
     except Exception as exc:  # noqa: BLE001 - one case's failure must not stop the sweep
         wall = time.perf_counter() - t0
         msg = f"{type(exc).__name__}: {exc}"
