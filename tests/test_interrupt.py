@@ -16,16 +16,8 @@ import pytest
 import rockcd
 from rockcd.core import interrupt
 from rockcd.core.interrupt import checkpoint, interrupt_guard, protected
-from rockcd.core.scene import SceneBuilder
 from rockcd.solver_ext import World, make_settings
-
-
-def _arrays():
-    b = SceneBuilder()
-    b.add_box((0.0, 0.0), 1.0, 1.0)
-    b.add_box((1.0, 0.0), 1.0, 1.0)
-    b.add_bond(0, 1, (0.5, -0.5), (0.5, 0.5))
-    return b.arrays()
+from test_solver_input import _good_arrays
 
 
 def _sigint():
@@ -40,7 +32,7 @@ def test_a_signal_inside_protected_waits_for_the_checkpoint():
         with protected():
             _sigint()
             # a call into the solver after the signal: no ArgumentError, no interrupt inside it
-            w = World(make_settings(), _arrays())
+            w = World(make_settings(), _good_arrays())
             w.advance(2)
             assert w.step_count == 2 and interrupt.pending() == signal.SIGINT
             w.close()
