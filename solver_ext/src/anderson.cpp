@@ -40,6 +40,7 @@ void SweepAccelerator::begin(int m, int n_rows, int n_vel, const double* w3, con
     head_ = 0;
     since_ = 0;
     best_ = INFINITY;
+    mom_.begin();
 }
 
 void SweepAccelerator::restart() {
@@ -72,9 +73,22 @@ bool SweepAccelerator::next() {
     }
     const double fn = std::sqrt(K_(k, k));
     head_ = (k + 1) % cols_;  // the next sweep's column
-    const double growth = momentum_ ? kMomentumGrowth : kAndersonGrowth;
+    if (momentum_) {
+        // the fused path's restart rule and beta sequence (one copy: FusedMomentum)
+        const double beta = mom_.next(fn);
+        if (beta == 0.0) {
+            x_col_ = k;  // the next sweep starts from this one's output
+            return false;
+        }
+        const int i1 = (k - 1 + cols_) % cols_;
+        x_ = (1.0 + beta) * G_.col(k) - beta * G_.col(i1);
+        v_ = (1.0 + beta) * V_.col(k) - beta * V_.col(i1);
+        x_col_ = -1;
+        ++mixed;
+        return true;
+    }
     bool fresh = false;
-    if (!(fn <= growth * best_) && std::isfinite(best_)) {
+    if (!(fn <= kAndersonGrowth * best_) && std::isfinite(best_)) {
         restart();  // the residual grew: forget the history
         best_ = fn;
         fresh = true;
@@ -83,15 +97,6 @@ bool SweepAccelerator::next() {
     if (fresh || count_ < 2 || since_ <= kWarmup) {
         x_col_ = k;  // the next sweep starts from this one's output
         return false;
-    }
-    const int i1 = (k - 1 + cols_) % cols_;
-    if (momentum_) {
-        const double beta = double(since_ - 1) / double(since_ + 2);
-        x_ = (1.0 + beta) * G_.col(k) - beta * G_.col(i1);
-        v_ = (1.0 + beta) * V_.col(k) - beta * V_.col(i1);
-        x_col_ = -1;
-        ++mixed;
-        return true;
     }
     // Anderson: normal equations of the least squares in the differences
     // D_i = Fs_k - Fs_i, formed from K
@@ -175,7 +180,6 @@ void World::accel_after_sweep(double num) {
         // visits each row (sweep_rows, step_solve.cpp: one walk over the rows fewer)
         const double beta = mom.next(std::sqrt(num)), a = 1.0 + beta;
         mom_beta = beta;
-        mom_rows_pending = true;
         double* p = mom_prev.data() + 2 * static_cast<size_t>(nc);
         for (int i = 0; i < nb; ++i, p += 3) {
             BodyState& s = state[i];

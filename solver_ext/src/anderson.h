@@ -80,6 +80,7 @@ private:
     void restart();  // keep only the newest column
 
     bool momentum_ = false;
+    FusedMomentum mom_;                     // momentum: the restart rule and beta
     int cols_ = 0, n_ = 0, nv_ = 0;
     int count_ = 0, head_ = 0, since_ = 0;  // valid columns, the next column, sweeps since a restart
     int x_col_ = -1;                        // >= 0: the last sweep started from that column of G

@@ -96,7 +96,7 @@ void World::integrate_positions(const StepContext& ctx, const std::vector<BodySt
 
 bool World::rigid_bond_compressed() {
     for (const Contact& c : contacts) {
-        if (c.bond < 0 || c.wnn + c.wtt != 0.0) continue;
+        if (c.bond < 0 || usable(c)) continue;  // a bond row with no free body
         double un, ut;
         rel_vel(c, un, ut);  // what every impulse leaves it: neither body moves under one
         if (un < c.bn) {

@@ -126,13 +126,12 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
     FusedMomentum mom;
     mom.begin();
     std::vector<double> prev(momentum ? static_cast<size_t>(m) : 0);  // the last sweep's output
-    bool keep = false;  // after a sweep with momentum: keep its output (and mix with beta != 0)
     double beta = 0.0;
     int sweep = 0;
     double err = 0.0;
     bool conv = nc == 0;
     while (!conv && sweep < cfg.max_sweeps) {
-        if (keep) {
+        if (momentum && sweep > 0) {  // every sweep after the first keeps its output, mixed if beta != 0
             // x = (1 + beta) G_k - beta G_{k-1}, element by element as World's momentum
             const double a = 1.0 + beta;
             for (int i = 0; i < m; ++i) {
@@ -165,7 +164,6 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
             throw NumericalFailure("non-finite impulse at sweep " + std::to_string(sweep));
         if (momentum && !conv && sweep < cfg.max_sweeps) {  // World::nsgs's condition
             beta = mom.next(std::sqrt(num));
-            keep = true;
         }
     }
     if (u)

@@ -244,7 +244,7 @@ void World::nsgs(rcd_step_stats& st) {
         return std::fabs(f);
     };
     int sweep = 0;
-    double err = 0.0, bal = 0.0;
+    double err = 0.0;
     bool conv = nc == 0;
     // the sweep's variant, chosen once per step (templated: no per-row branch)
     const bool jac = cfg.jacobi != 0, relax = omega != 1.0;
@@ -255,7 +255,7 @@ void World::nsgs(rcd_step_stats& st) {
     const SweepFn fwd_keep = pick_sweep(false, jac, relax, kMomKeep);
     const SweepFn fwd_mix = pick_sweep(false, jac, relax, kMomMix);
     const bool accel_on = cfg.acceleration != RCD_ACCEL_NONE && nc > 0;
-    mom_rows_pending = false;  // the first sweep starts from the warm start as it is
+    const bool fused = accel_on && fused_momentum();
     mom_beta = 0.0;
     if (accel_on) accel_begin();  // Anderson or momentum: anderson.cpp
     while (!conv && sweep < cfg.max_sweeps) {
@@ -263,12 +263,14 @@ void World::nsgs(rcd_step_stats& st) {
         const bool back = cfg.symmetric && (sweep & 1);
         double num = 0.0, den = 0.0;
         SweepFn fn = back ? backward : forward;
-        if (mom_rows_pending) fn = mom_beta != 0.0 ? fwd_mix : fwd_keep;
+        // fused momentum: every sweep after the first (accel_after_sweep ran after each of
+        // them) keeps its rows' outputs, and mixes them when it set a beta
+        if (fused && sweep > 0) fn = mom_beta != 0.0 ? fwd_mix : fwd_keep;
         fn(hot.data(), nc, state.data(), omega, dr.data(), mom_beta, mom_prev.data(), num, den);
         ++sweep;
         err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
         conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
-        if (conv && cfg.balance_tol > 0.0) conv = (bal = imbalance()) <= cfg.balance_tol;
+        if (conv && cfg.balance_tol > 0.0) conv = imbalance() <= cfg.balance_tol;
         // the next sweep starts from the mixed iterate (symmetric: after each forward-backward pair)
         if (accel_on && !conv && sweep < cfg.max_sweeps && !(cfg.symmetric && (sweep & 1)))
             accel_after_sweep(num);

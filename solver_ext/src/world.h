@@ -100,7 +100,6 @@ struct World {
     FusedMomentum mom;                     // momentum on plain sweeps (anderson.cpp)
     std::vector<double> mom_prev;          // the last sweep's impulses (2 a row) and velocities (3 a body)
     double mom_beta = 0.0;                 // the next sweep extrapolates its rows with this beta (0: none)
-    bool mom_rows_pending = false;         // the next sweep keeps (and mixes) its rows' impulses
     int driven = -1;
     Vec2 drive_dir{0.0, -1.0};
     double driven_x0 = 0.0;  // initial position along drive_dir
