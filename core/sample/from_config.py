@@ -4,9 +4,10 @@ A generated sample is kept in memory (the last ``CACHE_SIZE`` of a process)
 and served again to a case that asks for the same one: the cases of a sweep
 that differ only in theta or in their loading and solver settings share one
 sample, so a joblib or Dask worker generates it once instead of once per
-case. A Sample is immutable (frozen, read-only arrays) and the key is every
-input the generator reads, so the cached sample is the one a fresh
-generation would give, bit for bit.
+case. A Sample is a frozen dataclass with read-only arrays (nothing in
+rockcd writes to it), and the key is the very arguments the generator is
+called with, so the cached sample is the one a fresh generation would give,
+bit for bit.
 """
 
 from __future__ import annotations
@@ -22,13 +23,16 @@ CACHE_SIZE = 8
 _cache: OrderedDict[tuple, Sample] = OrderedDict()
 
 
-def _generate(s) -> Sample:
+def _generator_inputs(s) -> dict:
+    """Everything generate_sample reads for a ``sample`` section (and so the cache key)."""
     kw = dict(eta=s.eta, diameter=s.diameter, seed=s.seed, lloyd_tol=s.lloyd_tol)
     if s.bond_length is not None:
-        return generate_sample(bond_length=s.bond_length, **kw)
-    if s.exact_cells or s.eta == 1.0:
-        return generate_sample(n_cells=s.n_cells, **kw)
-    return generate_sample(n_ref_cells=s.n_cells, **kw)
+        kw["bond_length"] = s.bond_length
+    elif s.exact_cells or s.eta == 1.0:
+        kw["n_cells"] = s.n_cells
+    else:
+        kw["n_ref_cells"] = s.n_cells
+    return kw
 
 
 def load_or_generate_sample(cfg: CaseConfig) -> Sample:
@@ -36,10 +40,11 @@ def load_or_generate_sample(cfg: CaseConfig) -> Sample:
     s = cfg.sample
     if s.file:
         return load_any(s.file)   # read every time: the file may have changed
-    key = (s.eta, s.diameter, s.seed, s.lloyd_tol, s.bond_length, s.exact_cells or s.eta == 1.0, s.n_cells)
+    kw = _generator_inputs(s)
+    key = tuple(sorted(kw.items()))
     sample = _cache.get(key)
     if sample is None:
-        sample = _generate(s)
+        sample = generate_sample(**kw)
         _cache[key] = sample
         while len(_cache) > CACHE_SIZE:
             _cache.popitem(last=False)
