@@ -9,7 +9,6 @@ import numpy as np
 
 from rockcd.core.brazil import brazilian_stress
 from rockcd.core.flags import MAX_BALANCE_RATIO, MAX_KINETIC_RATIO, MAX_NONCONVERGED, flag_text, reliability_flags
-from rockcd.core.settings import scaled_tol
 from rockcd.solver_ext import binding as B
 
 SMOOTH_TRAVEL = 0.2       # F_c window, velocity mode: platen travel / delta_c
@@ -107,8 +106,11 @@ def broken_points(bonds: dict) -> tuple[int, int]:
 
 
 def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail, t_split,
-              v_fail, wall_s: float, plateau_tol: float, failure_rule: str | None = None) -> dict:
-    """The case summary: strength, energies, coordination, cost, flags."""
+              v_fail, wall_s: float, plateau_tol: float, tol_used: float, failure_rule: str | None = None) -> dict:
+    """The case summary: strength, energies, coordination, cost, flags.
+
+    tol_used: the Quad tol the steps stopped at (the solver settings' tol: solver.tol, or its
+    size-aware scaling, solver.tol_ref_cells)."""
     col = {c: k for k, c in enumerate(columns)}
     d = sample.diameter
     cn, gamma = cfg.material.cn, cfg.material.gamma
@@ -143,8 +145,6 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
     n_cells = scene.n_cells
     steps = int(len(stats))
     steps_to_c = max(1, int(round(t_c / cfg.solver.h)))
-    # the Quad tol the steps stopped at (solver.tol, or its size-aware scaling: solver.tol_ref_cells)
-    tol_used = scaled_tol(cfg.solver.tol, n_cells, cfg.solver.tol_ref_cells, cfg.solver.tol_exponent)
     # the steps that matter for F_c: up to t_c, while the sample carries at
     # least half of it (a cold start's first sweeps do not count)
     if steps:

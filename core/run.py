@@ -31,7 +31,16 @@ N_SNAPSHOTS = 50         # auto snapshot count
 
 
 def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> CaseResult:
-    """Run one Brazilian test to failure; see the module docstring for the rules."""
+    """Run one Brazilian test to failure; see the module docstring for the rules.
+
+    Ctrl-C stops it between chunks of steps or generator evaluations, never
+    inside a call into the solver (rockcd.core.interrupt).
+    """
+    with protected():
+        return _run_case(cfg, sample, progress)
+
+
+def _run_case(cfg: CaseConfig, sample, progress: bool | None) -> CaseResult:
     wall0 = time.perf_counter()
     if sample is None:
         sample = load_or_generate_sample(cfg)
@@ -56,30 +65,28 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     world = B.World(settings, scene.arrays)
     watch = FailureDetector(cfg, sample, scene.n_cells, world.columns)
     series, stats, snaps = [], [], []
-    # Ctrl-C stops the run between chunks, never inside a call into the solver (rockcd.core.interrupt)
-    with protected():
-        try:
-            while world.time < max_time:
-                ser, st = world.advance(chunk)
-                checkpoint()
-                series.append(ser)
-                stats.append(st)
-                pose, _ = world.bodies()
-                bonds = world.bonds()
-                snaps.append((world.step_count, world.time, pose[: scene.n_cells].astype(np.float32),
-                              bonds["state"].astype(np.int8)))
-                if watch.observe(world.time, ser, bonds, pose):
-                    lower_sweep_cap(world, cfg)
-                if watch.done(world.time):
-                    break
-                frac = world.time / t_guess if watch.failed_at is None else 1.0
-                bar.update(0.95 * frac * t_guess, f"t={world.time:.3g}s")
-            bonds_end = world.bonds()
-            pose_end, _ = world.bodies()
-            contacts_end = world.contacts()
-        finally:
-            world.close()
-            bar.close()
+    try:
+        while world.time < max_time:
+            ser, st = world.advance(chunk)
+            checkpoint()
+            series.append(ser)
+            stats.append(st)
+            pose, _ = world.bodies()
+            bonds = world.bonds()
+            snaps.append((world.step_count, world.time, pose[: scene.n_cells].astype(np.float32),
+                          bonds["state"].astype(np.int8)))
+            if watch.observe(world.time, ser, bonds, pose):
+                lower_sweep_cap(world, cfg)
+            if watch.done(world.time):
+                break
+            frac = world.time / t_guess if watch.failed_at is None else 1.0
+            bar.update(0.95 * frac * t_guess, f"t={world.time:.3g}s")
+        bonds_end = world.bonds()
+        pose_end, _ = world.bodies()
+        contacts_end = world.contacts()
+    finally:
+        world.close()
+        bar.close()
     series = np.concatenate(series) if series else np.zeros((0, len(world.columns)))
     stats = np.concatenate(stats) if stats else np.zeros(0, B.STEP_STATS_DTYPE)
     bonds_fail, pose_fail = watch.bonds_fail, watch.pose_fail
@@ -88,7 +95,7 @@ def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> Case
     summary = summarize(cfg, sample, scene, world.columns, series, stats,
                         watch.bonds_split if watch.bonds_split is not None else bonds_end,
                         t_fail=watch.failed_at, t_split=watch.split_at, v_fail=L.failure_speed,
-                        plateau_tol=PLATEAU_TOL, failure_rule=watch.rule,
+                        plateau_tol=PLATEAU_TOL, tol_used=settings.tol, failure_rule=watch.rule,
                         wall_s=time.perf_counter() - wall0)
     return CaseResult(cfg, sample, tuple(world.columns), series, stats, summary, bonds_fail, bonds_end,
                       pose_fail, pose_end, snaps, contacts_end)

@@ -97,9 +97,10 @@ def test_a_run_interrupted_mid_way_stops_between_chunks():
     t0 = time.perf_counter()
     timer.start()
     try:
-        with pytest.raises(KeyboardInterrupt):
+        with pytest.raises(KeyboardInterrupt) as err:
             rockcd.run(output__progress=False)
     finally:
         timer.cancel()
-    assert time.perf_counter() - t0 < 1.5   # the whole default case takes ~2 s: it stopped early
+    assert time.perf_counter() - t0 < 1.5   # the whole default case takes ~2 s with its sample: it stopped early
+    assert err.traceback[-1].name == "checkpoint"   # raised at a safe point, not wherever the signal fell
     assert interrupt.pending() is None
