@@ -108,7 +108,7 @@ solver:
   tol_exponent: 1.0
   # method for each step's contact problem: 'nsgs' (nonsmooth Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md). Allowed: one of 'nsgs', 'newton'
   method: nsgs
-  # NSGS: acceleration of the sweeps: 'momentum' (Nesterov momentum, restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); docs/solver.md, 'Accelerated sweeps'. Allowed: one of 'momentum', 'anderson', 'none'
+  # NSGS: acceleration of the sweeps: 'momentum' (Nesterov momentum, restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); docs/solver.md, 'Accelerated sweeps'. Allowed: one of 'none', 'momentum', 'anderson'
   acceleration: momentum
   # NSGS: the memory m of acceleration 'anderson' (unused otherwise). Allowed: int in [1, 50]
   anderson_memory: 5

@@ -43,6 +43,11 @@ SPLIT_FRACTION = 0.9     # split: largest bonded group below this share of the c
 SPLIT_TRAVEL = 0.05      # or a further platen travel / d after the collapse
 
 
+def holding(bond_state) -> np.ndarray:
+    """(n_interfaces,) True where an interface still has an intact point (state: (n, 2) per point)."""
+    return (np.asarray(bond_state).reshape(-1, 2) == BOND_INTACT).any(axis=1)
+
+
 def fragments(n_cells: int, bonds, bond_state) -> np.ndarray:
     """(n_cells,) fragment id of each cell, 0 the largest fragment, then by
     decreasing size (ties: lowest cell index first).
@@ -50,8 +55,7 @@ def fragments(n_cells: int, bonds, bond_state) -> np.ndarray:
     Cells are connected through interfaces with at least one intact point.
     """
     bonds = np.asarray(bonds).reshape(-1, 2)
-    holds = (np.asarray(bond_state).reshape(-1, 2) == BOND_INTACT).any(axis=1)
-    p = bonds[holds]
+    p = bonds[holding(bond_state)]
     g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n_cells, n_cells))
     _, labels = connected_components(g, directed=False)
     sizes = np.bincount(labels)
@@ -125,9 +129,9 @@ class FailureDetector:
         if self.split_at is None:
             # bonds only ever break: while as many interfaces hold as at the last
             # look, the same ones hold and the bonded groups are the same
-            holding = int((np.asarray(bonds["state"]).reshape(-1, 2) == BOND_INTACT).any(axis=1).sum())
-            if holding != self._holding:
-                self._holding = holding
+            n_holding = int(holding(bonds["state"]).sum())
+            if n_holding != self._holding:
+                self._holding = n_holding
                 self._split = largest_bonded_fraction(self.n_cells, self.pairs, bonds["state"]) < SPLIT_FRACTION
         collapsed = False
         if self.failed_at is None:

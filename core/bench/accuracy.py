@@ -10,7 +10,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from rockcd.core.bench.variants import RATE, _rel, _resolve_key, _resolve_value, run_variants
+from rockcd.core.bench.variants import RATE, _rel, _resolve_key, _resolve_value, label_log_axis, run_variants
 from rockcd.core.limit import limit_load_for
 from rockcd.core.progress import say
 from rockcd.core.sample import load_or_generate_sample
@@ -138,19 +138,6 @@ def pareto_front(cost: Sequence[float], error: Sequence[float]) -> np.ndarray:
         dom = ok & (c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i]))
         out[i] = not dom.any()
     return out
-
-
-def label_log_axis(axis) -> None:
-    """Labelled ticks at 1, 2 and 5 of every decade on a log axis.
-
-    Matplotlib's default labels only the powers of ten; a range inside one
-    decade (e.g. wall times of 1.3-5.4 s) then has no label at all.
-    """
-    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
-
-    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
-    axis.set_major_formatter(FormatStrFormatter("%g"))
-    axis.set_minor_formatter(NullFormatter())
 
 
 def _floor(v, lo=1e-5):

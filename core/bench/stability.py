@@ -18,7 +18,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from rockcd.core.bench.variants import _rel, run_variants
+from rockcd.core.bench.variants import _rel, label_log_axis, run_variants
 from rockcd.core.config import CaseConfig
 from rockcd.core.progress import say
 from rockcd.core.sample import load_or_generate_sample
@@ -321,6 +321,8 @@ def stability_study(base=None, grid: Mapping[str, list] | None = None, parts: st
 def _loglog(ax, xlabel: str, ylabel: str, title: str) -> None:
     ax.set_xscale("log")
     ax.set_yscale("log")
+    label_log_axis(ax.xaxis)
+    label_log_axis(ax.yaxis)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(True, which="both", alpha=0.25)

@@ -207,3 +207,14 @@ def read_rows(path: str | Path) -> list[dict]:
     return out
 
 
+def label_log_axis(axis) -> None:
+    """Labelled ticks at 1, 2 and 5 of every decade on a log axis.
+
+    Matplotlib's default labels only the powers of ten; a range inside one
+    decade (e.g. wall times of 1.3-5.4 s) then has no label at all.
+    """
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FormatStrFormatter("%g"))
+    axis.set_minor_formatter(NullFormatter())

@@ -26,6 +26,7 @@ from rockcd.solver_ext.binding import default_settings as _solver_defaults
 _C = _solver_defaults()
 _C_METHOD = {v: k for k, v in _SOLVER_METHODS.items()}[_C["method"]]
 _C_ACCEL = {v: k for k, v in _SOLVER_ACCELERATIONS.items()}[_C["acceleration"]]
+_METHOD_NAMES, _ACCEL_NAMES = tuple(_SOLVER_METHODS), tuple(_SOLVER_ACCELERATIONS)  # the binding's choices
 
 
 # ---------------------------------------------------------------------------

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 from rockcd.core.config.errors import Issue, _Bad, _show, _suggest, _typename
-from rockcd.core.config.fields import (_C, _C_ACCEL, _C_METHOD, _CASE_FIELDS, _SWEEP_FIELDS, FieldSpec,
+from rockcd.core.config.fields import (_ACCEL_NAMES, _C, _C_ACCEL, _C_METHOD, _CASE_FIELDS, _METHOD_NAMES, _SWEEP_FIELDS, FieldSpec,
                                       _gridmap_items, _prov, _register, _Section, _spec)
 
 
@@ -133,11 +133,11 @@ class SolverConfig(_Section):
                                 lo=0.0, hi=2.0, lo_open=True)
     method: str = _spec("choice", _C_METHOD, "method for each step's contact problem: 'nsgs' (nonsmooth "
                         "Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md)",
-                        choices=("nsgs", "newton"))
+                        choices=_METHOD_NAMES)
     acceleration: str = _spec("choice", _C_ACCEL, "NSGS: acceleration of the sweeps: 'momentum' (Nesterov momentum, "
                               "restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares "
                               "mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); "
-                              "docs/solver.md, 'Accelerated sweeps'", choices=("momentum", "anderson", "none"))
+                              "docs/solver.md, 'Accelerated sweeps'", choices=_ACCEL_NAMES)
     anderson_memory: int = _spec("int", _C["anderson_memory"], "NSGS: the memory m of acceleration 'anderson' (unused otherwise)",
                                  lo=1, hi=50)
 
