@@ -35,6 +35,15 @@ METHODS = {"nsgs": METHOD_NSGS, "newton": METHOD_NEWTON}  # config name -> rcd_m
 ACCEL_NONE, ACCEL_MOMENTUM, ACCEL_ANDERSON = 0, 1, 2
 # config name (solver.acceleration) -> rcd_acceleration
 ACCELERATIONS = {"none": ACCEL_NONE, "momentum": ACCEL_MOMENTUM, "anderson": ACCEL_ANDERSON}
+ACCELERATION_NAMES = {v: k for k, v in ACCELERATIONS.items()}  # rcd_acceleration -> config name
+_NAMED = {"method": METHODS, "acceleration": ACCELERATIONS}  # settings given by name
+
+
+def _code(table: dict, value: str, what: str) -> int:
+    """The C code of a setting given by name; ValueError naming the choices otherwise."""
+    if value not in table:
+        raise ValueError(f"{what} must be one of {', '.join(table)}, got {value!r}")
+    return table[value]
 
 _ERR_LEN = 1024
 
@@ -270,15 +279,8 @@ def make_settings(**overrides) -> Settings:
             if arr.shape != (2,):
                 raise ValueError(f"solver setting {key!r} must be a pair of numbers, got {value!r}")
             setattr(s, key, (C.c_double * 2)(*arr))
-        elif key == "method" and isinstance(value, str):
-            if value not in METHODS:
-                raise ValueError(f"solver setting 'method' must be one of {', '.join(METHODS)}, got {value!r}")
-            s.method = METHODS[value]
-        elif key == "acceleration" and isinstance(value, str):
-            if value not in ACCELERATIONS:
-                raise ValueError(f"solver setting 'acceleration' must be one of {', '.join(ACCELERATIONS)}, "
-                                 f"got {value!r}")
-            s.acceleration = ACCELERATIONS[value]
+        elif key in _NAMED and isinstance(value, str):
+            setattr(s, key, _code(_NAMED[key], value, f"solver setting {key!r}"))
         elif isinstance(getattr(s, key), float):
             setattr(s, key, float(value))
         else:
@@ -592,9 +594,7 @@ def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: f
     from scipy.sparse import csr_matrix
 
     if isinstance(acceleration, str):
-        if acceleration not in ACCELERATIONS:
-            raise ValueError(f"acceleration must be one of {', '.join(ACCELERATIONS)}, got {acceleration!r}")
-        acceleration = ACCELERATIONS[acceleration]
+        acceleration = _code(ACCELERATIONS, acceleration, "acceleration")
 
     L = lib()
     if not hasattr(L, "rcd_solve_local_problem"):

@@ -497,3 +497,12 @@ def test_cli_include_bonds(case_file, tmp_path):
     assert r.exit_code == 0, r.output
     assert "Tresca" in r.output
     assert math.isfinite(read_fclib(out).q.sum())
+
+
+def test_the_cli_offers_the_accelerations_solve_fclib_takes():
+    # cli/fclib.py spells the list out (importing core.fclib would slow `rockcd --help`)
+    from rockcd.cli.fclib import solve_fclib as solve_fclib_cmd
+    from rockcd.core.fclib.solve import ACCELERATIONS
+
+    opt = next(p for p in solve_fclib_cmd.params if p.name == "acceleration")
+    assert tuple(opt.type.choices) == ACCELERATIONS

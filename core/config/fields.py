@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 from rockcd.core.config.errors import ConfigError, Issue, _Bad, _fmt_num, _show, _suggest, _typename
+from rockcd.solver_ext.binding import ACCELERATION_NAMES as _SOLVER_ACCELERATION_NAMES
 from rockcd.solver_ext.binding import ACCELERATIONS as _SOLVER_ACCELERATIONS
 from rockcd.solver_ext.binding import METHODS as _SOLVER_METHODS
 from rockcd.solver_ext.binding import default_settings as _solver_defaults
@@ -25,7 +26,7 @@ from rockcd.solver_ext.binding import default_settings as _solver_defaults
 # the solver section of the schema reads them from here.
 _C = _solver_defaults()
 _C_METHOD = {v: k for k, v in _SOLVER_METHODS.items()}[_C["method"]]
-_C_ACCEL = {v: k for k, v in _SOLVER_ACCELERATIONS.items()}[_C["acceleration"]]
+_C_ACCEL = _SOLVER_ACCELERATION_NAMES[_C["acceleration"]]
 _METHOD_NAMES, _ACCEL_NAMES = tuple(_SOLVER_METHODS), tuple(_SOLVER_ACCELERATIONS)  # the binding's choices
 
 

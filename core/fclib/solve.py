@@ -167,8 +167,7 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
         rep["rockcd_error"] = a.get("error")
         rep["rockcd_tol"] = a.get("tol")
         code = a.get("acceleration")  # absent from files written before it was recorded
-        names = {v: k for k, v in B.ACCELERATIONS.items()}
-        rep["rockcd_acceleration"] = None if code is None else names.get(int(code), f"code {int(code)}")
+        rep["rockcd_acceleration"] = None if code is None else B.ACCELERATION_NAMES.get(int(code), f"code {int(code)}")
     return SolveResult(rep, r, u)
 
 
