@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 5
+ABI_VERSION = 6
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -61,7 +61,11 @@ class SolverInputError(SolverError, ValueError):
 
 
 class NumericalError(SolverError):
-    """A step produced non-finite values; the world is left at the last good step."""
+    """A step diverged (a non-finite state, or a body moving more than its own size in one step); the
+    world is left at the last good step. From World.advance, ``series`` and ``stats`` hold what the
+    steps before it recorded."""
+
+    series = stats = None
 
 
 class Settings(C.Structure):
@@ -97,6 +101,7 @@ class Settings(C.Structure):
         ("balance_tol", C.c_double),
         ("acceleration", C.c_int32),
         ("anderson_memory", C.c_int32),
+        ("drive_start", C.c_double),
     ]
 
 
@@ -421,7 +426,8 @@ class World:
         with columns `self.columns`; stats a structured array of per-step
         solver statistics (sweeps, converged, error, n_contacts, n_broken).
         Stops early after a step whose driven-body speed exceeds stop_speed
-        (if > 0). Raises NumericalError if a step went non-finite.
+        (if > 0). Raises NumericalError if a step diverged, carrying the
+        rows and statistics of the steps before it.
         """
         n_steps = int(n_steps)
         if n_steps < 0:
@@ -438,8 +444,12 @@ class World:
             self._handle(), n_steps, float(stop_speed), stats, series, cap,
             C.byref(rows), C.byref(done), err, _ERR_LEN,
         )
-        self.last_done = done.value
-        _check(status, err)
+        try:
+            _check(status, err)
+        except NumericalError as exc:
+            # the world is at the last good step: what the steps before it recorded goes with the error
+            exc.series, exc.stats = series[: rows.value], stats[: done.value]
+            raise
         return series[: rows.value], stats[: done.value]
 
     def set_solver(self, tol: float, max_sweeps: int) -> None:

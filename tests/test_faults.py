@@ -519,17 +519,44 @@ def test_sweep_into_a_real_full_tmpfs_records_errors_without_a_crash(tiny_fs):
 
 
 def test_a_diverging_solver_is_a_clean_error_not_a_huge_strength(tmp_path):
-    """Over-relaxation at omega = 1.9 of plain NSGS blows the default 400-cell
-    disc up in its fourth step with the velocities still finite numbers
-    (~1e155 m/s) and only their kinetic energy overflowing. Before, the run
-    went on and reported F_c ~ 2.7e155 N/m flagged only 'inertial'; now the
-    step is refused and the command names the cause and the setting. With the
-    default momentum the same omega diverges in the first step."""
+    """Over-relaxation at omega = 1.9 blows the default 400-cell disc up within
+    a few steps. Before, the run went on and reported F_c ~ 1e62-1e155 N/m
+    (flagged only 'inertial') wherever the velocities stayed finite numbers,
+    and was refused only where they overflowed, which depends on the machine
+    (an AMD EPYC kept 9.8e62 N/m finite and exited 0). Now a step is refused
+    by a physical bound, a body moving more than its own size, or by a
+    non-finite state, whichever comes first; both give the same error. The
+    test stays machine-independent by asserting that refusal and its cause,
+    never the step it comes at nor the size of the numbers."""
     out = tmp_path / "case.h5"
-    for accel, step in (("none", 3), ("momentum", 0)):
+    for accel in ("none", "momentum"):
         r = cli("run", "--set", "output.progress=false", "--set", "solver.omega=1.9",
                 "--set", f"solver.acceleration={accel}", "--out", out)
         assert r.exit_code == 1
-        assert f"diverged at step {step} " in r.output and "solver.omega" in r.output
+        assert "solution diverged at step" in r.output and "solver.omega" in r.output, r.output
     assert no_traceback(r.output)
     assert not out.exists() and tmp_files(tmp_path) == []
+
+
+@pytest.mark.parametrize("speed, refused", [(150.0, False), (200.0, True)])
+def test_a_body_moving_more_than_its_size_in_a_step_is_refused(speed, refused):
+    """The bound itself, on a lone unit square (radius sqrt(2)/2 = 0.707 m) at
+    h = 4 ms: 150 m/s moves it 0.6 m in a step (kept), 200 m/s 0.8 m (refused
+    at step 1, naming the body and the distances). Exact binary arithmetic
+    far from the bound: the same outcome on every machine."""
+    from rockcd.core.scene import SceneBuilder
+    from rockcd.solver_ext import NumericalError, World, make_settings
+
+    b = SceneBuilder()
+    b.add_box((0.0, 0.0), 1.0, 1.0)
+    arr = b.arrays()
+    arr.vel[0, 0] = speed
+    with World(make_settings(h=4e-3), arr) as w:
+        if refused:
+            with pytest.raises(NumericalError, match=r"diverged at step 1: body 0 \(a cell\) moved 0.8 m in one "
+                                                     r"step, more than its own size \(0.707 m"):
+                w.advance(1)
+            assert w.step_count == 0
+        else:
+            w.advance(1)
+            assert w.step_count == 1

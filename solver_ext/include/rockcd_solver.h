@@ -47,7 +47,7 @@ extern "C" {
 
 /* Bumped whenever a struct layout or a signature below changes; the ctypes
  * binding refuses a library whose version differs from its own. */
-#define RCD_ABI_VERSION 5
+#define RCD_ABI_VERSION 6
 
 typedef enum rcd_status {
     RCD_OK = 0,
@@ -63,8 +63,8 @@ typedef enum rcd_body_kind {
 } rcd_body_kind;
 
 typedef enum rcd_drive_mode {
-    RCD_DRIVE_FORCE = 0,   /* force ramp: F(t) = drive_rate * t along drive_dir */
-    RCD_DRIVE_VELOCITY = 1 /* velocity: v(t) = drive_rate * min(1, t / drive_ramp) */
+    RCD_DRIVE_FORCE = 0,   /* force ramp: F(t) = drive_rate * (t - drive_start) along drive_dir */
+    RCD_DRIVE_VELOCITY = 1 /* velocity: v(t) = drive_rate * min(1, (t - drive_start) / drive_ramp) */
 } rcd_drive_mode;
 
 /* Method for the one-step contact problem (rcd_settings.method). */
@@ -127,6 +127,8 @@ typedef struct rcd_settings {
     int32_t acceleration;    /* NSGS: rcd_acceleration of the sweeps (RCD_ACCEL_MOMENTUM) */
     int32_t anderson_memory; /* NSGS: the memory m of RCD_ACCEL_ANDERSON, in [1, 50]
                                 (checked whatever the acceleration; unused by the others) */
+    double drive_start;  /* the drive is off (no force, the platen at rest) before this time,
+                            e.g. while a sample settles under gravity [s], >= 0 */
 } rcd_settings;
 
 /* Scene description. All arrays are read during rcd_world_create only.

@@ -1,5 +1,7 @@
 // integrate.cpp: the phases after the solve: energies, bond states and the
 // stored impulses, positions, and the step that runs every phase in order.
+#include <cstdio>
+
 #include "world.h"
 
 namespace rcd {
@@ -94,6 +96,30 @@ void World::integrate_positions(const StepContext& ctx, const std::vector<BodySt
     }
 }
 
+bool World::moved_too_far(const StepContext& ctx, const std::vector<BodyState>& before) {
+    const double h = ctx.h, th = ctx.theta;
+    for (size_t i = 0; i < bodies.size(); ++i) {
+        if (bodies[i].kind == RCD_BODY_FIXED) continue;
+        const Vec2 vth = (1.0 - th) * before[i].v + th * state[i].v;
+        const double wth = (1.0 - th) * before[i].w + th * state[i].w;
+        // the farthest any point of the body moves over the step
+        const double move = h * (vth.norm() + std::fabs(wth) * radius[i]);
+        if (move <= radius[i]) continue;  // also false for NaN: finite_state has ruled that out
+        char buf[400];
+        std::snprintf(buf, sizeof buf,
+                      "the solution diverged at step %lld: body %zu (%s) moved %.3g m in one step, more than its "
+                      "own size (%.3g m; speed %.3g m/s): contacts cannot follow that, and no quasi-static test "
+                      "moves so; the time step or the loading rate is too large for this scene, or the solver "
+                      "settings (solver.omega above 1) make it diverge",
+                      static_cast<long long>(step + 1), i,
+                      bodies[i].kind == RCD_BODY_DRIVEN ? "the driven platen" : "a cell", move, radius[i],
+                      move / h);
+        failure = buf;
+        return true;
+    }
+    return false;
+}
+
 bool World::rigid_bond_compressed() {
     for (const Contact& c : contacts) {
         if (c.bond < 0 || usable(c)) continue;  // a bond row with no free body
@@ -126,7 +152,7 @@ bool World::do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vec
         return false;
     }
     solve(st);
-    if (!finite_state()) {
+    if (!finite_state() || moved_too_far(ctx, before)) {
         state = before;
         bodies = saved;
         return false;

@@ -98,6 +98,7 @@ void validate_settings(const rcd_settings& s) {
           "settings.drive_mode must be 0 (force) or 1 (velocity)");
     check(finite(s.drive_rate), "settings.drive_rate must be finite");
     check(finite(s.drive_ramp) && s.drive_ramp >= 0.0, "settings.drive_ramp must be >= 0 s");
+    check(finite(s.drive_start) && s.drive_start >= 0.0, "settings.drive_start must be >= 0 s");
     check(finite(s.drive_dir[0]) && finite(s.drive_dir[1]) &&
               std::hypot(s.drive_dir[0], s.drive_dir[1]) > 0.0,
           "settings.drive_dir must be a finite non-zero vector");
@@ -175,6 +176,7 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
     const int nv = sc.vert_offset[n];
     w.local_verts.resize(nv);
     w.world_verts.resize(nv);
+    w.radius.assign(n, 0.0);
     for (int i = 0; i < n; ++i) {
         const Body& b = w.bodies[i];
         double size = 0.0;
@@ -184,6 +186,7 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
             w.local_verts[b.v0 + k] = Vec2(x, y);
             size = std::max(size, std::hypot(x, y));
         }
+        w.radius[i] = size;
         for (int k = 0; k < b.nv; ++k) {
             const Vec2& p0 = w.local_verts[b.v0 + k];
             const Vec2& p1 = w.local_verts[b.v0 + (k + 1) % b.nv];
@@ -394,9 +397,10 @@ RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double s
             if (!w.do_step(s, before, saved)) {
                 const std::string why =
                     !w.failure.empty() ? w.failure
-                                       : "the solver diverged at step " + std::to_string(w.step) +
-                                             " (a velocity or the kinetic energy is no longer finite): the time "
-                                             "step, the loading rate or solver.omega is too large for this scene";
+                                       : "the solution diverged at step " + std::to_string(w.step + 1) +
+                                             ": a velocity or the kinetic energy is no longer finite; the time "
+                                             "step or the loading rate is too large for this scene, or the solver "
+                                             "settings (solver.omega above 1) make it diverge";
                 write_err(err, err_len, why.c_str());
                 st = RCD_NUMERICAL_ERROR;
                 break;

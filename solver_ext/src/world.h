@@ -76,6 +76,7 @@ struct World {
     // is applied (filled in free_velocities; read by rcd_world_get_problem)
     std::vector<BodyState> free_state;
     std::vector<Vec2> local_verts, world_verts;
+    std::vector<double> radius;            // per body: largest distance of a vertex from its centre of mass [m]
     std::vector<Aabb> boxes;
     std::vector<uint8_t> movable;
     std::vector<BondPoint> bonds;
@@ -151,12 +152,13 @@ struct World {
         }
     }
 
+    // the drive at time t: off before drive_start, then the force ramp or the ramped speed
     double applied_force(double t) const {
-        return cfg.drive_mode == RCD_DRIVE_FORCE ? cfg.drive_rate * t : 0.0;
+        return cfg.drive_mode == RCD_DRIVE_FORCE ? cfg.drive_rate * std::max(0.0, t - cfg.drive_start) : 0.0;
     }
     double drive_speed(double t) const {
-        if (cfg.drive_mode != RCD_DRIVE_VELOCITY) return 0.0;
-        const double ramp = cfg.drive_ramp > 0.0 ? std::min(1.0, t / cfg.drive_ramp) : 1.0;
+        if (cfg.drive_mode != RCD_DRIVE_VELOCITY || t <= cfg.drive_start) return 0.0;
+        const double ramp = cfg.drive_ramp > 0.0 ? std::min(1.0, (t - cfg.drive_start) / cfg.drive_ramp) : 1.0;
         return cfg.drive_rate * ramp;
     }
 
@@ -228,6 +230,12 @@ struct World {
             if (!std::isfinite(s.v.x()) || !std::isfinite(s.v.y()) || !std::isfinite(s.w)) return false;
         return std::isfinite(kinetic());
     }
+
+    // the physical bound on a step (a clean error, the same on every machine, long before
+    // anything overflows): no body may move by more than its own radius in one step. Contact
+    // detection cannot follow such a motion, and a diverging iteration crosses it within a few
+    // steps of its onset, whatever the arithmetic. Sets failure and returns true if crossed.
+    bool moved_too_far(const StepContext& ctx, const std::vector<BodyState>& before);
 
     void record(double* row) const {
         row[RCD_COL_TIME] = time;
