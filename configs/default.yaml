@@ -61,8 +61,12 @@ loading:
   gravity: false
   # keep running after failure for this fraction of the failure time t_c. Allowed: float >= 0.0
   post_failure: 0.05
-  # stop the run at this simulated time [s]. Allowed: float > 0.0, or null; null: 20 times the expected failure time
+  # stop the run at this simulated time (to one step) [s]. Allowed: float > 0.0, or null; null: 20 times the expected failure time, within max_steps
   max_time: null
+  # the run plan's limit: a case whose expected failure (or max_time) lies beyond this many steps is refused before it runs (docs/run.md, 'The run plan'). Allowed: int in [1, 1000000000]
+  max_steps: 1000000
+  # collapse at the latest after this platen travel, as a share of delta_c: a peak read there is a lower bound (flag travel_limit; docs/run.md, 'Failure'). Allowed: float in (0.0, 100.0]
+  max_travel: 3.0
   # yield strength sigma_y: the offset rule's platen-travel offset, as a share of delta_c (docs/run.md, 'Two strengths'). Allowed: float in (0.0, 3.0]
   yield_offset: 0.3
   # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: the reaction-drop rule only
@@ -102,8 +106,8 @@ solver:
   gap_correction: 0.2
   # NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also below this share of C_n d. Allowed: float > 0.0, or null; null: off (the Quad norm alone)
   balance_tol: null
-  # size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > tol_ref_cells cells stops at tol * (tol_ref_cells / N)^tol_exponent (docs/accuracy.md, 'Stopping rule against sample size'). Allowed: int >= 1, or null; null: off (solver.tol at every size)
-  tol_ref_cells: null
+  # size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > tol_ref_cells cells stops at tol * (tol_ref_cells / N)^tol_exponent, so that the error it leaves does not grow with the disc (docs/accuracy.md, 'Stopping rule against sample size'). Allowed: int >= 1, or null; null: off (solver.tol at every size)
+  tol_ref_cells: 400
   # exponent of the size-aware stopping rule (with solver.tol_ref_cells). Allowed: float in (0.0, 2.0]
   tol_exponent: 1.0
   # method for each step's contact problem: 'nsgs' (nonsmooth Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md). Allowed: one of 'nsgs', 'newton'

@@ -34,6 +34,7 @@ class BrazilianScene:
     bottom: int           # index of the fixed platen
     top: int              # index of the driven platen
     sample_mass: float    # [kg/m]
+    platen_mass: float    # the driven platen's [kg/m]
     cell_size: float      # sqrt(mean cell area) [m]
 
 
@@ -44,11 +45,11 @@ def brazilian_scene(sample, density: float, platen_mass: float | None = None) ->
     b.add_bonds(sample.bonds, sample.bond_ends)
     d = sample.diameter
     y = sample.vertices[:, 1]
-    cx = float(sample.center[0])
+    cx = float(sample.centroid[0])   # the platens centred on the sample's centroid
     w, t = PLATEN_WIDTH * d, PLATEN_THICKNESS * d
     mass = float(b.masses().sum())
     bottom = b.add_box((cx, float(y.min()) - t / 2), w, t, kind="fixed", density=density)
-    top = b.add_box((cx, float(y.max()) + t / 2), w, t, kind="driven",
-                    mass=mass if platen_mass is None else float(platen_mass))
+    m_top = mass if platen_mass is None else float(platen_mass)
+    top = b.add_box((cx, float(y.max()) + t / 2), w, t, kind="driven", mass=m_top)
     cell = float(np.sqrt(sample.area_total / sample.n_cells))
-    return BrazilianScene(b.arrays(), sample.n_cells, bottom, top, mass, cell)
+    return BrazilianScene(b.arrays(), sample.n_cells, bottom, top, mass, m_top, cell)

@@ -1,75 +1,70 @@
 """The one failure detector of a Brazilian test (docs/run.md, "Failure").
 
-One rule for both loading modes, applied at the end of every chunk of steps:
+One rule for both loading modes, read on every solver step (the run hands
+the detector its chunks of per-step rows; the output intervals play no part):
 
 - F_c is the largest load the sample carries: the peak of the bottom-platen
-  reaction before the collapse.
-- The collapse is declared once the reaction has fallen below
-  (1 - FAILURE_DROP) of that peak, or once the sample has split (its
+  reaction (less the dead weight of a gravity-settled sample) before the
+  collapse.
+- The collapse is declared at the first step where the reaction has fallen
+  below (1 - FAILURE_DROP) of that peak (velocity mode: once a bond point has
+  broken and the platen is at speed), or where the sample has split (its
   largest group of cells still bonded together holds less than
   SPLIT_FRACTION of the cells: a sample crushed into a granular bed can
-  carry ever more load without being a sample any more), or, if
-  ``loading.failure_speed`` is set, once the top platen moves faster than
-  it; at the latest once the platen has travelled MAX_TRAVEL delta_c: by
-  then every bond on a mechanism has had room to open or slip by delta_c,
-  and what the disc carries afterwards is the friction and jamming of its
-  fragments, not the bonded rock's strength (flag ``travel_limit``).
+  carry ever more load without being a sample any more; the step is found
+  from the steps at which the bonds broke), or, if
+  ``loading.failure_speed`` is set, where the top platen moves faster than
+  it; at the latest where the platen has travelled ``loading.max_travel``
+  delta_c (or MAX_TRAVEL_D d, if less: a disc flattened further is no longer
+  the disc the Brazilian formula is about): by then every bond on a mechanism has had room to open or slip
+  by delta_c, and what the disc carries afterwards is the friction and
+  jamming of its fragments, not the bonded rock's strength (rule
+  ``travel``: F_c is then a lower bound of the peak, flag ``travel_limit``).
 - t_c, "the onset of failure as the state bearing sigma_c", is the last
   instant before the collapse at which the reaction was still within
   PLATEAU_TOL of F_c (read by rockcd.core.measure). Z* is read there.
 - The run goes on until the sample has split or the platen has moved a
   further SPLIT_TRAVEL d past the collapse; the energies of the failure
-  (E_n, E_t) are read at that instant. It then runs for ``post_failure`` *
-  t_fail more (for the pictures) and stops.
+  (E_n, E_t) are read at that step. It then runs for ``post_failure`` times
+  the steps to the collapse more (for the pictures) and stops at that step.
 
-At the collapse the solver's sweep cap drops to ``solver.post_failure_sweeps``
-(:func:`lower_sweep_cap`); :func:`sweep_cap_step` says at which step a stored
-run did so, for a replay of it (rockcd.core.fclib).
+At the end of the chunk on which the collapse is found the solver's sweep
+cap drops to ``solver.post_failure_sweeps`` (:func:`lower_sweep_cap`); the
+chunks are set by the loading alone (rockcd.core.plan), and the step at
+which the cap dropped is kept in the summary (``cap_step``) for a replay of
+the run (rockcd.core.fclib).
 """
 
 from __future__ import annotations
 
-import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+import math
 
-from rockcd.core.measure import SMOOTH_TRAVEL
+import numpy as np
+
+from rockcd.core.flags import MAX_TRAVEL_D
+from rockcd.core.measure import PLATEAU_TOL, SMOOTH_TRAVEL
+from rockcd.core.sample.graph import fragments, holding  # noqa: F401 - the failure rules' bond graph
 from rockcd.solver_ext.binding import BOND_INTACT
 
 FAILURE_DROP = 0.3       # collapse: the reaction fell by this share of its peak
-PLATEAU_TOL = 0.03       # t_c: last instant with reaction >= (1 - PLATEAU_TOL) F_c
-MAX_TRAVEL = 3.0         # failure at the latest after this platen travel / delta_c
 SPLIT_FRACTION = 0.9     # split: largest bonded group below this share of the cells
 SPLIT_TRAVEL = 0.05      # or a further platen travel / d after the collapse
-
-
-def holding(bond_state) -> np.ndarray:
-    """(n_interfaces,) True where an interface still has an intact point (state: (n, 2) per point)."""
-    return (np.asarray(bond_state).reshape(-1, 2) == BOND_INTACT).any(axis=1)
-
-
-def fragments(n_cells: int, bonds, bond_state) -> np.ndarray:
-    """(n_cells,) fragment id of each cell, 0 the largest fragment, then by
-    decreasing size (ties: lowest cell index first).
-
-    Cells are connected through interfaces with at least one intact point.
-    """
-    bonds = np.asarray(bonds).reshape(-1, 2)
-    p = bonds[holding(bond_state)]
-    g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n_cells, n_cells))
-    _, labels = connected_components(g, directed=False)
-    sizes = np.bincount(labels)
-    first = np.full(sizes.size, n_cells)
-    np.minimum.at(first, labels, np.arange(n_cells))
-    order = np.lexsort((first, -sizes))          # largest first, then by first cell
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.size)
-    return rank[labels].astype(np.int32)
 
 
 def largest_bonded_fraction(n_cells: int, pairs: np.ndarray, state: np.ndarray) -> float:
     """Share of cells in the largest group still held together by intact bonds."""
     return float(np.mean(fragments(n_cells, pairs, state) == 0))
+
+
+def state_at(bonds: dict, count: int) -> np.ndarray:
+    """The bond state after ``count`` steps, from a later state and the steps at which points broke.
+
+    A point that broke in the step numbered b (0-based, ``break_step``) is
+    broken after every count > b; points broken later are intact again here.
+    """
+    state = np.array(bonds["state"], copy=True)
+    state[np.asarray(bonds["break_step"]) >= count] = BOND_INTACT
+    return state
 
 
 def lower_sweep_cap(world, cfg) -> None:
@@ -83,78 +78,130 @@ def lower_sweep_cap(world, cfg) -> None:
 
 def sweep_cap_step(cfg, summary: dict) -> int | None:
     """The step after which a stored run lowered its sweep cap (None if it never did)."""
-    t_fail = summary.get("t_fail")
-    if t_fail is None or cfg.solver.post_failure_sweeps is None:
+    if cfg.solver.post_failure_sweeps is None:
         return None
-    return int(round(t_fail / cfg.solver.h))
+    step = summary.get("cap_step")
+    return None if step is None else int(step)
 
 
 class FailureDetector:
-    """The failure rules of the module docstring, fed one chunk of steps at a time.
+    """The failure rules of the module docstring, fed one chunk of per-step rows at a time.
 
-    :meth:`observe` takes the chunk's time series rows, the bond state and the
-    poses at its end, and returns True on the chunk where the collapse is
-    declared (the caller then calls :func:`lower_sweep_cap`). :attr:`done`
-    says when the run may stop.
+    :meth:`observe` takes the chunk's time-series rows (one per step, in
+    order, the first chunk starting at step 1), the bond state and the poses
+    at its end, and returns True on the chunk where the collapse is found
+    (the caller then calls :func:`lower_sweep_cap`). The steps found are
+    ``fail_step``, ``split_step`` and ``end_step`` (where the run stops);
+    ``f_dead`` is the dead-weight reaction the strength is read above, and
+    ``load_start`` the time the drive starts.
     """
 
-    def __init__(self, cfg, sample, n_cells: int, columns):
+    def __init__(self, cfg, sample, n_cells: int, columns, *, f_dead: float = 0.0, load_start: float = 0.0):
         L = cfg.loading
         self.cfg = cfg
         self.n_cells = n_cells
         self.pairs = np.asarray(sample.bonds)
+        self.n_points = 2 * sample.n_bonds
         self.col = {c: k for k, c in enumerate(columns)}
         self.diameter = sample.diameter
         self.velocity = L.mode == "velocity"
         self.v_fail = L.failure_speed
+        self.travel_limit = min(L.max_travel * cfg.delta_c, MAX_TRAVEL_D * sample.diameter)
+        self.f_dead = float(f_dead)
+        self.load_start = float(load_start)
         self.f_floor = 1e-3 * cfg.material.cn * sample.diameter  # reactions below this are noise, not a peak
         self.peak = 0.0
-        self.failed_at = None          # time the collapse was detected
-        self.split_at = None           # time the crack split the sample
-        self.end_at = None             # time to stop
+        self.steps = 0                 # steps seen
+        self.fail_step = None          # step at which the collapse was found
+        self.split_step = None         # step at which the crack split the sample (or the further travel)
+        self.end_step = None           # step to stop at
         self.rule = None               # drop | split | speed | travel
         self.disp_fail = 0.0
         self.bonds_fail = self.pose_fail = None   # last chunk end on the plateau carrying F_c
-        self.bonds_split = None                   # bond state when the crack split the sample
-        self._split = False
+        self.bonds_split = None                   # bond state at split_step
+        self._split = False                       # split by the last step seen
         self._holding = -1                        # interfaces holding at the last split test
 
-    def observe(self, time: float, ser: np.ndarray, bonds: dict, pose: np.ndarray) -> bool:
-        """One chunk; True when the collapse is declared on it."""
-        if not len(ser):
+    def _first_split(self, bonds: dict, first: int, last: int) -> int | None:
+        """The first step in [first, last] at which the sample was split, or None."""
+        if self._split:
+            return first
+        state = bonds["state"]
+        # bonds only ever break: while as many interfaces hold as at the last
+        # look, the same ones hold and the bonded groups are the same
+        n_holding = int(holding(state).sum())
+        if n_holding == self._holding:
+            return None
+        self._holding = n_holding
+        if largest_bonded_fraction(self.n_cells, self.pairs, state) >= SPLIT_FRACTION:
+            return None
+        self._split = True
+        # the split came with one of the steps in which points broke: bisect them
+        b = np.asarray(bonds["break_step"])
+        steps = np.unique(b[(b >= first - 1) & (b <= last - 1)]) + 1
+        lo, hi = 0, len(steps) - 1
+        if hi < 0:
+            return first
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if largest_bonded_fraction(self.n_cells, self.pairs, state_at(bonds, int(steps[mid]))) < SPLIT_FRACTION:
+                hi = mid
+            else:
+                lo = mid + 1
+        return int(steps[lo])
+
+    def observe(self, ser: np.ndarray, bonds: dict, pose: np.ndarray) -> bool:
+        """One chunk of per-step rows; True when the collapse is found in it."""
+        n = len(ser)
+        if not n:
             return False
         col, cfg, L = self.col, self.cfg, self.cfg.loading
-        reaction = ser[:, col["F_fixed"]]
-        disp = float(ser[-1, col["disp"]])
-        if self.split_at is None:
-            # bonds only ever break: while as many interfaces hold as at the last
-            # look, the same ones hold and the bonded groups are the same
-            n_holding = int(holding(bonds["state"]).sum())
-            if n_holding != self._holding:
-                self._holding = n_holding
-                self._split = largest_bonded_fraction(self.n_cells, self.pairs, bonds["state"]) < SPLIT_FRACTION
+        first, last = self.steps + 1, self.steps + n
+        self.steps = last
+        steps = np.arange(first, last + 1)
+        reaction = ser[:, col["F_fixed"]] - self.f_dead
+        disp = ser[:, col["disp"]]
+        t_load = ser[:, col["time"]] - self.load_start
+        k_split = self._first_split(bonds, first, last)
+        split = steps >= k_split if k_split is not None else np.zeros(n, bool)
         collapsed = False
-        if self.failed_at is None:
-            self.peak = max(self.peak, float(reaction.max()))
-            if reaction[-1] >= (1.0 - PLATEAU_TOL) * self.peak:
-                self.bonds_fail, self.pose_fail = bonds, pose
+        k0 = 0
+        if self.fail_step is None:
+            peak = np.maximum.accumulate(np.concatenate([[self.peak], reaction]))[1:]
             # velocity mode: the drop rule is armed once the platen is at speed and has
             # moved one F_c window (a start-up transient is not a collapse)
-            armed = not self.velocity or (time >= L.velocity_ramp and disp >= SMOOTH_TRAVEL * cfg.delta_c)
-            dropped = armed and self.peak > self.f_floor and reaction[-1] < (1.0 - FAILURE_DROP) * self.peak
-            fast = self.v_fail is not None and ser[-1, col["vel"]] > self.v_fail
-            far = disp > MAX_TRAVEL * cfg.delta_c
-            if dropped or fast or far or self._split:
-                self.failed_at = time
-                self.rule = "drop" if dropped else "split" if self._split else "speed" if fast else "travel"
-                self.disp_fail = disp
+            # and once a bond point has broken: a bonded sample loses no strength without breaking
+            # a bond, so a fall of the reaction before that is the jitter of its force field
+            # after a jammed spike. (A force ramp's collapse before any break is a numerical
+            # runaway: rockcd.core.measure refuses it as a strength.)
+            if self.velocity:
+                armed = ((t_load >= L.velocity_ramp) & (disp >= SMOOTH_TRAVEL * cfg.delta_c)
+                         & (ser[:, col["n_intact_points"]] < self.n_points))
+            else:
+                armed = t_load > 0.0
+            dropped = armed & (peak > self.f_floor) & (reaction < (1.0 - FAILURE_DROP) * peak)
+            fast = ser[:, col["vel"]] > self.v_fail if self.v_fail is not None else np.zeros(n, bool)
+            far = disp > self.travel_limit
+            hit = dropped | split | fast | far
+            if hit.any():
+                k0 = int(np.argmax(hit))
+                self.fail_step = int(steps[k0])
+                self.rule = ("drop" if dropped[k0] else "split" if split[k0] else "speed" if fast[k0]
+                             else "travel")
+                self.disp_fail = float(disp[k0])
+                self.peak = float(peak[k0])
                 collapsed = True
-        if self.failed_at is not None and self.split_at is None:
-            if self._split or disp - self.disp_fail > SPLIT_TRAVEL * self.diameter:
-                self.split_at = time
-                self.bonds_split = bonds
-                self.end_at = time + L.post_failure * self.failed_at
+            else:
+                self.peak = float(peak[-1])
+                if reaction[-1] >= (1.0 - PLATEAU_TOL) * self.peak:
+                    self.bonds_fail, self.pose_fail = bonds, pose
+        if self.fail_step is not None and self.split_step is None:
+            on = (np.arange(n) >= k0) & (split | (disp - self.disp_fail > SPLIT_TRAVEL * self.diameter))
+            if on.any():
+                self.split_step = int(steps[int(np.argmax(on))])
+                self.bonds_split = {"state": state_at(bonds, self.split_step)}
+                self.end_step = self.split_step + int(math.ceil(L.post_failure * self.fail_step))
         return collapsed
 
-    def done(self, time: float) -> bool:
-        return self.end_at is not None and time >= self.end_at
+    def done(self, step: int) -> bool:
+        return self.end_step is not None and step >= self.end_step

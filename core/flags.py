@@ -14,33 +14,55 @@ Two kinds, both listed in ``summary['flags']``:
 
 from __future__ import annotations
 
+import math
+
+from rockcd.core.settings import alert_distance
+
 # Measured-flag thresholds (documented in docs/run.md)
 MAX_NONCONVERGED = 0.05   # share of steps up to t_c allowed to hit the sweep cap
 MAX_KINETIC_RATIO = 0.05  # kinetic energy / external work at t_c
 MAX_BALANCE_RATIO = 0.01  # energy-balance residual / external work at the end
+MAX_DEAD_WEIGHT = 0.01    # gravity: dead-weight reaction / F_c
+MAX_TRAVEL_D = 0.1        # the travel limit is at most this share of d (the disc no longer a disc)
 
 FLAG_TEXT = {
-    "no_failure": "the sample did not fail before the run's time limit",
+    "no_failure": "the sample did not fail before the run's time limit: sigma_c is a lower bound of the peak",
     "not_converged": f"more than {MAX_NONCONVERGED:.0%} of the loaded steps up to t_c (reaction above F_c/2) "
                      "hit the sweep cap with an error above 3 tol",
     "inertial": f"kinetic energy above {MAX_KINETIC_RATIO:.0%} of the external work at F_c (not quasi-static)",
     "energy_balance": f"energy balance residual above {MAX_BALANCE_RATIO:.0%} of the external work",
     "no_yield": "the reaction never crossed the yield rule's offset line before the collapse: sigma_y is NaN",
-    "travel_limit": "no collapse or split within 3 delta_c of platen travel: F_c is the largest load carried "
-                    "over that travel (the disc is sliding or jamming, not splitting)",
+    "travel_limit": f"no collapse or split within loading.max_travel delta_c (or {MAX_TRAVEL_D:g} d) of platen "
+                    "travel: F_c is the largest load carried up to that cut-off, a lower bound of the peak "
+                    "(the disc is sliding or jamming, not splitting)",
+    "runaway": "the collapse came with no bond broken: not a failure of the bonds but a numerical runaway "
+               "(an unconverged solve acts as a compliance; tighten solver.tol) or a collapse declared by "
+               "loading.failure_speed below the platen's creep: sigma_c is NaN",
+    "not_settled": "gravity: the bottom reaction had not settled to the sample's weight (within 1 %) when the "
+                   "drive started: the sample moved or broke under its own weight",
+    "stopped_early": "after the collapse the fragments outran the contact detection (a body moved more than its "
+                     "size in a step; summary 'stopped'): the run ended there, and E_n, E_t are read at that step "
+                     "if the sample had not split by then",
+    "not_a_disc": "limit analysis on a sample that is not a disc of its declared diameter: F_LA is the assembly's "
+                  "limit load, sigma = 2 F / (pi d) means nothing here",
+    "self_weight": f"gravity: the sample's dead weight is above {MAX_DEAD_WEIGHT:.0%} of F_c: its weight is part "
+                   "of the load (sigma_c is the press load above it, not the strength of a weightless disc)",
 }
-
 
 
 # ---------------------------------------------------------------------------
 # 4. A-priori reliability flags for `rockcd run` (thresholds from the stability map)
 # ---------------------------------------------------------------------------
+# The stability map was measured on the paper's disc (d = 1 m, delta_c = 10 mm, 400 cells); its
+# thresholds are stated in units of the disc (speeds in d per second, travel in delta_c and cell sizes).
 THRESHOLDS = {
     "max_tol": 1e-4,                 # loose_tolerance: solver.tol above this
     "min_max_sweeps": 1000,          # few_sweeps: solver.max_sweeps below this
-    "max_velocity": 0.05,            # fast_loading: platen speed above this [m/s] (velocity mode)
+    "max_velocity": 0.05,            # fast_loading: platen speed above this many d per second (velocity mode)
     "max_h": 5e-3,                   # coarse_step: time step above this [s]...
-    "max_travel_per_step": 0.02,     # ...or platen travel per step h * velocity above this share of delta_c
+    "max_travel_per_step": 0.02,     # ...or platen travel per step h v above this share of delta_c, or above
+                                     # the contact detection distance (solver.alert)
+    "max_delta_c": 1.0,              # ductile_bonds: delta_c above this many cell sizes
     "min_omega": 0.7,                # under_relaxed: solver.omega below this
 }
 RELIABILITY_TEXT = {
@@ -52,11 +74,14 @@ RELIABILITY_TEXT = {
     "force_ramp_inertia": "loading.mode force: once the first mechanism forms the platen accelerates and the "
                           "peak reaction carries inertia (kinetic energy 6-15 % of the work, F_c +4 to +31 %; "
                           "map part a)",
-    "fast_loading": "platen speed above {max_velocity:g} m/s: the reaction carries inertia and rate effects "
-                    "(F_c up to +17 % at 0.08 m/s, +12 to +63 % at 0.16 m/s; map part a)",
-    "coarse_step": "solver.h above {max_h:g} s or platen travel per step above {max_travel_per_step:g} delta_c: "
+    "fast_loading": "platen speed above {max_velocity:g} d per second: the reaction carries inertia and rate effects "
+                    "(on the 1 m disc: F_c up to +17 % at 0.08 m/s, +12 to +63 % at 0.16 m/s; map part a)",
+    "coarse_step": "solver.h above {max_h:g} s, or platen travel per step above {max_travel_per_step:g} delta_c or "
+                   "above the contact detection distance: "
                    "too few steps per bond failure (F_c -3 % at h = 8 ms, -6 to -7 % at 16 ms; -16 % and a 30 % spread "
                    "over contact orderings for a brittle delta_c at the default h; map parts a, c)",
+    "ductile_bonds": "delta_c is larger than {max_delta_c:g} cell size: cells separate by more than their own size "
+                     "before a bond breaks, the disc flows instead of splitting (the paper's delta_c is 0.23 cell)",
     "jacobi_unstable": "solver.jacobi: Jacobi sweeps diverge (omega >= 0.4; plain NSGS: >= 0.6, stalls at 0.4) or, at "
                        "omega 0.2, need 2.2 x the sweeps of Gauss-Seidel (plain NSGS: F_c -21 %); map part d",
     "under_relaxed": "solver.omega below {min_omega:g}: smaller updates per sweep meet the tolerance earlier, "
@@ -65,32 +90,37 @@ RELIABILITY_TEXT = {
 }
 
 
-def reliability_flags(cfg) -> list[str]:
+def reliability_flags(cfg, diameter: float | None = None, cell_size: float | None = None) -> list[str]:
     """The flags a case's *settings* earn by lying in a region the stability map found unreliable.
 
-    Depends on the config only (no run needed): call it before or after
-    ``run_case`` and add the result to ``summary['flags']``. Flags, in this
-    order, each raised when (thresholds in :data:`THRESHOLDS`, one-line texts
-    by :func:`reliability_text`, evidence in docs/accuracy.md):
+    Depends on the config and the sample's diameter and cell size (sqrt of
+    the mean cell area; default: the config's diameter and its generated
+    disc's cells), no run needed. Flags, in this order, each raised when
+    (thresholds in :data:`THRESHOLDS`, one-line texts by
+    :func:`reliability_text`, evidence in docs/accuracy.md):
 
     - ``loose_tolerance``: solver.tol > max_tol (1e-4);
     - ``few_sweeps``: solver.max_sweeps < min_max_sweeps (1000);
     - ``force_ramp_inertia``: loading.mode == 'force';
-    - ``fast_loading``: velocity mode and loading.velocity > max_velocity (0.05 m/s);
-    - ``coarse_step``: solver.h > max_h (5 ms), or velocity mode and
-      h * loading.velocity / delta_c > max_travel_per_step (0.02), delta_c being
-      material.delta_c or 2 gamma / C_n;
+    - ``fast_loading``: velocity mode and v / d > max_velocity (0.05 per second);
+    - ``coarse_step``: solver.h > max_h (5 ms), or velocity mode and a platen
+      travel per step h v above max_travel_per_step delta_c or above the
+      contact detection distance (solver.alert, default 0.02 cell);
+    - ``ductile_bonds``: delta_c > max_delta_c cell sizes;
     - ``jacobi_unstable``: solver.jacobi (any omega);
     - ``under_relaxed``: solver.omega < min_omega (0.7).
 
-    An empty list means every setting lies inside the region the map trusts
-    (the defaults do, at the edge). Returns [] for method 'limit' (no time
-    stepping, no solver).
+    delta_c is material.delta_c or 2 gamma / C_n. An empty list means every
+    setting lies inside the region the map trusts (the defaults do, at the
+    edge). Returns [] for method 'limit' (no time stepping, no solver).
     """
     if getattr(cfg, "method", "cd") == "limit":
         return []
     T = THRESHOLDS
     S, L = cfg.solver, cfg.loading
+    d = cfg.sample.diameter if diameter is None else diameter
+    cell = math.sqrt(math.pi * d * d / 4.0 / cfg.sample.n_cells) if cell_size is None else cell_size
+    dc = cfg.delta_c
     velocity = L.mode == "velocity"
     flags = []
     if S.tol > T["max_tol"]:
@@ -99,10 +129,14 @@ def reliability_flags(cfg) -> list[str]:
         flags.append("few_sweeps")
     if not velocity:
         flags.append("force_ramp_inertia")
-    if velocity and L.velocity > T["max_velocity"]:
+    if velocity and L.velocity / d > T["max_velocity"]:
         flags.append("fast_loading")
-    if S.h > T["max_h"] or (velocity and S.h * L.velocity / cfg.delta_c > T["max_travel_per_step"]):
+    travel = S.h * L.velocity if velocity else 0.0
+    if (S.h > T["max_h"] or travel > T["max_travel_per_step"] * dc
+            or travel > alert_distance(cfg, cell)):
         flags.append("coarse_step")
+    if dc > T["max_delta_c"] * cell:
+        flags.append("ductile_bonds")
     if S.jacobi:
         flags.append("jacobi_unstable")
     if S.omega < T["min_omega"]:

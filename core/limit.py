@@ -428,12 +428,12 @@ def limit_load_for(sample, cfg, platen_tol: float | None = None) -> LimitResult:
     (``mu_bond = material.mu``), so F_LA is then the load of the hull: an
     upper reference for the Mohr-Coulomb sample (docs/limit.md).
     """
-    from rockcd.core.sample.checks import check_load_path
+    from rockcd.core.sample.checks import check_bonded
 
     m = cfg.material
     theta = float(cfg.loading.theta)
     loaded = sample.rotated(theta) if theta != 0.0 else sample   # rotated once: the check and the LP see the same
-    check_load_path(loaded, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
+    check_bonded(loaded, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
     return limit_load(loaded, m.cn, m.ct, m.mu_wall, platen_tol=platen_tol, mu_bond=m.mu if m.mohr_coulomb else None)
 
 

@@ -8,11 +8,13 @@ import math
 import numpy as np
 
 from rockcd.core.brazil import brazilian_stress
-from rockcd.core.flags import MAX_BALANCE_RATIO, MAX_KINETIC_RATIO, MAX_NONCONVERGED, flag_text, reliability_flags
+from rockcd.core.flags import (MAX_BALANCE_RATIO, MAX_DEAD_WEIGHT, MAX_KINETIC_RATIO, MAX_NONCONVERGED,
+                               flag_text, reliability_flags)
 from rockcd.solver_ext import binding as B
 
 SMOOTH_TRAVEL = 0.2       # F_c window, velocity mode: platen travel / delta_c
 SMOOTH_TIME = 0.02        # F_c window, force mode: share of the time to failure
+PLATEAU_TOL = 0.03        # t_c: last instant with reaction >= (1 - PLATEAU_TOL) F_c
 YIELD_SECANT = 0.5        # yield rule: the loading line is the secant to the first reach of this share of F(u_off)
 
 
@@ -105,51 +107,63 @@ def broken_points(bonds: dict) -> tuple[int, int]:
     return int((s == B.BOND_BROKEN_TRACTION).sum()), int((s == B.BOND_BROKEN_SHEAR).sum())
 
 
-def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail, t_split,
-              v_fail, wall_s: float, plateau_tol: float, tol_used: float, failure_rule: str | None = None) -> dict:
-    """The case summary: strength, energies, coordination, cost, flags.
+def reaction_curve(cfg, series: np.ndarray, col: dict, f_dead: float, t_fail, load_start: float) -> np.ndarray:
+    """The bottom-platen reaction above the dead weight, averaged over the F_c window (one value per row).
 
-    tol_used: the Quad tol the steps stopped at (the solver settings' tol: solver.tol, or its
-    size-aware scaling, solver.tol_ref_cells)."""
-    col = {c: k for k, c in enumerate(columns)}
-    d = sample.diameter
-    cn, gamma = cfg.material.cn, cfg.material.gamma
-    flags = []
-    if len(series) == 0:
-        raise ValueError("the run recorded no time series (record_every larger than the run?)")
-    failed = t_fail is not None
-    # the reaction of a rigid-plastic assembly jitters from step to step (each
-    # step finds another admissible force field): F_c is read on its mean
-    # over a window tied to the material (delta_c / 5 of platen travel), so
-    # that it does not depend on how densely the curve is sampled (docs/run.md)
-    raw = series[:, col["F_fixed"]]
+    The reaction of a rigid-plastic assembly jitters from step to step (each
+    step finds another admissible force field): F_c is read on its mean over
+    a window tied to the material (delta_c / 5 of platen travel; force mode:
+    2 % of the loading time to failure), so that it does not depend on how
+    densely the curve is sampled (docs/run.md).
+    """
+    raw = series[:, col["F_fixed"]] - f_dead
     if cfg.loading.mode == "velocity":
-        reaction = window_mean(series[:, col["disp"]], raw, SMOOTH_TRAVEL * cfg.delta_c)
-    else:
-        reaction = window_mean(series[:, col["time"]], raw, SMOOTH_TIME * (t_fail or series[-1, col["time"]]))
-    # F_c: the largest load carried up to failure (over the whole run if none)
+        return window_mean(series[:, col["disp"]], raw, SMOOTH_TRAVEL * cfg.delta_c)
+    t_end = t_fail if t_fail is not None else series[-1, col["time"]]
+    return window_mean(series[:, col["time"]], raw, SMOOTH_TIME * (t_end - load_start))
+
+
+def peak_fields(cfg, series, col, reaction, *, f_dead: float, t_fail, rule, diameter: float,
+                plateau_tol: float, settled: bool | None = None) -> tuple[dict, int, float]:
+    """F_c and what goes with it: its row k_c (the end of the plateau carrying it), sigma_c, its travel, and
+    whether it is a lower bound (a cut-off) or no strength at all (a runaway, or a gravity run whose sample
+    never settled under its weight). Returns (fields, k_c, the largest load carried, whatever the verdict)."""
     time_ = series[:, col["time"]]
-    upto = time_ <= (t_fail if failed else np.inf)
+    upto = time_ <= (t_fail if t_fail is not None else np.inf)
     F_c = float(np.max(np.where(upto, reaction, -np.inf)))
     # t_c: the end of the plateau that carries F_c (last row within plateau_tol of it)
     k_c = int(np.nonzero(upto & (reaction >= (1.0 - plateau_tol) * F_c))[0][-1])
-    t_c = float(time_[k_c])
-    row_c, last = series[k_c], series[-1]
-    # the yield strength: the offset rule on the reaction against platen travel (docs/run.md, "Two strengths")
-    yld = yield_fields(cfg, columns, series, t_fail, d, n_cells=scene.n_cells)
-    if math.isnan(yld["F_y"]):
-        flags.append("no_yield")
-    # energies of the failure: when the crack split the sample (else the end)
-    k_f = int(np.nonzero(time_ <= t_split)[0][-1]) if t_split is not None else len(series) - 1
-    row_f = series[k_f]
-    n_cells = scene.n_cells
+    row_c = series[k_c]
+    raw = series[:, col["F_fixed"]] - f_dead
+    # a collapse with no bond broken is not a failure of the bonds: the platen ran away
+    # (an unconverged solve acts as a compliance) or a setting declared it (failure_speed)
+    k_f = int(np.nonzero(upto)[0][-1])
+    runaway = rule in ("drop", "speed") and series[k_f, col["n_intact_points"]] == series[0, col["n_intact_points"]] \
+        and series[k_f, col["E_n"]] + series[k_f, col["E_t"]] == 0.0
+    censored = t_fail is None or rule == "travel"
+    F_report = math.nan if runaway or settled is False else F_c
+    sigma = brazilian_stress(F_report, diameter)
+    return {
+        "F_c": F_report,
+        "F_peak_raw": float(np.max(np.where(upto, raw, -np.inf))),
+        "sigma_c": sigma,
+        "sigma_c_over_Cn": sigma / cfg.material.cn,
+        "sigma_c_censored": bool(censored and not math.isnan(F_report)),
+        "t_c": float(time_[k_c]),
+        "disp_c": float(row_c[col["disp"]]),
+        "runaway": bool(runaway),
+    }, k_c, F_c
+
+
+def cost_fields(cfg, series, col, stats, reaction, F_c: float, t_c: float, tol_used: float) -> dict:
+    """Steps, sweeps and the share of the loaded steps up to t_c that stopped unconverged."""
     steps = int(len(stats))
     steps_to_c = max(1, int(round(t_c / cfg.solver.h)))
     # the steps that matter for F_c: up to t_c, while the sample carries at
     # least half of it (a cold start's first sweeps do not count)
     if steps:
         t_step = (np.arange(steps) + 1) * cfg.solver.h
-        loaded = np.interp(t_step, time_, reaction) >= 0.5 * F_c
+        loaded = np.interp(t_step, series[:, col["time"]], reaction) >= 0.5 * F_c
         window = loaded[:steps_to_c]
         # a step counts as unconverged if it hit the cap with its error still
         # above 3 tol (a tenfold tighter tol moved F_c by +0.38 % on the default case: docs/run.md)
@@ -157,35 +171,85 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         nonconv = float(bad[window].mean()) if window.any() else 0.0
     else:
         nonconv = 0.0
-    w_ext_c = row_c[col["W_ext"]]
-    kin_ratio = float(row_c[col["kinetic"]] / w_ext_c) if w_ext_c > 0 else 0.0
-    resid = energy_residual(last, col)
-    w_scale = max(abs(last[col["W_ext"]]), 1e-300)
+    return {
+        "steps": steps,
+        "sweeps": int(stats["sweeps"].sum()) if steps else 0,
+        "contact_updates": int((stats["sweeps"].astype(np.int64) * stats["n_contacts"]).sum()) if steps else 0,
+        "tol_used": tol_used,
+        "nonconverged_fraction": nonconv,
+    }
+
+
+def measured_flags(s: dict, *, failed: bool, rule, settled, kin_ratio: float, resid: float,
+                   w_scale: float) -> list[str]:
+    """The flags a run earns by what it measured (rockcd.core.flags, FLAG_TEXT), in a fixed order."""
+    flags = []
+    if math.isnan(s["F_y"]):
+        flags.append("no_yield")
     if not failed:
         flags.append("no_failure")
-    if failure_rule == "travel":
+    if rule == "travel":
         flags.append("travel_limit")
-    # settings that the stability map found unreliable (docs/accuracy.md)
-    flags.extend(reliability_flags(cfg))
-    if nonconv > MAX_NONCONVERGED:
+    if s["runaway"]:
+        flags.append("runaway")
+    if settled is False:
+        flags.append("not_settled")
+    if s["stopped"]:
+        flags.append("stopped_early")
+    if s["nonconverged_fraction"] > MAX_NONCONVERGED:
         flags.append("not_converged")
     if kin_ratio > MAX_KINETIC_RATIO:
         flags.append("inertial")
     if not abs(resid) <= MAX_BALANCE_RATIO * w_scale:  # a NaN residual (an overflow) is flagged too
         flags.append("energy_balance")
+    if s["F_dead"] > MAX_DEAD_WEIGHT * s["F_c"]:
+        flags.append("self_weight")
+    return flags
+
+
+def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch, wall_s: float, tol_used: float,
+              cap_step: int | None = None, settled: bool | None = None, stopped: str | None = None) -> dict:
+    """The case summary: strength, energies, coordination, cost, flags.
+
+    ``watch`` is the run's FailureDetector (its collapse, split and dead
+    weight); tol_used the Quad tol the steps stopped at (the solver
+    settings' tol: solver.tol, or its size-aware scaling); cap_step the step
+    after which the sweep cap dropped; settled whether a gravity run's sample
+    settled under its weight (None: no gravity); stopped why the run ended
+    early after the collapse (a divergence once the fragments fly), if it did."""
+    col = {c: k for k, c in enumerate(columns)}
+    d = sample.diameter
+    if len(series) == 0:
+        raise ValueError("the run recorded no time series")
+    # row k holds step k + 1
+    t_fail = None if watch.fail_step is None else float(series[watch.fail_step - 1, col["time"]])
+    t_split = None if watch.split_step is None else float(series[watch.split_step - 1, col["time"]])
+    load_start = watch.load_start
+    reaction = reaction_curve(cfg, series, col, watch.f_dead, t_fail, load_start)
+    peak, k_c, F_max = peak_fields(cfg, series, col, reaction, f_dead=watch.f_dead, t_fail=t_fail, rule=watch.rule,
+                            diameter=d, plateau_tol=PLATEAU_TOL, settled=settled)
+    row_c, last = series[k_c], series[-1]
+    # the yield strength: the offset rule on the reaction against platen travel (docs/run.md, "Two strengths")
+    rows = series if not watch.f_dead else _less_dead_weight(series, col, watch.f_dead)
+    yld = yield_fields(cfg, columns, rows, t_fail, d, n_cells=scene.n_cells)
+    # energies of the failure: when the crack split the sample (else the end)
+    time_ = series[:, col["time"]]
+    k_f = int(np.nonzero(time_ <= t_split)[0][-1]) if t_split is not None else len(series) - 1
+    row_f = series[k_f]
+    n_cells = scene.n_cells
+    cost = cost_fields(cfg, series, col, stats, reaction, F_max, peak["t_c"], tol_used)
+    w_ext_c = row_c[col["W_ext"]]
+    kin_ratio = float(row_c[col["kinetic"]] / w_ext_c) if w_ext_c > 0 else 0.0
+    resid = energy_residual(last, col)
+    w_scale = max(abs(last[col["W_ext"]]), 1e-300)
     bt, bs = broken_points(bonds_split)
     E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])
-    return {
+    s = {
         **yld,
-        "F_c": F_c,
-        "F_peak_raw": float(np.max(np.where(upto, raw, -np.inf))),
-        "sigma_c": brazilian_stress(F_c, d),
-        "sigma_c_over_Cn": brazilian_stress(F_c, d) / cn,
-        "t_c": t_c,
-        "disp_c": float(row_c[col["disp"]]),
+        **peak,
         "E_n": E_n,
         "E_t": E_t,
-        "Ec_over_2gamma_d": (E_n + E_t) / (2.0 * gamma * d),
+        "Ec_over_2gamma_d": (E_n + E_t) / (2.0 * cfg.material.gamma * d),
         "E_n_at_Fc": float(row_c[col["E_n"]]),
         "E_t_at_Fc": float(row_c[col["E_t"]]),
         "E_n_end": float(last[col["E_n"]]),
@@ -202,22 +266,32 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, t_fail
         "eta_measured": float(sample.eta_mean),
         "theta": float(cfg.loading.theta),
         "seed": int(cfg.sample.seed),
-        "steps": steps,
-        "sweeps": int(stats["sweeps"].sum()) if steps else 0,
-        "contact_updates": int((stats["sweeps"].astype(np.int64) * stats["n_contacts"]).sum()) if steps else 0,
-        "tol_used": tol_used,
-        "nonconverged_fraction": nonconv,
+        **cost,
         "kinetic_ratio_at_Fc": kin_ratio,
         "energy_residual": resid,
         "energy_residual_ratio": resid / w_scale,
-        "failure_speed": v_fail,
+        "F_dead": float(watch.f_dead),
+        "load_start": float(load_start),
+        "failure_speed": cfg.loading.failure_speed,
         "t_fail": t_fail,
-        "failure_rule": failure_rule,
+        "failure_rule": watch.rule,
         "t_split": t_split,
+        "cap_step": cap_step,
+        "stopped": stopped,
         "t_end": float(last[col["time"]]),
         "wall_s": float(wall_s),
-        "flags": flags,
     }
+    flags = measured_flags(s, failed=t_fail is not None, rule=watch.rule, settled=settled, kin_ratio=kin_ratio,
+                           resid=resid, w_scale=w_scale)
+    # then the settings that the stability map found unreliable (docs/accuracy.md)
+    s["flags"] = flags + reliability_flags(cfg, diameter=d, cell_size=scene.cell_size)
+    return s
+
+
+def _less_dead_weight(series: np.ndarray, col: dict, f_dead: float) -> np.ndarray:
+    out = series.copy()
+    out[:, col["F_fixed"]] -= f_dead
+    return out
 
 
 def format_summary(s: dict, out=None) -> str:

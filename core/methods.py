@@ -19,6 +19,7 @@ from rockcd.core.limit import limit_load_for
 from rockcd.core.result import CaseResult
 from rockcd.core.run import run_case
 from rockcd.core.sample import load_or_generate_sample
+from rockcd.core.sample.checks import disc_problem
 from rockcd.solver_ext import binding as B
 
 METHODS = ("cd", "limit")
@@ -32,7 +33,10 @@ def limit_case(cfg: CaseConfig, sample=None) -> CaseResult:
     = 'limit', F_LA and sigma_LA_over_Cn, and F_c / sigma_c / sigma_c_over_Cn
     holding the same values (the report's strength map is then the LA map);
     the CD-only quantities (energies, t_c, Z*) are null, the bonds all intact,
-    the poses those of t = 0, the bond forces the LA's static field.
+    the poses those of t = 0, the bond forces the LA's static field. The LP
+    takes any bonded assembly between the platens (hand-solved test levers
+    among them); on one that is not a disc the flag ``not_a_disc`` says that
+    sigma = 2 F / (pi d) means nothing there.
     """
     t0 = time.perf_counter()
     if sample is None:
@@ -55,7 +59,7 @@ def limit_case(cfg: CaseConfig, sample=None) -> CaseResult:
         "steps": 0, "sweeps": 0, "contact_updates": 0,
         "n_top_contacts": lsum["n_top_contacts"], "n_bottom_contacts": lsum["n_bottom_contacts"],
         "D_tension": lsum["D_tension"], "D_shear": lsum["D_shear"], "shear_share": lsum["shear_share"],
-        "wall_s": time.perf_counter() - t0, "flags": [],
+        "wall_s": time.perf_counter() - t0, "flags": ["not_a_disc"] if disc_problem(rotated) else [],
     }
     bonds = {"state": np.full((nb, 2), B.BOND_INTACT, np.int8), "break_step": np.full((nb, 2), -1, np.int32),
              "g_n": np.zeros((nb, 2)), "g_t": np.zeros((nb, 2)), "force": np.asarray(r.bond_forces, float)}

@@ -16,18 +16,21 @@ import time
 import numpy as np
 
 from rockcd.core.brazil import brazilian_scene
-from rockcd.core.sample.checks import check_load_path
 from rockcd.core.config import CaseConfig
-from rockcd.core.failure import PLATEAU_TOL, FailureDetector, lower_sweep_cap
+from rockcd.core.failure import FailureDetector, lower_sweep_cap
+from rockcd.core.interrupt import checkpoint, protected
 from rockcd.core.measure import summarize
+from rockcd.core.plan import plan_run
 from rockcd.core.progress import Progress
 from rockcd.core.result import CaseResult
-from rockcd.core.interrupt import checkpoint, protected
 from rockcd.core.sample import load_or_generate_sample
+from rockcd.core.sample.checks import check_disc
 from rockcd.core.settings import solver_settings
 from rockcd.solver_ext import binding as B
 
-N_SNAPSHOTS = 50         # auto snapshot count
+GRAVITY = 9.81           # [m/s^2], loading.gravity
+SETTLE_WINDOW = 5        # the dead weight: the mean bottom reaction over the last settle steps
+SETTLED_TOL = 0.01       # settled: that mean within this share of the weight
 
 
 def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> CaseResult:
@@ -45,42 +48,80 @@ def _run_case(cfg: CaseConfig, sample, progress: bool | None) -> CaseResult:
     if sample is None:
         sample = load_or_generate_sample(cfg)
     sample = sample.rotated(cfg.loading.theta)
-    check_load_path(sample, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
+    check_disc(sample, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
+    plan = plan_run(cfg, sample.diameter, sample.n_bonds)
     scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
+    h = cfg.solver.h
     settings = solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells)
     L = cfg.loading
-    force = L.mode == "force"
-    d = sample.diameter
-    # the expected failure time, for chunking and the progress bar
-    f_guess = 1.6 * cfg.material.cn * d
-    t_guess = f_guess / L.force_rate if force else cfg.delta_c * 3 / L.velocity
-    steps_guess = max(10, int(t_guess / cfg.solver.h))
-    rec = cfg.output.record_every
-    snap_every = cfg.output.snapshot_every or max(rec, (steps_guess // N_SNAPSHOTS) // rec * rec)
-    chunk = max(rec, (snap_every // rec) * rec)
-    max_time = L.max_time if L.max_time is not None else 20.0 * t_guess
     show = cfg.output.progress if progress is None else progress
-    bar = Progress(show, f"theta={L.theta:g} eta={cfg.sample.eta:g}", t_guess).start()
+    t_total = plan.settle_steps * h + plan.t_guess
+    bar = Progress(show, f"theta={L.theta:g} eta={cfg.sample.eta:g}", t_total).start()
 
     world = B.World(settings, scene.arrays)
-    watch = FailureDetector(cfg, sample, scene.n_cells, world.columns)
     series, stats, snaps = [], [], []
+    cap_step = stopped = None
     try:
-        while world.time < max_time:
-            ser, st = world.advance(chunk)
-            checkpoint()
+        # gravity: the sample settles under its own weight before the drive starts; the
+        # strength is the press load above that state (docs/run.md, "Gravity")
+        f_dead, settled = 0.0, None
+        if plan.settle_steps:
+            ser, st = world.advance(plan.settle_steps)
             series.append(ser)
             stats.append(st)
-            pose, _ = world.bodies()
-            bonds = world.bonds()
-            snaps.append((world.step_count, world.time, pose[: scene.n_cells].astype(np.float32),
-                          bonds["state"].astype(np.int8)))
-            if watch.observe(world.time, ser, bonds, pose):
+            # the weight the bottom platen carries beyond the top platen's load: both platens
+            # touch the disc, so any equal and opposite pair of platen forces is admissible for
+            # rigid cells (a self-stress the solver picks), and F_fixed alone is not the weight
+            c = world.columns
+            carried = float((ser[-SETTLE_WINDOW:, c.index("F_fixed")] - ser[-SETTLE_WINDOW:, c.index("F_driven")]).mean())
+            weight = GRAVITY * scene.sample_mass
+            settled = abs(carried - weight) <= SETTLED_TOL * weight
+            # the dead load above which the press load is read: the sample's weight, and in
+            # force mode the driven platen's, which rests on the disc
+            f_dead = carried + (GRAVITY * scene.platen_mass if L.mode == "force" else 0.0)
+        watch = FailureDetector(cfg, sample, scene.n_cells, world.columns, f_dead=f_dead,
+                                load_start=plan.settle_steps * h)
+        if series:
+            watch.observe(series[0], world.bonds(), world.bodies()[0])
+        step = world.step_count
+        next_snap = (step // plan.snap_every + 1) * plan.snap_every
+        while step < plan.max_steps and not watch.done(step):
+            stop = min(step + plan.chunk - step % plan.chunk, plan.max_steps)
+            if watch.end_step is not None:
+                stop = min(stop, watch.end_step)
+            rows = []
+            diverged = None
+            while step < stop:     # one chunk, cut where snapshots fall
+                try:
+                    ser, st = world.advance(min(stop, next_snap) - step)
+                except B.NumericalError as exc:
+                    ser, st, diverged = exc.series, exc.stats, exc
+                step = world.step_count
+                rows.append(ser)
+                stats.append(st)
+                if diverged is not None:
+                    break
+                if step == next_snap:
+                    pose, _ = world.bodies()
+                    snaps.append((step, world.time, pose[: scene.n_cells].astype(np.float32),
+                                  world.bonds()["state"].astype(np.int8)))
+                    next_snap += plan.snap_every
+            ser = np.concatenate(rows)
+            series.append(ser)
+            checkpoint()
+            if watch.observe(ser, world.bonds(), world.bodies()[0]):
                 lower_sweep_cap(world, cfg)
-            if watch.done(world.time):
+                if cfg.solver.post_failure_sweeps is not None:
+                    cap_step = step
+            if diverged is not None:
+                # after the collapse the fragments may outrun the contact detection (a force ramp
+                # drives its platen on): the strength is known, the run ends at the last good step
+                if watch.fail_step is None:
+                    raise diverged
+                stopped = str(diverged)
                 break
-            frac = world.time / t_guess if watch.failed_at is None else 1.0
-            bar.update(0.95 * frac * t_guess, f"t={world.time:.3g}s")
+            done = world.time / t_total if watch.fail_step is None else 1.0
+            bar.update(0.95 * min(done, 1.0) * t_total, f"t={world.time:.3g}s")
         bonds_end = world.bonds()
         pose_end, _ = world.bodies()
         contacts_end = world.contacts()
@@ -89,13 +130,17 @@ def _run_case(cfg: CaseConfig, sample, progress: bool | None) -> CaseResult:
         bar.close()
     series = np.concatenate(series) if series else np.zeros((0, len(world.columns)))
     stats = np.concatenate(stats) if stats else np.zeros(0, B.STEP_STATS_DTYPE)
+    # the run may have gone past its end step inside the last chunk: the summary ends there
+    if watch.end_step is not None and len(series) > watch.end_step:
+        series, stats = series[: watch.end_step], stats[: watch.end_step]
     bonds_fail, pose_fail = watch.bonds_fail, watch.pose_fail
     if bonds_fail is None:
         bonds_fail, pose_fail = bonds_end, pose_end
     summary = summarize(cfg, sample, scene, world.columns, series, stats,
                         watch.bonds_split if watch.bonds_split is not None else bonds_end,
-                        t_fail=watch.failed_at, t_split=watch.split_at, v_fail=L.failure_speed,
-                        plateau_tol=PLATEAU_TOL, tol_used=settings.tol, failure_rule=watch.rule,
+                        watch=watch, tol_used=settings.tol, cap_step=cap_step, settled=settled, stopped=stopped,
                         wall_s=time.perf_counter() - wall0)
-    return CaseResult(cfg, sample, tuple(world.columns), series, stats, summary, bonds_fail, bonds_end,
+    # the stored rows: those of steps k * record_every, and the last step's
+    kept = np.union1d(np.arange(plan.record_every - 1, len(series), plan.record_every), [len(series) - 1])
+    return CaseResult(cfg, sample, tuple(world.columns), series[kept], stats, summary, bonds_fail, bonds_end,
                       pose_fail, pose_end, snaps, contacts_end)

@@ -126,5 +126,5 @@ def test_momentum_is_the_default_and_each_choice_reaches_the_solver():
     # the C enum values (rockcd_solver.h: RCD_ACCEL_NONE 0, MOMENTUM 1, ANDERSON 2), written out
     for accel, code in (("momentum", 1), ("anderson", 2), ("none", 0)):
         c = load_case(None, [f"solver.acceleration={accel}", "solver.anderson_memory=7"])
-        s = solver_settings(c, 0.05, 1.0)
+        s = solver_settings(c, 0.05, 1.0, 400)
         assert (s.acceleration, s.anderson_memory) == (code, 7), accel

@@ -69,7 +69,7 @@ def fresh_step(case_file):
         cfg = CaseConfig.from_dict(cf.config)
         sample = cf.sample()
     scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
-    with World(solver_settings(cfg, scene.cell_size), scene.arrays) as w:
+    with World(solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells), scene.arrays) as w:
         _, stats = w.advance(STEP)
         rows = w.problem()
         _, vel = w.bodies()

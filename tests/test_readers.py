@@ -66,12 +66,13 @@ def test_a_one_cell_sample_is_refused_not_given_a_strength(tmp_path):
 
 
 def test_a_sample_without_a_bonded_path_between_the_platens_is_refused(tmp_path):
-    # two stacked squares that touch along an edge shorter than the tolerance would bond them? No:
-    # two squares side by side, bonded, and a third one on top of neither (a gap): top and bottom not joined
+    # two squares side by side, bonded, and a third one on top of neither (a gap): top and bottom not
+    # joined, and the loose cell named with where it is
     cells = [[[0, 0], [1, 0], [1, 1], [0, 1]], [[1, 0], [2, 0], [2, 1], [1, 1]], [[0.2, 1.5], [1.8, 1.5], [1, 2.5]]]
     p = tmp_path / "apart.json"
     p.write_text(json.dumps({"cells": cells}))
-    clean_error(cli("run", *TINY, "--sample", p), "apart.json", "no chain of bonded cells")
+    clean_error(cli("run", *TINY, "--sample", p), "apart.json", "1 of its 3 cells are not bonded to the rest",
+                "cell 2 at (1, 1.833) m")
 
 
 @pytest.mark.parametrize("value", [-1.0, 0.0, float("nan"), float("inf")])

@@ -44,10 +44,14 @@ def test_bad_rule_settings_are_refused_naming_the_key(override, words):
         load_case(None, [override])
 
 
-def test_the_rule_is_off_by_default():
+def test_the_rule_is_on_by_default_and_off_with_null():
+    # the default stops a disc of N > 400 cells at tol * 400 / N (docs/accuracy.md), a null turns it off
     cfg = load_case(None, [])
-    assert cfg.solver.tol_ref_cells is None
-    assert solver_settings(cfg, 0.05, 1.0, 6400).tol == cfg.solver.tol
+    assert cfg.solver.tol_ref_cells == 400
+    assert solver_settings(cfg, 0.05, 1.0, 6400).tol == pytest.approx(cfg.solver.tol / 16, rel=1e-14)
+    assert solver_settings(cfg, 0.05, 1.0, 400).tol == cfg.solver.tol
+    off = load_case(None, ["solver.tol_ref_cells=null"])
+    assert solver_settings(off, 0.05, 1.0, 6400).tol == cfg.solver.tol
 
 
 def test_the_settings_struct_carries_the_scaled_tol():

@@ -85,8 +85,15 @@ class LoadingConfig(_Section):
     gravity: bool = _spec("bool", False, "apply gravity (9.81 m/s^2, downwards) to the cells and platen")
     post_failure: float = _spec(
         "float", 0.05, "keep running after failure for this fraction of the failure time t_c", lo=0.0)
-    max_time: float | None = _spec("float", None, "stop the run at this simulated time", unit="s",
-                                   lo=0.0, lo_open=True, nullable=True, null_doc="20 times the expected failure time")
+    max_time: float | None = _spec("float", None, "stop the run at this simulated time (to one step)", unit="s",
+                                   lo=0.0, lo_open=True, nullable=True,
+                                   null_doc="20 times the expected failure time, within max_steps")
+    max_steps: int = _spec("int", 1_000_000, "the run plan's limit: a case whose expected failure (or max_time) "
+                           "lies beyond this many steps is refused before it runs (docs/run.md, 'The run plan')",
+                           lo=1, hi=10**9)
+    max_travel: float = _spec(
+        "float", 3.0, "collapse at the latest after this platen travel, as a share of delta_c: a peak read there "
+        "is a lower bound (flag travel_limit; docs/run.md, 'Failure')", lo=0.0, hi=100.0, lo_open=True)
     yield_offset: float = _spec(
         "float", 0.3, "yield strength sigma_y: the offset rule's platen-travel offset, as a share of delta_c "
         "(docs/run.md, 'Two strengths')", lo=0.0, hi=3.0, lo_open=True)
@@ -126,9 +133,10 @@ class SolverConfig(_Section):
         "float", None, "NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also "
         "below this share of C_n d", lo=0.0, lo_open=True, nullable=True, null_doc="off (the Quad norm alone)")
     tol_ref_cells: int | None = _spec(
-        "int", None, "size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > "
-        "tol_ref_cells cells stops at tol * (tol_ref_cells / N)^tol_exponent (docs/accuracy.md, 'Stopping rule "
-        "against sample size')", lo=1, nullable=True, null_doc="off (solver.tol at every size)")
+        "int", 400, "size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > "
+        "tol_ref_cells cells stops at tol * (tol_ref_cells / N)^tol_exponent, so that the error it leaves does not "
+        "grow with the disc (docs/accuracy.md, 'Stopping rule against sample size')", lo=1, nullable=True,
+        null_doc="off (solver.tol at every size)")
     tol_exponent: float = _spec("float", 1.0, "exponent of the size-aware stopping rule (with solver.tol_ref_cells)",
                                 lo=0.0, hi=2.0, lo_open=True)
     method: str = _spec("choice", _C_METHOD, "method for each step's contact problem: 'nsgs' (nonsmooth "
@@ -267,6 +275,10 @@ _CASE_SCALARS: dict[str, FieldSpec] = {"method": _METHOD_SPEC}
 _RULES: list[tuple[str, Any, str]] = [
     ("solver.min_sweeps", lambda c: c.solver.min_sweeps > c.solver.max_sweeps,
      "must be <= solver.max_sweeps"),
+    ("loading.failure_speed", lambda c: c.loading.mode == "velocity" and c.loading.failure_speed is not None
+     and c.loading.failure_speed <= c.loading.velocity,
+     "must exceed loading.velocity in velocity mode: the platen moves at that imposed speed (after its start-up "
+     "ramp), so a lower failure speed declares a collapse where there is none"),
     ("sample.exact_cells", lambda c: c.sample.exact_cells and c.sample.bond_length is not None,
      "cannot be true while sample.bond_length is set (one fixes the cell count, the other the bond length)"),
 ]

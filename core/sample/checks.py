@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from rockcd.core.config import check_value, field_spec
+from rockcd.core.sample.graph import fragments, intact_state
 
 N_CELLS_MIN, N_CELLS_MAX = field_spec("sample.n_cells").lo, field_spec("sample.n_cells").hi
 DEFAULT_SEED = field_spec("sample.seed").default
@@ -42,30 +43,57 @@ class SampleError(ValueError):
     """A sample that cannot be loaded between the platens; the message says why."""
 
 
-def check_load_path(sample, rel_tol: float = 1e-6, where: str = "the sample") -> None:
-    """SampleError unless bonds join a cell touching the top platen to one touching the bottom platen.
+DIAMETER_TOL = 0.01      # a declared diameter within this share of the cells' circumscribed diameter
+MIN_ROUNDNESS = 0.95     # a disc: its cells fill at least this share of their circumscribed circle
 
-    The platens are the lines through the sample's highest and lowest vertices
-    (vertices within rel_tol d of them touch). Without such a bond path the
-    platens press on loose cells, or on one cell alone: whatever load that
-    carries is not the strength of a bonded sample (a one-cell sample gave
-    sigma_c / C_n = 260,764 with no flag).
+
+def check_bonded(sample, where: str = "the sample") -> None:
+    """SampleError unless the sample has bonds and every cell is bonded to the rest.
+
+    A loose cell carries none of the disc's load (and a stray one moved the
+    platens, centred on the sample, off the disc). With every cell bonded,
+    bonds join the cells the top platen touches to those the bottom one does:
+    without such a path the platens press on loose cells, or on one cell
+    alone (a one-cell sample gave sigma_c / C_n = 260,764 with no flag).
     """
-    from rockcd.core.failure import fragments
-    from rockcd.solver_ext.binding import BOND_INTACT
-
     n = sample.n_cells
-    y = sample.vertices[:, 1]
-    tol = rel_tol * sample.diameter
-    owner = np.repeat(np.arange(n), np.diff(sample.offsets))
-    top = np.unique(owner[y >= y.max() - tol])
-    bottom = np.unique(owner[y <= y.min() + tol])
     if sample.n_bonds == 0:
         raise SampleError(f"{where} has {n} cell(s) and no bond: there is no bonded path between the platens, "
                           "so no strength to measure")
-    label = fragments(n, sample.bonds, np.full((sample.n_bonds, 2), BOND_INTACT))
-    size = np.bincount(label)
-    joined = set(label[top][size[label[top]] > 1]) & set(label[bottom][size[label[bottom]] > 1])
-    if not joined:
-        raise SampleError(f"{where}: no chain of bonded cells joins a cell touching the top platen to one touching "
-                          "the bottom platen: the sample falls apart under load, there is no strength to measure")
+    label = fragments(n, sample.bonds, intact_state(sample.n_bonds))
+    loose = np.flatnonzero(label != 0)
+    if loose.size:
+        c = sample.centroids
+        shown = ", ".join(f"{k} at ({c[k, 0]:.4g}, {c[k, 1]:.4g}) m" for k in loose[:5])
+        more = f" and {loose.size - 5} more" if loose.size > 5 else ""
+        raise SampleError(f"{where}: {loose.size} of its {n} cells are not bonded to the rest of the sample "
+                          f"(cell {shown}{more}): a loose cell carries none of the load; remove it")
+
+
+def disc_problem(sample) -> str | None:
+    """What keeps sigma = 2 F / (pi d) from being read on this sample, or None.
+
+    - the declared diameter, which sigma divides by, must be the cells'
+      circumscribed diameter within DIAMETER_TOL;
+    - the outline must be a disc: the cells fill at least MIN_ROUNDNESS of
+      their circumscribed circle (a regular 12-gon fills 95.5 %, a square 64 %).
+    """
+    extent = sample.extent_diameter
+    if abs(extent - sample.diameter) > DIAMETER_TOL * extent:
+        return (f"its declared diameter {sample.diameter:.6g} m differs from its cells' circumscribed diameter "
+                f"{extent:.6g} m by {abs(extent / sample.diameter - 1):.1%} (more than {DIAMETER_TOL:.0%}): sigma = "
+                "2 F / (pi d) would be read on the wrong d; give the diameter of the cells (or none, to take theirs)")
+    fill = sample.area_total / (np.pi * extent**2 / 4.0)
+    if fill < MIN_ROUNDNESS:
+        return (f"it is not a disc: its cells fill {fill:.1%} of their circumscribed circle (a disc fills at least "
+                f"{MIN_ROUNDNESS:.0%}): the Brazilian test and sigma = 2 F / (pi d) are about a disc")
+    return None
+
+
+def check_disc(sample, where: str = "the sample") -> None:
+    """SampleError unless the sample is a bonded disc a Brazilian test can be read on
+    (:func:`check_bonded`, :func:`disc_problem`)."""
+    check_bonded(sample, where)
+    problem = disc_problem(sample)
+    if problem:
+        raise SampleError(f"{where}: {problem}")

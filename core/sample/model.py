@@ -222,6 +222,16 @@ class Sample:
     def area_total(self) -> float:
         return float(np.sum(self.areas))
 
+    @property
+    def centroid(self) -> np.ndarray:
+        """(2,) the sample's centroid (area-weighted over its cells) [m]."""
+        return np.sum(self.areas[:, None] * self.centroids, axis=0) / self.area_total
+
+    @property
+    def extent_diameter(self) -> float:
+        """Twice the largest distance of a vertex from the centroid: the circumscribed diameter [m]."""
+        return 2.0 * float(np.max(np.hypot(*(self.vertices - self.centroid).T)))
+
     def mass_properties(self, density: float = 2700.0):
         """(mass (n,), centroid (n, 2), inertia about centroid (n,)) per unit thickness."""
         ixx, iyy, _ = self.second_moments

@@ -201,7 +201,8 @@ def _case_done(bar: Progress, tally: dict, cs: CaseStatus) -> None:
         what = f"FAILED {cs.error}"
     else:
         s = cs.summary or {}
-        what = f"{cs.status}  sigma_c/C_n={s.get('sigma_c_over_Cn', float('nan')):.4g}"
+        sigma = s.get("sigma_c_over_Cn")
+        what = f"{cs.status}  sigma_c/C_n={float('nan') if sigma is None else sigma:.4g}"
         if cs.flags:
             what += f"  flags: {','.join(cs.flags)}"
     wall = f"  {cs.wall_s:.1f} s" if cs.wall_s is not None else ""
