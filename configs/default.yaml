@@ -23,7 +23,7 @@ sample:
   seed: 1
   # Lloyd iterations stop when the largest seed move is below this fraction of the cell size. Allowed: float in (0.0, 0.1]
   lloyd_tol: 0.0001
-  # cell density rho [kg/m^3]. Allowed: float > 0.0
+  # cell density rho (1 to 1e5: beyond, the masses make the contact problems ill-conditioned) [kg/m^3]. Allowed: float in [1.0, 100000.0]
   density: 2700.0
 
 # The bonded-cell law (MODEL.md section 3).
@@ -69,7 +69,7 @@ loading:
   max_travel: 3.0
   # yield strength sigma_y: the offset rule's platen-travel offset, as a share of delta_c (docs/run.md, 'Two strengths'). Allowed: float in (0.0, 3.0]
   yield_offset: 0.3
-  # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: the reaction-drop rule only
+  # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: force mode: 0.05 d per second, the platen running away (no quasi-static test is faster); velocity mode: none
   failure_speed: null
 
 # Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2).

@@ -12,13 +12,15 @@ the detector its chunks of per-step rows; the output intervals play no part):
   largest group of cells still bonded together holds less than
   SPLIT_FRACTION of the cells: a sample crushed into a granular bed can
   carry ever more load without being a sample any more; the step is found
-  from the steps at which the bonds broke), or, if
-  ``loading.failure_speed`` is set, where the top platen moves faster than
-  it; at the latest where the platen has travelled ``loading.max_travel``
-  delta_c (or MAX_TRAVEL_D d, if less: a disc flattened further is no longer
-  the disc the Brazilian formula is about): by then every bond on a mechanism has had room to open or slip
-  by delta_c, and what the disc carries afterwards is the friction and
-  jamming of its fragments, not the bonded rock's strength (rule
+  from the steps at which the bonds broke), or where the top platen moves
+  faster than ``loading.failure_speed`` (under a force ramp by default
+  RUNAWAY_SPEED d per second, the speed above which no test is
+  quasi-static: the platen runs away, MODEL.md §4); at the latest where the
+  platen has travelled ``loading.max_travel`` delta_c (or MAX_TRAVEL_D d, if
+  less: a disc flattened further is no longer the disc the Brazilian
+  formula is about): by then every bond on a mechanism has had room to open
+  or slip by delta_c, and what the disc carries afterwards is the friction
+  and jamming of its fragments, not the bonded rock's strength (rule
   ``travel``: F_c is then a lower bound of the peak, flag ``travel_limit``).
 - t_c, "the onset of failure as the state bearing sigma_c", is the last
   instant before the collapse at which the reaction was still within
@@ -49,6 +51,16 @@ from rockcd.solver_ext.binding import BOND_INTACT
 FAILURE_DROP = 0.3       # collapse: the reaction fell by this share of its peak
 SPLIT_FRACTION = 0.9     # split: largest bonded group below this share of the cells
 SPLIT_TRAVEL = 0.05      # or a further platen travel / d after the collapse
+RUNAWAY_SPEED = 0.05     # force ramp: the platen runs away above this many d per second (flags.THRESHOLDS'
+                         # max_velocity: no test faster than it is quasi-static)
+
+
+def failure_speed(cfg, diameter: float) -> float | None:
+    """The platen speed that counts as a collapse: loading.failure_speed, or under a force ramp
+    RUNAWAY_SPEED d per second; None (velocity mode, unset): no speed rule."""
+    if cfg.loading.failure_speed is not None:
+        return cfg.loading.failure_speed
+    return RUNAWAY_SPEED * diameter if cfg.loading.mode == "force" else None
 
 
 def largest_bonded_fraction(n_cells: int, pairs: np.ndarray, state: np.ndarray) -> float:
@@ -105,7 +117,7 @@ class FailureDetector:
         self.col = {c: k for k, c in enumerate(columns)}
         self.diameter = sample.diameter
         self.velocity = L.mode == "velocity"
-        self.v_fail = L.failure_speed
+        self.v_fail = failure_speed(cfg, sample.diameter)
         self.travel_limit = min(L.max_travel * cfg.delta_c, MAX_TRAVEL_D * sample.diameter)
         self.f_dead = float(f_dead)
         self.load_start = float(load_start)
@@ -116,6 +128,7 @@ class FailureDetector:
         self.split_step = None         # step at which the crack split the sample (or the further travel)
         self.end_step = None           # step to stop at
         self.rule = None               # drop | split | speed | travel
+        self.yielded = None            # whether any bond point had yielded by the collapse
         self.disp_fail = 0.0
         self.bonds_fail = self.pose_fail = None   # last chunk end on the plateau carrying F_c
         self.bonds_split = None                   # bond state at split_step
@@ -186,8 +199,11 @@ class FailureDetector:
             if hit.any():
                 k0 = int(np.argmax(hit))
                 self.fail_step = int(steps[k0])
-                self.rule = ("drop" if dropped[k0] else "split" if split[k0] else "speed" if fast[k0]
-                             else "travel")
+                self.rule = "drop" if dropped[k0] else "split" if split[k0] else "speed" if fast[k0] else "travel"
+                # a rigid-plastic disc moves only by its bonds yielding: a collapse with no bond
+                # at its limit yet (no plastic opening or slip, read at this chunk's end) is the
+                # solver's motion, not the sample's (rockcd.core.measure: a runaway)
+                self.yielded = bool((np.asarray(bonds["g_n"]) > 0).any() or (np.asarray(bonds["g_t"]) > 0).any())
                 self.disp_fail = float(disp[k0])
                 self.peak = float(peak[k0])
                 collapsed = True

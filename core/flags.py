@@ -35,8 +35,10 @@ FLAG_TEXT = {
     "travel_limit": f"no collapse or split within loading.max_travel delta_c (or {MAX_TRAVEL_D:g} d) of platen "
                     "travel: F_c is the largest load carried up to that cut-off, a lower bound of the peak "
                     "(the disc is sliding or jamming, not splitting)",
-    "runaway": "the collapse came with no bond broken: not a failure of the bonds but a numerical runaway "
-               "(an unconverged solve acts as a compliance; tighten solver.tol) or a collapse declared by "
+    "runaway": "the collapse is not the sample's: the platen sped away before any bond had yielded (a "
+               "rigid-plastic disc moves only by its bonds opening or slipping) or the reaction fell before any bond "
+               "broke (a bonded disc loses no strength without a break): a numerical runaway (an unconverged solve "
+               "acts as a compliance, the platen vibrates; tighten solver.tol) or a collapse declared by "
                "loading.failure_speed below the platen's creep: sigma_c is NaN",
     "not_settled": "gravity: the bottom reaction had not settled to the sample's weight (within 1 %) when the "
                    "drive started: the sample moved or broke under its own weight",

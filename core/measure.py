@@ -123,7 +123,7 @@ def reaction_curve(cfg, series: np.ndarray, col: dict, f_dead: float, t_fail, lo
     return window_mean(series[:, col["time"]], raw, SMOOTH_TIME * (t_end - load_start))
 
 
-def peak_fields(cfg, series, col, reaction, *, f_dead: float, t_fail, rule, diameter: float,
+def peak_fields(cfg, series, col, reaction, *, f_dead: float, t_fail, rule, yielded, diameter: float,
                 plateau_tol: float, settled: bool | None = None) -> tuple[dict, int, float]:
     """F_c and what goes with it: its row k_c (the end of the plateau carrying it), sigma_c, its travel, and
     whether it is a lower bound (a cut-off) or no strength at all (a runaway, or a gravity run whose sample
@@ -132,14 +132,17 @@ def peak_fields(cfg, series, col, reaction, *, f_dead: float, t_fail, rule, diam
     upto = time_ <= (t_fail if t_fail is not None else np.inf)
     F_c = float(np.max(np.where(upto, reaction, -np.inf)))
     # t_c: the end of the plateau that carries F_c (last row within plateau_tol of it)
-    k_c = int(np.nonzero(upto & (reaction >= (1.0 - plateau_tol) * F_c))[0][-1])
+    k_c = int(np.nonzero(upto & (reaction >= F_c - plateau_tol * abs(F_c)))[0][-1])
     row_c = series[k_c]
     raw = series[:, col["F_fixed"]] - f_dead
-    # a collapse with no bond broken is not a failure of the bonds: the platen ran away
-    # (an unconverged solve acts as a compliance) or a setting declared it (failure_speed)
+    # a collapse that is not the sample's (a numerical runaway): the platen sped away before any bond
+    # had yielded (a rigid-plastic disc moves only by its bonds opening or slipping: an unconverged
+    # solve acting as a compliance, or a failure_speed below the creep), or the reaction fell before any
+    # bond broke (a bonded disc loses no strength without a break: under a force ramp, the platen
+    # vibrating on an unconverged solve)
     k_f = int(np.nonzero(upto)[0][-1])
-    runaway = rule in ("drop", "speed") and series[k_f, col["n_intact_points"]] == series[0, col["n_intact_points"]] \
-        and series[k_f, col["E_n"]] + series[k_f, col["E_t"]] == 0.0
+    unbroken = series[k_f, col["n_intact_points"]] == series[0, col["n_intact_points"]]
+    runaway = (rule == "speed" and yielded is False) or (rule == "drop" and bool(unbroken))
     censored = t_fail is None or rule == "travel"
     F_report = math.nan if runaway or settled is False else F_c
     sigma = brazilian_stress(F_report, diameter)
@@ -227,7 +230,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch,
     load_start = watch.load_start
     reaction = reaction_curve(cfg, series, col, watch.f_dead, t_fail, load_start)
     peak, k_c, F_max = peak_fields(cfg, series, col, reaction, f_dead=watch.f_dead, t_fail=t_fail, rule=watch.rule,
-                            diameter=d, plateau_tol=PLATEAU_TOL, settled=settled)
+                                   yielded=watch.yielded, diameter=d, plateau_tol=PLATEAU_TOL, settled=settled)
     row_c, last = series[k_c], series[-1]
     # the yield strength: the offset rule on the reaction against platen travel (docs/run.md, "Two strengths")
     rows = series if not watch.f_dead else _less_dead_weight(series, col, watch.f_dead)
@@ -272,7 +275,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch,
         "energy_residual_ratio": resid / w_scale,
         "F_dead": float(watch.f_dead),
         "load_start": float(load_start),
-        "failure_speed": cfg.loading.failure_speed,
+        "failure_speed": watch.v_fail,
         "t_fail": t_fail,
         "failure_rule": watch.rule,
         "t_split": t_split,

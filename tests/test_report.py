@@ -131,6 +131,36 @@ def test_finding8_coordination():
     assert verdict(8, rising) == R.NOT_SUPPORTED
 
 
+def test_a_peak_verdict_says_how_many_of_its_values_are_lower_bounds():
+    # theta = 0 cases of eta > 1 read at the travel limit (the load still rising): findings 2 and 4 read
+    # them, finding 1 (eta = 1 only) does not; the yield verdicts, read at first flow, count none
+    df = table(sigma_c_censored=lambda e, t: e > 1 and t == 0.0)
+    both = R.evaluate(df.assign(sigma_y_over_Cn=df["sigma_c_over_Cn"]))
+    peak = {f.number: f for f in both["peak"]}
+    assert peak[1].censored == (0, len(THETAS)) and peak[1].censored_text == ""
+    assert peak[2].censored == (len(ETAS) - 1, (len(ETAS) - 1) * 6)      # theta <= 70: 6 of the 10 angles
+    assert peak[4].censored == (len(ETAS) - 1, (len(ETAS) - 1) * len(THETAS))
+    assert "3 of the 30 peak values behind this verdict are lower bounds" in peak[4].censored_text
+    assert all(f.censored == (0, 0) for f in both["yield"])
+
+
+def test_the_report_shows_a_censored_mean_as_a_lower_bound(ci_sweep_copy):
+    # the ci sweep's cases, one of them marked as read at a cut-off in its case file
+    import h5py
+
+    cfg, out = ci_sweep_copy
+    path = sorted((out / "cases").glob("*.h5"))[0]
+    with h5py.File(path, "r+") as f:
+        s = json.loads(f.attrs["summary_json"])
+        s["sigma_c_censored"] = True
+        f.attrs["summary_json"] = json.dumps(s)
+    index = R.make_report(out)
+    text = index.read_text()
+    assert "≥ " in text and "lower bounds" in text
+    strength = pd.read_csv(out / "report" / "strength.csv")
+    assert strength["sigma_c_censored"].sum() == 1
+
+
 def test_combine_rule():
     assert R.findings._combine([("a", True, ""), ("b", True, "")]) == R.SUPPORTED
     assert R.findings._combine([("a", True, ""), ("b", None, "")]) == R.NOT_ENOUGH

@@ -46,7 +46,7 @@ def test_strength_mean_table_by_hand():
     df = pd.DataFrame({"eta": [1.0, 1.0, 1.0, 2.0], "theta": [0.0, 0.0, 0.0, 30.0],
                        "sigma_c_over_Cn": [0.9, 1.0, 1.1, 0.5]})
     sm = tables(df)["strength_mean"]
-    assert list(sm.columns) == ["eta", "theta", "n", "sigma_c_over_Cn_mean", "sigma_c_over_Cn_std"]
+    assert list(sm.columns) == ["eta", "theta", "n", "sigma_c_over_Cn_mean", "sigma_c_over_Cn_std", "censored"]
     a, b = sm.iloc[0], sm.iloc[1]
     assert (a["eta"], a["theta"], a["n"], b["eta"], b["theta"], b["n"]) == (1.0, 0.0, 3, 2.0, 30.0, 1)
     assert a["sigma_c_over_Cn_mean"] == pytest.approx(1.0) and a["sigma_c_over_Cn_std"] == pytest.approx(0.1)
@@ -144,3 +144,37 @@ def test_report_of_a_sweep_writes_both_strengths_intervals_and_weibull(ci_sweep_
     assert {"sigma_y_over_Cn_mean", "sigma_c_over_Cn_ci", "Z_star_lo"} <= set(iv.columns)
     assert (rep / "weibull.csv").exists() and (rep / "replicates.png").exists()
     assert "on σ_y" in (rep / "index.html").read_text(encoding="utf-8")
+
+
+# ---------------------------------------------------------------------------
+# peaks read at a cut-off are lower bounds (right-censored)
+# ---------------------------------------------------------------------------
+def test_a_point_with_lower_bounds_has_a_mean_open_above_and_counts_them():
+    df = pd.DataFrame({"eta": [2.0] * 3 + [3.0] * 3, "theta": [0.0] * 6,
+                       "sigma_c_over_Cn": [0.8, 0.9, 1.0, 0.8, 0.9, 1.0],
+                       "sigma_c_censored": [False, False, True, False, False, False]})
+    iv = intervals(df).set_index("eta")
+    assert iv.loc[2.0, "sigma_c_over_Cn_censored"] == 1 and iv.loc[3.0, "sigma_c_over_Cn_censored"] == 0
+    assert iv.loc[2.0, "sigma_c_over_Cn_mean"] == pytest.approx(0.9)            # a lower bound of the mean
+    assert math.isnan(iv.loc[2.0, "sigma_c_over_Cn_hi"]) and math.isfinite(iv.loc[3.0, "sigma_c_over_Cn_hi"])
+    assert iv.loc[2.0, "sigma_c_over_Cn_lo"] == pytest.approx(iv.loc[3.0, "sigma_c_over_Cn_lo"])
+
+
+def test_the_censored_weibull_fit_recovers_the_law_that_treating_bounds_as_values_misses():
+    # 300 draws of a known law, every value above 1.0 replaced by the cut-off 1.0 (a travel limit reached
+    # with the load still rising): the censored fit finds the law again, the naive fit of the bounds as
+    # values does not (its scale falls well below the truth)
+    x = stats.weibull_min.rvs(5.0, scale=1.0, size=300, random_state=np.random.default_rng(3))
+    cut = np.minimum(x, 1.0)
+    cens = x > 1.0
+    assert 0.2 < cens.mean() < 0.5
+    f = weibull_fit(cut, cens)
+    assert f["n"] == 300 and f["n_censored"] == int(cens.sum())
+    assert f["modulus_lo"] <= 5.0 <= f["modulus_hi"] and f["scale_lo"] <= 1.0 <= f["scale_hi"]
+    naive = weibull_fit(cut)
+    assert naive["scale_hi"] < 1.0 and naive["n_censored"] == 0
+
+
+def test_a_fit_from_fewer_than_two_exact_values_is_not_made():
+    f = weibull_fit([0.5, 1.0, 1.0, 1.0], [False, True, True, True])
+    assert f["n"] == 4 and f["n_censored"] == 3 and math.isnan(f["modulus"])

@@ -44,7 +44,8 @@ class SampleConfig(_Section):
     lloyd_tol: float = _spec(
         "float", 1e-4, "Lloyd iterations stop when the largest seed move is below this fraction of the cell size",
         lo=0.0, hi=0.1, lo_open=True)
-    density: float = _spec("float", 2700.0, "cell density rho", unit="kg/m^3", lo=0.0, lo_open=True)
+    density: float = _spec("float", 2700.0, "cell density rho (1 to 1e5: beyond, the masses make the contact "
+                           "problems ill-conditioned)", unit="kg/m^3", lo=1.0, hi=1e5)
 
 
 @_register("material", _CASE_FIELDS)
@@ -99,7 +100,9 @@ class LoadingConfig(_Section):
         "(docs/run.md, 'Two strengths')", lo=0.0, hi=3.0, lo_open=True)
     failure_speed: float | None = _spec(
         "float", None, "top-platen speed that also counts as collapse (besides the reaction drop)", unit="m/s",
-        lo=0.0, lo_open=True, nullable=True, null_doc="the reaction-drop rule only")
+        lo=0.0, lo_open=True, nullable=True,
+        null_doc="force mode: 0.05 d per second, the platen running away (no quasi-static test is faster); "
+                 "velocity mode: none")
 
 
 @_register("solver", _CASE_FIELDS)
@@ -279,6 +282,9 @@ _RULES: list[tuple[str, Any, str]] = [
      and c.loading.failure_speed <= c.loading.velocity,
      "must exceed loading.velocity in velocity mode: the platen moves at that imposed speed (after its start-up "
      "ramp), so a lower failure speed declares a collapse where there is none"),
+    ("material.ct", lambda c: not 1e-4 <= c.material.ct / c.material.cn <= 1e4,
+     "the ratio of C_t to C_n must lie in [1e-4, 1e4]: measured on the 40-cell disc, 1e4 runs clean, at 1e6 the "
+     "larger limit's impulses swamp the smaller one's in rounding and the run stops on a divergence"),
     ("sample.exact_cells", lambda c: c.sample.exact_cells and c.sample.bond_length is not None,
      "cannot be true while sample.bond_length is set (one fixes the cell count, the other the bond length)"),
 ]

@@ -26,12 +26,12 @@ whole report).
 """
 
 from rockcd.core.report.figures import FIGURES
-from rockcd.core.report.findings import (FINDING_TEXT, FINDINGS, NOT_ENOUGH, NOT_SUPPORTED, SUPPORTED, Finding,
+from rockcd.core.report.findings import (FINDING_TEXT, FINDINGS, NOT_ENOUGH, NOT_SUPPORTED, SUPPORTED, Finding, evaluate,
                                          finding1, finding2, finding3, finding4, finding5, finding6, finding7,
                                          finding8)
 from rockcd.core.report.load import Results, crack_measures, load_results
 from rockcd.core.report.make import make_report
 from rockcd.core.report.tables import TABLES
 
-__all__ = ["Finding", "Results", "load_results", "make_report", "FINDINGS", "FINDING_TEXT", "SUPPORTED",
+__all__ = ["Finding", "Results", "evaluate", "load_results", "make_report", "FINDINGS", "FINDING_TEXT", "SUPPORTED",
            "NOT_SUPPORTED", "NOT_ENOUGH", "crack_measures", "FIGURES", "TABLES"] + [f"finding{i}" for i in range(1, 9)]

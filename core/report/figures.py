@@ -120,6 +120,9 @@ def _interval_panel(ax, iv: pd.DataFrame, col: str, colors, label: str):
         has_err |= bool(err)
         ax.errorbar(g["theta"], g[f"{col}_mean"], yerr=np.nan_to_num(yerr) if err else None,
                     marker="o", ms=4, capsize=3, color=colors[e], label=f"η = {e:g}")
+        if f"{col}_censored" in g:       # means that are lower bounds (peaks read at a cut-off): open triangles
+            b = g[g[f"{col}_censored"].fillna(0) > 0]
+            ax.plot(b["theta"], b[f"{col}_mean"], ls="none", marker="^", ms=9, mfc="none", color=colors[e])
     ax.set_xlabel("θ [°]")
     ax.set_ylabel(label)
     ax.set_xlim(-3, 93)
@@ -164,7 +167,12 @@ def fig_strength(df: pd.DataFrame, iv: pd.DataFrame):
         ax.set_title(t, fontsize=10)
     a2.yaxis.set_tick_params(labelleft=True)
     a2.legend(fontsize=8, ncols=2)
-    return fig, [_interval_note(iv, "sigma_c_over_Cn", e1 or e2)]
+    notes = [_interval_note(iv, "sigma_c_over_Cn", e1 or e2)]
+    k = int(iv["sigma_c_over_Cn_censored"].fillna(0).gt(0).sum()) if "sigma_c_over_Cn_censored" in iv else 0
+    if k:
+        notes.append(f"open triangles: {k} (η, θ) points whose mean σ_c is a lower bound (some peaks read at a "
+                     "cut-off, the load still rising)")
+    return fig, notes
 
 
 def fig_replicates(df: pd.DataFrame, iv: pd.DataFrame):

@@ -72,6 +72,7 @@ class Finding:
     value: str              # the number(s) that decide, in words
     rule: str               # the rule and its threshold
     parts: list = field(default_factory=list)  # (label, passed: bool | None, text)
+    censored: tuple = (0, 0)  # (lower bounds among the values it read, values it read): peaks read at a cut-off
 
     @property
     def claim(self) -> str:
@@ -79,7 +80,15 @@ class Finding:
 
     def to_dict(self) -> dict:
         return {"number": self.number, "claim": self.claim, "verdict": self.verdict, "value": self.value,
-                "rule": self.rule, "parts": [{"check": a, "passed": b, "value": c} for a, b, c in self.parts]}
+                "rule": self.rule, "parts": [{"check": a, "passed": b, "value": c} for a, b, c in self.parts],
+                "censored": {"lower_bounds": self.censored[0], "values": self.censored[1]}}
+
+    @property
+    def censored_text(self) -> str:
+        """'' or what the verdict stands on that is only a lower bound."""
+        k, n = self.censored
+        return (f"{k} of the {n} peak values behind this verdict are lower bounds (read at a cut-off: "
+                "flag travel_limit or no_failure)") if k else ""
 
 
 def _combine(parts: list) -> str:
@@ -402,12 +411,38 @@ def _spread_of(iv: pd.DataFrame | None, col: str) -> str:
             f"{n.min()}–{n.max()} replicates per point")
 
 
+# The cases whose peak values (sigma_c, Z*, energies at F_c) a finding reads, for its count of lower bounds
+_READS_PEAK: dict[int, Callable[[pd.DataFrame], pd.Series]] = {
+    1: lambda d: _is(d["eta"], 1.0),
+    2: lambda d: (d["eta"] > 1.0 + 1e-9) & (d["theta"] <= F2_THETA_MAX + 1e-9),
+    3: lambda d: pd.Series(True, index=d.index),
+    4: lambda d: d["eta"] > 1.0 + 1e-9,
+    7: lambda d: pd.Series(True, index=d.index),
+    8: lambda d: pd.Series(True, index=d.index),
+}
+
+
+def _censored_count(df: pd.DataFrame, number: int) -> tuple[int, int]:
+    """(lower bounds, cases) among the peak values finding ``number`` reads."""
+    if number not in _READS_PEAK or df.empty:
+        return 0, 0
+    rows = df[_READS_PEAK[number](df)]
+    k = int(rows["sigma_c_censored"].fillna(False).astype(bool).sum()) if "sigma_c_censored" in rows else 0
+    return k, len(rows)
+
+
 def evaluate(df: pd.DataFrame) -> dict[str, list[Finding]]:
-    """Every finding judged on both strengths: {'peak': [...], 'yield': [...]} (empty table: no cases)."""
+    """Every finding judged on both strengths: {'peak': [...], 'yield': [...]} (empty table: no cases).
+
+    A peak verdict carries how many of the peak values it read are lower bounds (Finding.censored);
+    the yield strength is read at first flow, before any cut-off."""
     out = {}
     for strength in STRENGTHS:
         view = strength_view(df, strength)
         found = [rule(view) if len(view) else _finding(n, [], "no readable cases") for n, rule in FINDINGS.items()]
+        if strength == "peak":
+            for f in found:
+                f.censored = _censored_count(df, f.number)
         out[strength] = found if strength == "peak" else [_renamed(f) for f in found]
     return out
 

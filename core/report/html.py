@@ -41,6 +41,13 @@ def _df_html(df: pd.DataFrame, max_rows: int | None = None) -> str:
     return d.to_html(index=False, border=0, float_format=lambda v: f"{v:.4g}", na_rep="", escape=True)
 
 
+def _bound(mean: float, censored) -> str:
+    """A mean strength as shown: '≥ x' when some of its values are lower bounds."""
+    if pd.isna(mean):
+        return ""
+    return f"≥ {mean:.4g}" if pd.notna(censored) and censored > 0 else f"{mean:.4g}"
+
+
 def _parts_html(f: Finding) -> str:
     return "<br>".join(
         f"{_e(lbl)}: <b>{'✔' if ok else ('✘' if ok is False else '?')}</b> {_e(txt)}" for lbl, ok, txt in f.parts) \
@@ -60,7 +67,8 @@ def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -
                     f"<td class='l {cy}'><b>{_e(fy.verdict)}</b></td><td class='l'>{_parts_html(fy)}"
                     f"<br><span class='note'>spread: {_e(spread_y)}</span></td>"
                     f"<td class='l {cp}'><b>{_e(fp.verdict)}</b></td><td class='l'>{_parts_html(fp)}"
-                    f"<br><span class='note'>spread: {_e(spread)}</span></td>"
+                    + (f"<br><b>{_e(fp.censored_text)}</b>" if fp.censored_text else "")
+                    + f"<br><span class='note'>spread: {_e(spread)}</span></td>"
                     f"<td class='l note'>{_e(fp.rule)}</td></tr>")
 
     def count(fs):
@@ -117,18 +125,23 @@ def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -
     out.append("<h2>Tables</h2>")
     sm = tables["strength_mean"]
     if not sm.empty:
-        piv = sm.pivot_table(index="eta", columns="theta", values="sigma_c_over_Cn_mean")
+        cells = sm.assign(text=[_bound(m, k) for m, k in zip(sm["sigma_c_over_Cn_mean"], sm["censored"])])
+        piv = cells.pivot(index="eta", columns="theta", values="text")
         piv.columns = [f"θ={c:g}°" for c in piv.columns]
         piv = piv.reset_index().rename(columns={"eta": "η"})
-        out.append("<h3>σ_c/C_n, mean over replicates (η × θ)</h3>" + _df_html(piv))
+        out.append("<h3>σ_c/C_n, mean over replicates (η × θ)</h3><p class='note'>≥: a lower bound, some of the "
+                   "point's peaks were read at a cut-off (flag travel_limit or no_failure), the load still rising."
+                   "</p>" + _df_html(piv))
     iv = tables["intervals"]
     if not iv.empty:
         show = iv[["eta", "theta"]].copy()
         for c, lab in (("sigma_y_over_Cn", "σ_y/C_n"), ("sigma_c_over_Cn", "σ_c/C_n"),
                        ("Ec_over_2gamma_d", "E_c/2γd"), ("Z_star", "Z*")):
             if f"{c}_mean" in iv:
-                show[lab] = [f"{m:.3f} ± {h:.3f}" if pd.notna(h) else f"{m:.3f}"
-                             for m, h in zip(iv[f"{c}_mean"], iv[f"{c}_ci"])]
+                cens = iv[f"{c}_censored"] if f"{c}_censored" in iv else pd.Series(0, index=iv.index)
+                show[lab] = [(f"≥ {m:.3f} ({int(k)} lower bounds)" if k else
+                              f"{m:.3f} ± {h:.3f}" if pd.notna(h) else f"{m:.3f}")
+                             for m, h, k in zip(iv[f"{c}_mean"], iv[f"{c}_ci"], cens.fillna(0))]
         if "sigma_c_over_Cn_n" in iv:
             show["n"] = iv["sigma_c_over_Cn_n"]
         out.append("<h3>Mean ± 95 % interval over the replicates (η, θ)</h3>" + _df_html(show))
@@ -136,6 +149,7 @@ def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -
     if not wb.empty and wb["modulus"].notna().any():
         w = wb.dropna(subset=["modulus"])
         show = pd.DataFrame({"η": w["eta"], "θ": w["theta"], "strength": w["strength"], "n": w["n"],
+                             "of them lower bounds": w["n_censored"],
                              "modulus m": [f"{m:.3g} [{a:.3g}, {b:.3g}]" for m, a, b in
                                            zip(w["modulus"], w["modulus_lo"], w["modulus_hi"])],
                              "scale σ_0/C_n": [f"{m:.3g} [{a:.3g}, {b:.3g}]" for m, a, b in
@@ -143,7 +157,8 @@ def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -
         out.append("<h3>Weibull fits of the strength per (η, θ): modulus and scale with 95 % intervals</h3>"
                    "<p class='note'>Maximum likelihood (scipy.stats.weibull_min, location 0); intervals ± 1.96 "
                    "asymptotic standard errors. With few replicates the fitted modulus is biased high (about "
-                   "×1.4 at n = 5; docs/sweeps.md).</p>" + _df_html(show))
+                   "×1.4 at n = 5; docs/sweeps.md). Peaks read at a cut-off enter as right-censored values "
+                   "(lower bounds), their standard errors from the observed information.</p>" + _df_html(show))
     for name in (*TABLES, "cracks", "intervals", "weibull"):
         out.append(f"<details><summary><b>{name}.csv</b> ({len(tables[name])} rows)</summary>"
                    f"{_df_html(tables[name])}</details>")

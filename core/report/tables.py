@@ -15,7 +15,7 @@ TABLES = ("strength", "energy", "coordination", "runs")
 # ---------------------------------------------------------------------------
 _TABLE_COLS = {
     "strength": ["case_id", "eta", "theta", "seed", "n_cells", "F_y", "sigma_y", "sigma_y_over_Cn", "disp_y", "t_y",
-                 "F_c", "sigma_c", "sigma_c_over_Cn", "disp_c", "t_c", "flags"],
+                 "F_c", "sigma_c", "sigma_c_over_Cn", "sigma_c_censored", "disp_c", "t_c", "flags"],
     "energy": ["case_id", "eta", "theta", "seed", "E_n", "E_t", "Ec_over_2gamma_d", "E_n_at_y", "E_t_at_y",
                "E_n_at_Fc", "E_t_at_Fc", "E_n_end", "E_t_end", "E_t_over_E_n", "share_before_tc"],
     "coordination": ["case_id", "eta", "theta", "seed", "Z0", "Z_y", "Z_star"],
@@ -33,8 +33,10 @@ def tables(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
         out[name] = pd.DataFrame({c: d[c] if c in d else pd.Series([np.nan] * len(d), dtype=float) for c in cols})
     iv = intervals(d)
     # strength_mean: the peak strength's n, mean and std per (eta, theta), read from the intervals
+    # (censored: how many of the n are lower bounds, read at a cut-off; then the mean is one too)
     out["strength_mean"] = iv.reindex(columns=["eta", "theta", "sigma_c_over_Cn_n", "sigma_c_over_Cn_mean",
-                                               "sigma_c_over_Cn_std"]).rename(columns={"sigma_c_over_Cn_n": "n"})
+                                               "sigma_c_over_Cn_std", "sigma_c_over_Cn_censored"]).rename(
+        columns={"sigma_c_over_Cn_n": "n", "sigma_c_over_Cn_censored": "censored"})
     out["intervals"] = iv
     out["weibull"] = weibull_table(d)
     return out

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from rockcd.core import geometry as geo
-from rockcd.core.sample.checks import check_diameter
+from rockcd.core.sample.checks import DIAMETER_TOL, check_diameter
 from rockcd.core.sample.model import FORMAT_VERSION, Sample, check_coordinates
 
 
@@ -166,8 +166,8 @@ def sample_from_cells(cells, diameter: float | None = None, tol: float | None = 
     shared parts of antiparallel collinear edges within ``tol`` (default
     1e-6 x the sample size), so neighbours whose edges are split differently
     (T-junctions) are bonded along their common segment. ``diameter``
-    defaults to the sample's vertical extent; the center is the middle of its
-    bounding box.
+    defaults to the sample's vertical extent, and a given one must agree with
+    it within DIAMETER_TOL; the center is the middle of its bounding box.
     """
     if isinstance(cells, np.ndarray) and cells.ndim == 3:
         cells = list(cells)
@@ -187,9 +187,14 @@ def sample_from_cells(cells, diameter: float | None = None, tol: float | None = 
     offsets = np.concatenate([[0], np.cumsum(counts)])
     vertices = np.vstack(polys)
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    span = float(hi[1] - lo[1])
     if diameter is None:
-        diameter = float(hi[1] - lo[1])
+        diameter = span
     diameter = check_diameter(diameter)
+    if abs(diameter - span) > DIAMETER_TOL * span:
+        raise ValueError(f"diameter: the declared {diameter:.6g} m differs from the cells' vertical extent "
+                         f"{span:.6g} m by more than {DIAMETER_TOL:.0%}: a strength 2 F / (pi d) would be read on the "
+                         "wrong d; give the cells' diameter (or none, to take theirs)")
     bonds = np.zeros((0, 2), np.int32)
     ends = np.zeros((0, 2, 2))
     if len(polys) > 1:

@@ -73,20 +73,20 @@ def check_bonded(sample, where: str = "the sample") -> None:
 def disc_problem(sample) -> str | None:
     """What keeps sigma = 2 F / (pi d) from being read on this sample, or None.
 
-    - the declared diameter, which sigma divides by, must be the cells'
-      circumscribed diameter within DIAMETER_TOL;
     - the outline must be a disc: the cells fill at least MIN_ROUNDNESS of
-      their circumscribed circle (a regular 12-gon fills 95.5 %, a square 64 %).
+      their circumscribed circle (a regular 12-gon fills 95.5 %, a square 64 %);
+    - the declared diameter, which sigma divides by, must be the cells'
+      circumscribed diameter within DIAMETER_TOL.
     """
     extent = sample.extent_diameter
-    if abs(extent - sample.diameter) > DIAMETER_TOL * extent:
-        return (f"its declared diameter {sample.diameter:.6g} m differs from its cells' circumscribed diameter "
-                f"{extent:.6g} m by {abs(extent / sample.diameter - 1):.1%} (more than {DIAMETER_TOL:.0%}): sigma = "
-                "2 F / (pi d) would be read on the wrong d; give the diameter of the cells (or none, to take theirs)")
     fill = sample.area_total / (np.pi * extent**2 / 4.0)
     if fill < MIN_ROUNDNESS:
         return (f"it is not a disc: its cells fill {fill:.1%} of their circumscribed circle (a disc fills at least "
                 f"{MIN_ROUNDNESS:.0%}): the Brazilian test and sigma = 2 F / (pi d) are about a disc")
+    if abs(extent - sample.diameter) > DIAMETER_TOL * extent:
+        return (f"its declared diameter {sample.diameter:.6g} m differs from its cells' circumscribed diameter "
+                f"{extent:.6g} m by {abs(extent / sample.diameter - 1):.1%} (more than {DIAMETER_TOL:.0%}): sigma = "
+                "2 F / (pi d) would be read on the wrong d; give the diameter of the cells (or none, to take theirs)")
     return None
 
 

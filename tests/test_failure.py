@@ -1,0 +1,174 @@
+"""The failure rules and the reading of a run: a reported strength is a property of the sample, the law and
+the loading, or it is refused or flagged with its cause (docs/run.md, "Failure").
+
+The runs are of the 40-cell disc (well under a second each); the detector's step-exact split is checked on a
+hand-built chain of cells.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from rockcd.core.config import ConfigError, load_case
+from rockcd.core.failure import FailureDetector, state_at
+from rockcd.core.run import run_case
+from rockcd.solver_ext import BOND_BROKEN_SHEAR, BOND_BROKEN_TRACTION, BOND_INTACT
+
+TINY = ["sample.n_cells=40", "output.progress=false"]
+FORCE = TINY + ["loading.mode=force"]
+
+
+def summary(*sets):
+    return run_case(load_case(None, [*TINY, *sets])).summary
+
+
+def same(a: dict, b: dict) -> list[str]:
+    """The keys whose values differ (NaN equals NaN; the wall time aside)."""
+    def eq(x, y):
+        return x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))
+    return [k for k in a if k != "wall_s" and not eq(a[k], b[k])]
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return summary()
+
+
+# ---------------------------------------------------------------------------
+# no output setting moves a reported number
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("setting", ["output.record_every=7", "output.record_every=100",
+                                     "output.snapshot_every=10", "output.snapshot_every=1000"])
+def test_no_output_setting_moves_a_reported_number(reference, setting):
+    # before, the collapse was looked for once per snapshot and the peak read on the recorded rows:
+    # snapshot_every=1000 gave sigma_c/C_n 3.905 and record_every=100 gave 1.011 for the 1.513 of this case
+    assert same(reference, summary(setting)) == []
+
+
+def test_the_stored_series_keeps_every_kth_step_and_the_last(tmp_path):
+    r = run_case(load_case(None, TINY + ["output.record_every=7"]))
+    col = r.columns.index("time")
+    steps = np.rint(r.series[:, col] / 4e-3).astype(int)
+    assert list(steps[:-1]) == list(range(7, r.summary["steps"] + 1, 7))[: len(steps) - 1]
+    assert steps[-1] == r.summary["steps"] and len(r.stats) == r.summary["steps"]
+
+
+def test_max_time_is_honoured_to_one_step():
+    # before, it was checked between chunks of about steps_guess / 50 steps
+    s = summary("loading.max_time=0.1")
+    assert s["steps"] == 25 and s["t_end"] == pytest.approx(0.1)
+    assert s["t_fail"] is None and "no_failure" in s["flags"] and s["sigma_c_censored"]
+
+
+# ---------------------------------------------------------------------------
+# cut-offs give lower bounds, runaways give no strength
+# ---------------------------------------------------------------------------
+def test_a_peak_read_at_the_travel_limit_is_a_lower_bound(reference):
+    s = summary("loading.max_travel=0.5")            # 5 mm: the 40-cell disc peaks at 9.8 mm of travel
+    assert s["failure_rule"] == "travel" and s["sigma_c_censored"] and "travel_limit" in s["flags"]
+    assert s["disp_c"] <= 0.5 * 0.01 + 1e-4
+    assert s["sigma_c_over_Cn"] < reference["sigma_c_over_Cn"]     # the bound lies below the peak
+    assert not reference["sigma_c_censored"]
+
+
+def test_a_force_ramp_runs_away_at_its_yield_and_reads_the_load_carried():
+    # the platen runs away (faster than 0.05 d/s) once the disc flows; the bonds have yielded, none broken
+    s = run_case(load_case(None, FORCE)).summary
+    assert s["failure_rule"] == "speed" and s["failure_speed"] == pytest.approx(0.05)
+    assert math.isfinite(s["sigma_c_over_Cn"]) and not s["runaway"] and not s["sigma_c_censored"]
+    assert 0.5 < s["sigma_c_over_Cn"] < 3.0
+
+
+def test_a_collapse_before_any_bond_broke_on_an_unconverged_solve_is_a_runaway_not_a_strength():
+    # tol 3e-3: the unconverged solve lets the platen vibrate (it moves up against the load) and the
+    # reaction falls by 30 % with every bond intact; before, that fall was reported as sigma_c
+    s = run_case(load_case(None, FORCE + ["solver.tol=3e-3"])).summary
+    assert s["failure_rule"] == "drop" and s["runaway"]
+    assert math.isnan(s["F_c"]) and math.isnan(s["sigma_c_over_Cn"]) and "runaway" in s["flags"]
+    assert s["Z_star"] == s["Z0"]
+
+
+def test_a_failure_speed_below_the_platen_creep_is_a_runaway():
+    # force mode, 1e-12 m/s: the first creep of the platen 'collapses' the disc (before: 0.018 C_n)
+    s = run_case(load_case(None, FORCE + ["loading.failure_speed=1e-12"])).summary
+    assert s["failure_rule"] == "speed" and s["runaway"] and math.isnan(s["sigma_c_over_Cn"])
+
+
+def test_a_failure_speed_at_or_below_the_imposed_speed_is_refused():
+    # velocity mode at 0.04 m/s: 0.01 declared a collapse on the start-up ramp (F_c 19 % low, before)
+    for v in ("0.01", "0.04"):
+        with pytest.raises(ConfigError, match="loading.failure_speed.*must exceed loading.velocity"):
+            load_case(None, [f"loading.failure_speed={v}"])
+    load_case(None, ["loading.failure_speed=0.05"])
+    load_case(None, ["loading.mode=force", "loading.failure_speed=0.01"])
+
+
+# ---------------------------------------------------------------------------
+# gravity: the strength is the press load above the settled sample
+# ---------------------------------------------------------------------------
+def test_gravity_reads_the_press_load_above_the_settled_weight(reference):
+    r = run_case(load_case(None, TINY + ["loading.gravity=true"]))
+    s = r.summary
+    weight = 9.81 * 2700.0 * r.sample.area_total          # rho g A per metre of thickness
+    assert s["F_dead"] == pytest.approx(weight, rel=0.01)
+    assert s["load_start"] == pytest.approx(25 * 4e-3)
+    # before, the dead weight counted as strength (2.278 against 1.513); the paper's disc weighs about
+    # as much as it carries (rho g d / C_n = 2.6), so its weight is part of the load: flagged
+    assert s["sigma_c_over_Cn"] < reference["sigma_c_over_Cn"] and "self_weight" in s["flags"]
+
+
+def test_gravity_on_a_strong_disc_changes_the_strength_by_less_than_its_weight_share():
+    # C_n = 1e7 Pa: the weight is 0.1 % of the strength; on and off agree within 1 %
+    sets = ["material.cn=1e7", "material.ct=1e7", "material.delta_c=0.01"]
+    off, on = summary(*sets), summary(*sets, "loading.gravity=true")
+    assert on["sigma_c_over_Cn"] == pytest.approx(off["sigma_c_over_Cn"], rel=0.01)
+    assert on["F_dead"] < 0.01 * on["F_c"] and "self_weight" not in on["flags"]
+
+
+def test_a_sample_that_does_not_settle_under_gravity_has_no_strength():
+    # force mode: the platen (as heavy as the sample) and the sample's weight crush the 1 m disc of
+    # 10 kPa bonds while it settles
+    s = run_case(load_case(None, FORCE + ["loading.gravity=true"])).summary
+    assert "not_settled" in s["flags"] and math.isnan(s["sigma_c_over_Cn"])
+
+
+# ---------------------------------------------------------------------------
+# the split is found at the step it happened
+# ---------------------------------------------------------------------------
+class _Chain:
+    """A chain of 10 cells, bonds i -- i+1; bonds are broken at given steps (break_step = step - 1)."""
+
+    def __init__(self, breaks: dict[int, int]):
+        self.bonds = np.array([(i, i + 1) for i in range(9)])
+        self.n_bonds = 9
+        self.diameter = 1.0
+        state = np.full((9, 2), BOND_INTACT)
+        step = np.full((9, 2), -1)
+        for bond, at in breaks.items():
+            state[bond] = BOND_BROKEN_TRACTION if bond % 2 else BOND_BROKEN_SHEAR
+            step[bond] = at - 1
+        self.view = {"state": state, "break_step": step, "g_n": np.zeros((9, 2)), "g_t": np.zeros((9, 2))}
+
+
+def test_the_bond_state_at_an_earlier_step_is_rebuilt_from_the_break_steps():
+    c = _Chain({2: 5, 7: 9})
+    assert (state_at(c.view, 4) == BOND_INTACT).all()
+    s = state_at(c.view, 5)
+    assert (s[2] == BOND_BROKEN_SHEAR).all() and (s[7] == BOND_INTACT).all()
+    assert (state_at(c.view, 9) == c.view["state"]).all()
+
+
+def test_the_split_is_found_at_the_step_it_happened_within_a_chunk():
+    # bond 8 breaks at step 3 (one cell off: 90 % stay), bond 4 at step 6 (the chain halves: split)
+    c = _Chain({8: 3, 4: 6})
+    cfg = load_case(None, TINY)
+    cols = ("time", "F_fixed", "disp", "vel", "n_intact_points", "E_n", "E_t")
+    ser = np.zeros((10, len(cols)))
+    ser[:, 0] = 4e-3 * np.arange(1, 11)
+    ser[:, 1] = 1.0
+    ser[:, 4] = 18
+    w = FailureDetector(cfg, c, 10, cols)
+    assert w.observe(ser, c.view, None)
+    assert w.rule == "split" and w.fail_step == 6 and w.split_step == 6
+    assert (w.bonds_split["state"][4] != BOND_INTACT).all() and (w.bonds_split["state"][8] != BOND_INTACT).all()
