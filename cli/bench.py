@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -51,7 +50,7 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
     and a figure of error against wall time (defaults marked, Pareto front).
     """
     from rockcd.core import bench as B
-    from rockcd.core.files import write_csv
+    from rockcd.core.files import json_text, write_csv
     from rockcd.core.config import load_case
 
     with fail_cleanly():
@@ -67,9 +66,7 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
         png = B.plot_accuracy(rows, info, out / f"{name}.png",
                               title=f"{config or 'default case'} {' '.join(overrides)}".strip())
     if as_json:
-        click.echo(json.dumps({"csv": str(csv_path), "png": str(png), "runs": len(rows),
-                               **{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                                  for k, v in info.items()}}, sort_keys=True))
+        click.echo(json_text({"csv": str(csv_path), "png": str(png), "runs": len(rows), **info}, sort_keys=True))
         return
     click.echo(f"{'variant':42s} {'dF_c':>8s} {'dE_c':>8s} {'dZ*':>8s} {'wall s':>7s} {'sweeps':>9s}  pareto flags")
     for r in rows:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import click
 
 from rockcd.cli.common import fail_cleanly
@@ -55,8 +53,9 @@ def solve_fclib(problem, tol, max_sweeps, omega, laws, start, natural_tol, accel
     """Solve an FCLIB 2D problem with rockcd's NSGS and report sweeps, error and time."""
     from rockcd.core.fclib import format_report
     from rockcd.core.fclib import solve_fclib as solve
+    from rockcd.core.files import json_text
 
     with fail_cleanly():
         res = solve(problem, tol=tol, max_sweeps=max_sweeps, omega=omega, laws=laws, start=start,
                     natural_tol=natural_tol, acceleration=acceleration)
-    click.echo(json.dumps(res.report, sort_keys=True) if as_json else format_report(res.report))
+    click.echo(json_text(res.report, sort_keys=True) if as_json else format_report(res.report))

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import click
 
 from rockcd.cli.common import case_options, case_overrides, fail_cleanly
@@ -26,6 +24,7 @@ def limit(config_path, overrides, platen_tol, png, as_json, **shortcuts):
     import time
 
     from rockcd.core.config import load_case
+    from rockcd.core.files import json_text
     from rockcd.core.limit import limit_load_for, save_mechanism_png
     from rockcd.core.sample import load_or_generate_sample
 
@@ -43,7 +42,7 @@ def limit(config_path, overrides, platen_tol, png, as_json, **shortcuts):
     if as_json:
         out = {k: s[k] for k in ("F_LA", "sigma_LA_over_Cn", "n_cells", "n_bonds", "time_s", "status")}
         out.update(theta=s["theta"], D_tension=s["D_tension"], D_shear=s["D_shear"], total_s=total)
-        click.echo(json.dumps(out, sort_keys=True))
+        click.echo(json_text(out, sort_keys=True))
         return
     click.echo(f"limit analysis: {s['n_cells']} cells, {s['n_bonds']} bonds, theta = {s['theta']:g} deg, "
                f"{s['n_top_contacts']} top / {s['n_bottom_contacts']} bottom platen contacts")

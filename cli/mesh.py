@@ -6,8 +6,6 @@ Thin by design: parsing and messages here, every computation in
 
 from __future__ import annotations
 
-import json
-
 import click
 
 
@@ -50,6 +48,7 @@ def _fail(e: Exception, usage: bool):
 def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png, figure1, as_json):
     """Make a sample: a centroidal Voronoi disc with cells elongated along the vertical axis."""
     from rockcd.core import sample as core
+    from rockcd.core.files import json_text
 
     if source is not None and (eta is not None or cells is not None or bond_length is not None or exact_cells):
         raise click.UsageError("--from cannot be combined with --eta, --cells, --exact-cells or --bond-length")
@@ -112,7 +111,7 @@ def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png,
 
     st = sample.stats()
     if as_json:
-        click.echo(json.dumps(st))
+        click.echo(json_text(st))
     else:
         eta_t = st["eta_target"]
         click.echo(

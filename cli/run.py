@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 
 import click
@@ -18,6 +17,7 @@ def run(config_path, overrides, out, as_json, progress, **shortcuts):
     """Run one Brazilian test (by the config's method: contact dynamics or limit analysis) and print its summary."""
     from rockcd.core.case_io import write_case
     from rockcd.core.config import load_case
+    from rockcd.core.files import json_text
     from rockcd.core.measure import format_summary
     from rockcd.core.methods import run_method
 
@@ -33,7 +33,7 @@ def run(config_path, overrides, out, as_json, progress, **shortcuts):
         except click.ClickException as exc:   # the run is done: print its summary all the same
             write_error, out = exc, None
     if as_json:
-        click.echo(json.dumps(result.summary, sort_keys=True))
+        click.echo(json_text(result.summary, sort_keys=True))
     else:
         click.echo(format_summary(result.summary, out))
     if write_error is not None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 
 import click
@@ -30,6 +29,7 @@ def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress)
     101 when the run stopped early (a worker died); flagged cases count as done.
     """
     from rockcd.core.config import load_sweep
+    from rockcd.core.files import json_text
     from rockcd.core.sweep import run_sweep, with_execution
 
     with fail_cleanly():
@@ -37,7 +37,7 @@ def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress)
         cfg = with_execution(cfg, n_jobs=n_jobs, out_dir=out_dir)
         report = run_sweep(cfg, force=force, progress=progress and not dry_run, dry_run=dry_run)
     if as_json:
-        click.echo(json.dumps(report.to_dict(), sort_keys=True))
+        click.echo(json_text(report.to_dict(), sort_keys=True))
     else:
         click.echo(report.text())
     sys.exit(report.exit_code)

@@ -7,7 +7,8 @@
   temporary file left. The bytes, text, HDF5 (assembled in memory first) and
   CSV writers below are built on it.
 - :func:`open_h5` -- open an HDF5 file for reading, with an error naming the file.
-- :func:`json_safe` -- numpy values as plain JSON ones.
+- :func:`json_safe` -- numpy values as plain JSON ones; :func:`json_text` -- strict JSON text
+  (NaN and infinities as null): every JSON rockcd prints or writes goes through it.
 - :func:`csv_columns` / :func:`write_csv` -- the one CSV column collector
   (columns in first-seen order over all rows) and writer.
 """
@@ -19,6 +20,7 @@ import csv
 import errno
 import glob
 import io
+import json
 import math
 import os
 import tempfile
@@ -158,6 +160,12 @@ def json_safe(v: Any, nan_to_none: bool = False) -> Any:
     if nan_to_none and isinstance(v, float) and not math.isfinite(v):
         return None
     return v
+
+
+def json_text(v: Any, **kw) -> str:
+    """``v`` as strict JSON text (RFC 8259): numpy values as plain ones, NaN and infinities as ``null``
+    (a bare ``NaN`` is not JSON: strict parsers refuse the whole document). kw: json.dumps's."""
+    return json.dumps(json_safe(v, nan_to_none=True), allow_nan=False, **kw)
 
 
 def csv_columns(rows: Sequence[Mapping[str, Any]]) -> list[str]:

@@ -235,6 +235,16 @@ def test_mesh_out_json_writes_json_that_reads_back(tmp_path):
     clean_error(cli("mesh", "--cells", 20, "--out", tmp_path / "x.txt"), "x.txt", "unknown sample file type")
 
 
+def test_mesh_json_prints_null_where_a_statistic_is_undefined(tmp_path):
+    # two cells, both on the rim: the interior statistics are undefined (NaN), printed as null
+    p = tmp_path / "two.json"
+    p.write_text(json.dumps({"cells": [[[0, 0], [1, 0], [1, 1], [0, 1]], [[0, 1], [1, 1], [1, 2], [0, 2]]]}))
+    res = cli("mesh", "--from", p, "--json")
+    assert res.exit_code == 0, res.output
+    stats = json.loads(res.stdout, parse_constant=lambda name: pytest.fail(f"{name} is not JSON"))
+    assert stats["n_cells"] == 2 and stats["Z0_interior"] is None and stats["eta_mean_interior"] is None
+
+
 def test_a_garbage_index_csv_names_the_file(files, tmp_path):
     res_dir = tmp_path / "res"
     (res_dir / "cases").mkdir(parents=True)

@@ -148,3 +148,29 @@ def test_settings_in_an_unreliable_region_are_flagged_in_the_summary():
                            "solver.tol=1e-3", "loading.mode=force"])
     flags = run_case(cfg).summary["flags"]
     assert "loose_tolerance" in flags and "force_ramp_inertia" in flags
+
+
+def strict_json(text: str):
+    """json.loads that refuses NaN and Infinity, as strict parsers (RFC 8259, JavaScript's JSON.parse) do."""
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_cli_json_prints_null_for_a_missing_yield_point_not_nan():
+    # an offset of 2.5 delta_c: the sample collapses before it, so the run has no yield point (sigma_y NaN);
+    # --json printed a bare NaN there, which no strict JSON parser reads
+    res = CliRunner().invoke(run_cmd, ["--cells", "40", "--set", "sample.exact_cells=true", "--json",
+                                       "--no-progress", "--set", "loading.yield_offset=2.5"])
+    assert res.exit_code == 0, res.output
+    summary = strict_json(res.output.strip().splitlines()[-1])
+    assert "no_yield" in summary["flags"]
+    assert summary["sigma_y_over_Cn"] is None and summary["F_y"] is None and summary["t_y"] is None
+    assert summary["sigma_c_over_Cn"] > 0
+
+
+def test_json_text_writes_nan_and_infinities_as_null():
+    from rockcd.core.files import json_text
+
+    text = json_text({"a": float("nan"), "b": [np.inf, -np.inf, np.float64(1.5)], "c": np.array([np.nan, 2.0])})
+    assert strict_json(text) == {"a": None, "b": [None, None, 1.5], "c": [None, 2.0]}

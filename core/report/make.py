@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import warnings
 from pathlib import Path
 
 import pandas as pd
 
-from rockcd.core.files import atomic_write_text
+from rockcd.core.files import atomic_write_text, json_text
 from rockcd.core.report.figures import (fig_coordination, fig_energy_evolution, fig_energy_totals,
                                         fig_failure_patterns, fig_replicates, fig_samples, fig_strength)
 from rockcd.core.report.findings import evaluate
@@ -67,7 +66,7 @@ def make_report(results_dir: str | Path) -> Path:
         "findings_yield": [f.to_dict() for f in both["yield"]],
         "figure_notes": {k: v[1] for k, v in figs.items()},
     }
-    atomic_write_text(report_dir / "findings.json", json.dumps(summary, indent=2, default=str) + "\n")
+    atomic_write_text(report_dir / "findings.json", json_text(summary, indent=2, default=str) + "\n")
     index = report_dir / "index.html"
     atomic_write_text(index, page(res, both, figs, tables, report_dir))
     return index

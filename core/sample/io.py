@@ -8,7 +8,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from rockcd.core.files import atomic_h5, json_safe, open_h5, write_bytes_atomic
+from rockcd.core.files import atomic_h5, json_text, open_h5, write_bytes_atomic
 from rockcd.core.sample.cells import sample_from_cells
 from rockcd.core.sample.model import FORMAT_VERSION, Sample
 
@@ -86,7 +86,7 @@ def save_json(sample: Sample, path) -> None:
     """Write the cells as ``{"cells": [...], "diameter": d}`` (atomic)."""
     data = {"cells": [c.tolist() for c in sample.cells()], "diameter": sample.diameter}
 
-    write_bytes_atomic(_target(path), json.dumps(data).encode(), make_dirs=False, what="sample file")
+    write_bytes_atomic(_target(path), json_text(data).encode(), make_dirs=False, what="sample file")
 
 
 # ==========================================================================
@@ -138,8 +138,8 @@ def _write_group(sample: Sample, g) -> None:
     a["seed"] = -1 if sample.params.get("seed") is None else int(sample.params["seed"])
     a["source"] = str(sample.params.get("source", ""))
     a["theta_deg"] = float(sample.params.get("theta_deg", 0.0))
-    a["params_json"] = json.dumps({k: json_safe(v) for k, v in sample.params.items()})
-    a["stats_json"] = json.dumps({k: json_safe(v) for k, v in st.items()})
+    a["params_json"] = json_text(sample.params)
+    a["stats_json"] = json_text(st)
 
 
 def save_sample(sample: Sample, target) -> None:

@@ -3,7 +3,6 @@ case file or its error record, never raises for a failing case."""
 
 from __future__ import annotations
 
-import json
 import os
 import time
 import traceback
@@ -11,7 +10,7 @@ from pathlib import Path
 
 from rockcd.core.case_io import write_case
 from rockcd.core.config import CaseConfig
-from rockcd.core.files import atomic_write_text
+from rockcd.core.files import atomic_write_text, json_text
 from rockcd.core.interrupt import protected
 from rockcd.core.methods import run_method
 from rockcd.core.sweep.store import finished_summary, summary_subset
@@ -24,7 +23,7 @@ def write_error(err_path: Path, case_id: str, case_hash: str, exc_type: str, mes
     record = {"case_id": case_id, "hash": case_hash, "type": exc_type, "message": message,
               "traceback": tb, "wall_s": round(wall_s, 3), "host": os.uname().nodename, "pid": os.getpid(),
               "time": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
-    atomic_write_text(err_path, json.dumps(record, indent=2) + "\n")
+    atomic_write_text(err_path, json_text(record, indent=2) + "\n")
 
 
 
