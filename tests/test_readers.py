@@ -7,6 +7,7 @@ The damaged files are made in the tests from small real ones (20 cells).
 import json
 import shutil
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -146,6 +147,48 @@ def test_a_normal_config_with_anchors_still_loads(tmp_path):
     from rockcd.core.config import load_case
 
     assert load_case(p).material.mu_wall == 0.3
+
+
+def _rockcd_bounded(*args):
+    """`rockcd ARGS` in a subprocess held to 4 GB of address space and 60 s: a reader that runs away ends
+    the test, not the machine."""
+    import resource
+    import subprocess
+    import sys
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
+
+    try:
+        return subprocess.run([sys.executable, "-m", "rockcd", *map(str, args)], capture_output=True, text=True,
+                              timeout=60, preexec_fn=limit)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"rockcd {' '.join(map(str, args))} still running after 60 s")
+
+
+@pytest.mark.parametrize("kind", ["a character device", "a pipe"])
+def test_a_config_that_is_not_a_regular_file_is_refused_unread(tmp_path, kind):
+    # /dev/zero as a config was read to its (missing) end, growing by 1 GB/s; a pipe with no writer
+    # blocked the command for ever
+    import os
+
+    path = Path("/dev/zero") if kind == "a character device" else tmp_path / "fifo"
+    if kind == "a pipe":
+        os.mkfifo(path)
+    for cmd in ("run", "sweep"):
+        proc = _rockcd_bounded(cmd, "--config", path) if cmd == "run" else _rockcd_bounded(cmd, path)
+        assert proc.returncode == 1, (cmd, proc.returncode, proc.stderr[-500:])
+        assert f"{path}: invalid: cannot read the config file: {kind}, not a regular file" in proc.stderr, proc.stderr
+        assert "Traceback" not in proc.stderr
+
+
+def test_a_config_larger_than_the_limit_is_refused(tmp_path):
+    from rockcd.core.config.overrides import MAX_CONFIG_BYTES
+
+    p = tmp_path / "big.yaml"
+    p.write_text("sample: {n_cells: 20}\n" + "#" * MAX_CONFIG_BYTES + "\n")
+    clean_error(cli("run", "--config", p), "big.yaml", f"larger than {MAX_CONFIG_BYTES:,} bytes")
+    clean_error(cli("sweep", p), "big.yaml", "larger than")
 
 
 # ---------------------------------------------------------------------------

@@ -10,14 +10,49 @@ from __future__ import annotations
 
 import hashlib
 import os
+import stat
 from typing import Any
 
-__all__ = ["INPUT_FILE_KEYS", "file_digest", "with_input_digests"]
+__all__ = ["INPUT_FILE_KEYS", "InputFileError", "read_input", "file_digest", "with_input_digests"]
 
 # every config key whose value is the path of an input file
 INPUT_FILE_KEYS = ("sample.file",)
 
 _CACHE: dict[tuple, str] = {}
+
+
+class InputFileError(ValueError):
+    """An input file that cannot be read as one (a device, a pipe, a directory, larger than its limit);
+    the message says why, without the path (the caller names the file its own way)."""
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a pipe"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "a special file"
+
+
+def read_input(path, limit: int | None = None, what: str = "file") -> bytes:
+    """The bytes of the regular file at path, read once (one open, one read: what is parsed is what is hashed).
+
+    A device, pipe, socket or directory is an InputFileError (``/dev/zero`` as a config grew the
+    process by 1 GB/s; a pipe with no writer blocked for ever), and so is a file of more than
+    ``limit`` bytes, found without reading past the limit. A missing file is FileNotFoundError and
+    other failures OSError, as open() gives them.
+    """
+    fd = os.open(os.fspath(path), os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    with os.fdopen(fd, "rb") as f:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise InputFileError(f"{_kind(mode)}, not a regular file: give the {what} as a file")
+        data = f.read() if limit is None else f.read(limit + 1)
+    if limit is not None and len(data) > limit:
+        raise InputFileError(f"larger than {limit:,} bytes, the most a {what} may hold")
+    return data
+
+
 
 
 def file_digest(path: str) -> str:
@@ -27,6 +62,8 @@ def file_digest(path: str) -> str:
         st = os.stat(path)
     except OSError:
         return f"missing:{path}"
+    if not stat.S_ISREG(st.st_mode):   # a device or a pipe is never read here (the loader refuses it, naming it)
+        return f"unreadable:{path}"
     key = (os.path.abspath(path), st.st_size, st.st_mtime_ns, st.st_ino, st.st_dev)
     got = _CACHE.get(key)
     if got is not None:

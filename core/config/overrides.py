@@ -10,6 +10,7 @@ from typing import Any
 import yaml
 from rockcd.core.config.errors import ConfigError, Issue, _typename
 from rockcd.core.config.fields import _SWEEP_FIELDS
+from rockcd.core.config.inputs import InputFileError, read_input
 
 
 # ---------------------------------------------------------------------------
@@ -48,6 +49,7 @@ SHORTCUTS = {
 }
 
 MAX_YAML_NODES = 100_000   # a config expanded (aliases followed) beyond this many values is refused
+MAX_CONFIG_BYTES = 1 << 20  # a config file larger than this (1 MiB; the shipped ones are under 8 kB) is refused
 
 
 class _TooLarge(Exception):
@@ -96,12 +98,17 @@ def _safe_yaml(text: str) -> Any:
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping; a missing file, bad YAML or a non-mapping -> ConfigError naming the file."""
+    """Read a YAML mapping; a missing file, bad YAML or a non-mapping -> ConfigError naming the file.
+
+    Only a regular file of at most MAX_CONFIG_BYTES is read (a device or pipe is refused unread).
+    """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_input(path, MAX_CONFIG_BYTES, what="config").decode("utf-8")
     except FileNotFoundError:
         raise ConfigError(Issue("", "invalid", "config file not found"), source=str(path)) from None
+    except InputFileError as exc:
+        raise ConfigError(Issue("", "invalid", f"cannot read the config file: {exc}"), source=str(path)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(Issue("", "invalid", f"cannot read the config file: {exc}"), source=str(path)) from None
     try:

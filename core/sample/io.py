@@ -8,6 +8,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from rockcd.core.config.inputs import InputFileError, read_input
 from rockcd.core.files import atomic_h5, json_text, open_h5, write_bytes_atomic
 from rockcd.core.sample.cells import sample_from_cells
 from rockcd.core.sample.model import FORMAT_VERSION, Sample
@@ -20,15 +21,22 @@ class SampleFileError(ValueError):
 JSON_KEYS = ("cells", "diameter")   # what save_json writes and load_json reads
 
 
+def _read(p: Path) -> bytes:
+    """The bytes of the sample file p, read once (a device or pipe refused unread); SampleFileError naming p."""
+    try:
+        return read_input(p, what="sample file")
+    except FileNotFoundError:
+        raise SampleFileError(f"{p}: no such file") from None
+    except InputFileError as e:
+        raise SampleFileError(f"{p}: {e}") from None
+    except OSError as e:
+        raise SampleFileError(f"{p}: cannot read: {e}") from None
+
+
 def load_json(path) -> Sample:
     """A sample from ``{"cells": [[[x, y], ...], ...], "diameter": optional}`` (metres)."""
     p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise SampleFileError(f"{p}: no such file") from None
-    except OSError as e:
-        raise SampleFileError(f"{p}: cannot read: {e}") from None
+    raw = _read(p)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
