@@ -214,6 +214,24 @@ def test_duplicate_yaml_key(tmp_path):
     assert f"{p}:3:" in str(info.value)
 
 
+@pytest.mark.parametrize("text, where, shown", [
+    ("? [a, b]\n: 1\n", ":1:3: ", "found a list as a key ([a, b])"),
+    ("sample:\n  ? {a: 1}\n  : 1\n", ":2:5: ", "found a mapping as a key ({a: 1})"),
+])
+def test_a_complex_yaml_key_is_a_config_error_naming_it(tmp_path, text, where, shown):
+    # a list as a key is unhashable: the duplicate-key check ended in an internal TypeError
+    p = tmp_path / "c.yaml"
+    p.write_text(text)
+    for load in (load_case, load_sweep):
+        with pytest.raises(ConfigError) as err:
+            load(p)
+        assert str(err.value).startswith(f"{p}{where}") and shown in str(err.value), str(err.value)
+    with pytest.raises(ConfigError) as err:
+        load_case(None, ["material.mu={[a]: 1}"])
+    assert str(err.value) == ("--set material.mu={[a]: 1}: material.mu: invalid: cannot parse the value "
+                              "'{[a]: 1}': found a list as a key ([a]); config keys are plain names")
+
+
 def test_null_section_means_defaults(tmp_path):
     p = write(tmp_path, "material:\nsample:\n  eta: 2\n")
     case = load_case(p)

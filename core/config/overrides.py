@@ -17,11 +17,17 @@ from rockcd.core.config.inputs import InputFileError, read_input
 # YAML
 # ---------------------------------------------------------------------------
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads ``1e4`` as a float (YAML 1.2) and rejects duplicate keys."""
+    """SafeLoader that reads ``1e4`` as a float (YAML 1.2) and rejects duplicate keys and complex keys."""
 
     def construct_mapping(self, node, deep=False):
         seen = set()
         for key_node, _ in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):   # `? [a, b]`: a list or mapping as a key
+                what = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark,
+                    f"found a {what} as a key ({_node_text(key_node)}); config keys are plain names",
+                    key_node.start_mark)
             key = self.construct_object(key_node, deep=deep)
             if key in seen:
                 raise yaml.constructor.ConstructorError(
@@ -29,6 +35,14 @@ class _Loader(yaml.SafeLoader):
                     key_node.start_mark)
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+
+def _node_text(node, limit: int = 40) -> str:
+    """A YAML node as the config spells it (from its marks), on one line and shortened: how a key is named."""
+    start, end = node.start_mark, node.end_mark
+    text = start.buffer[start.index:end.index] if start.buffer is not None and end is not None else ""
+    text = " ".join(text.split()) or "?"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 _Loader.add_implicit_resolver(
@@ -181,7 +195,8 @@ def parse_overrides(overrides: Sequence[str] | Mapping[str, Any] | None) -> list
         try:
             value = _yaml_value(text) if text.strip() else None
         except yaml.YAMLError as exc:
-            raise ConfigError(Issue(key, "invalid", f"cannot parse the value {text!r}: {exc}"),
+            problem = getattr(exc, "problem", None) or str(exc)   # one line: the problem, not YAML's excerpt
+            raise ConfigError(Issue(key, "invalid", f"cannot parse the value {text!r}: {problem}"),
                               source=f"--set {item}") from None
         out.append((key, value))
     return out
