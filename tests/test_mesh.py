@@ -248,6 +248,30 @@ def test_non_convex_cell_rejected_naming_it():
         sample_from_cells(cells)
 
 
+SQUARE = [[0, 0], [1, 0], [1, 1], [0, 1]]
+
+
+@pytest.mark.parametrize("cell, message", [
+    # 1 m x 1e-7 m on a 1 m square: its four vertices are distinct, but pairwise within the matching
+    # tolerance (1e-6 m); it was refused as "needs at least 3 distinct vertices"
+    ([[0, 1], [1, 1], [1, 1 + 1e-7], [0, 1 + 1e-7]],
+     "cell 1: a sliver 1 m long and 1e-07 m wide (area 1e-07 m^2, aspect ratio 1e+07); a cell must be wider than "
+     "the matching tolerance 1e-06 m"),
+    # vertices apart by more than the tolerance, the cell thinner than it on average (area / length)
+    ([[0, 1], [1, 1], [0.5, 1 + 1.5e-6]], "cell 1: a sliver 1 m long and 7.5e-07 m wide"),
+    ([[0, 1], [1e-8, 1], [0, 1 + 1e-8]], "cell 1: 1.41e-08 m across, no larger than the matching tolerance 1e-06 m"),
+    ([[0, 1], [1, 1], [0.5, 1]], "cell 1: has zero area (its vertices lie on one line, 1 m long)"),
+    ([[0, 1], [1, 1], [1, 1]], "cell 1: needs at least 3 distinct vertices, got 2"),
+])
+def test_a_too_thin_cell_is_refused_saying_what_it_measures_and_the_bound(cell, message):
+    with pytest.raises(ValueError) as e:
+        sample_from_cells([SQUARE, cell])
+    assert str(e.value).startswith(message), str(e.value)
+    # a thin cell wider than the tolerance is a cell like any other
+    thin = sample_from_cells([SQUARE, [[0, 1], [1, 1], [1, 1 + 1e-5], [0, 1 + 1e-5]]])
+    assert thin.n_cells == 2 and thin.n_bonds == 1
+
+
 @pytest.mark.parametrize("bad, needle", [(float("nan"), "got nan"), (float("-inf"), "got -inf"),
                                          (2e6, "beyond 1e+06 m")])
 def test_a_non_finite_or_absurd_coordinate_is_named_with_its_cell(bad, needle):

@@ -24,18 +24,37 @@ def _cell_array(k: int, c) -> np.ndarray:
     return a
 
 
+def _too_thin(k: int, a: np.ndarray, tol: float) -> ValueError:
+    """The error for cell k, whose distinct vertices merge within tol or whose area is at most tol x its
+    length: what it measures, and the bound it misses."""
+    length = float(np.max(np.linalg.norm(a[:, None, :] - a[None, :, :], axis=2)))
+    area = abs(geo.polygon_area(a))
+    width = area / length if length > 0 else 0.0
+    bound = ("the matching tolerance {:.3g} m (within which vertices merge and edges are matched; 1e-6 of the "
+             "sample's size by default)").format(tol)
+    if length <= tol:
+        return ValueError(f"cell {k}: {length:.3g} m across, no larger than {bound}")
+    if width == 0.0:
+        return ValueError(f"cell {k}: has zero area (its vertices lie on one line, {length:.3g} m long)")
+    return ValueError(f"cell {k}: a sliver {length:.3g} m long and {width:.3g} m wide (area {area:.3g} m^2, aspect "
+                      f"ratio {length / width:.3g}); a cell must be wider than {bound}")
+
+
 def _clean_polygon(k: int, a: np.ndarray, tol: float) -> np.ndarray:
     """Cell k (an array from _cell_array) as a CCW convex (m, 2) array without repeated vertices, or ValueError
     naming k."""
+    if np.unique(a, axis=0).shape[0] < 3:
+        raise ValueError(f"cell {k}: needs at least 3 distinct vertices, got {np.unique(a, axis=0).shape[0]}")
     # drop repeated vertices (also a closing copy of the first vertex)
     nxt = np.roll(a, -1, axis=0)
-    a = a[np.linalg.norm(nxt - a, axis=1) > tol]
-    if a.shape[0] < 3:
-        raise ValueError(f"cell {k}: needs at least 3 distinct vertices")
+    merged = a[np.linalg.norm(nxt - a, axis=1) > tol]
+    if merged.shape[0] < 3:   # distinct vertices, within tol of each other: a sliver (or a speck)
+        raise _too_thin(k, a, tol)
+    a = merged
     area = geo.polygon_area(a)
     size = float(np.max(np.ptp(a, axis=0)))
     if abs(area) <= tol * size:
-        raise ValueError(f"cell {k}: has zero area")
+        raise _too_thin(k, a, tol)
     if area < 0:
         a = a[::-1].copy()
     if not geo.is_convex_ccw(a, tol=1e-9):
