@@ -48,6 +48,19 @@ def file_mode() -> int:
     return 0o666 & ~mask
 
 
+def check_output_path(path, what: str = "file") -> Path:
+    """``path`` as a Path, or OutputError when it names a directory (where os.replace says "Device or
+    resource busy" for "." and "Is a directory" otherwise): found before any work is spent on the output."""
+    path = Path(path)
+    try:
+        is_dir = path.is_dir()
+    except OSError:
+        is_dir = False
+    if is_dir:
+        raise OutputError(errno.EISDIR, f"{path}: is a directory; give the path of the {what} to write")
+    return path
+
+
 def _why(exc: OSError) -> str:
     if exc.errno == errno.ENOSPC:
         return "no space left on device"
@@ -76,7 +89,7 @@ def atomic_path(path, make_dirs: bool = True, what: str = "file") -> Iterator[Pa
     and ``what``. Temporary files a killed writer of ``path`` left are removed.
     ``make_dirs`` creates the missing parent folders.
     """
-    path = Path(path)
+    path = check_output_path(path, what)
     parent = path.parent if str(path.parent) else Path(".")
     tmp = None
     try:

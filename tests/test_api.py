@@ -14,7 +14,7 @@ from click.testing import CliRunner
 import rockcd
 from rockcd.cli.run import run as run_cmd
 from rockcd.core.case_io import CaseFile
-from rockcd.core.config import ConfigError
+from rockcd.core.config import ConfigError, load_case
 from rockcd.core.limit import limit_load
 from rockcd.core.sample import generate_sample
 
@@ -59,6 +59,49 @@ def test_cli_run_dispatches_on_method():
     assert s["F_LA"] == pytest.approx(direct.F_LA, rel=1e-9)
 
 
+def test_run_takes_any_path_like_and_a_config_mapping(tmp_path):
+    # pathlib.Path as sample= was refused as the wrong type, and config={...} ended in a bare TypeError
+    from pathlib import Path
+
+    from rockcd.core.sample import save_json
+
+    sample = tmp_path / "s.json"
+    save_json(generate_sample(eta=1.0, n_cells=40, seed=3), sample)
+    (tmp_path / "c.yaml").write_text("sample: {n_cells: 40, exact_cells: true}\nmethod: limit\n")
+    by_text = rockcd.run(sample=str(sample), method="limit", theta=30)
+    by_path = rockcd.run(sample=Path(sample), method="limit", theta=30)
+    assert by_path.summary["F_LA"] == by_text.summary["F_LA"] and by_path.config["sample"]["file"] == str(sample)
+    from_yaml = rockcd.run(config=tmp_path / "c.yaml", theta=30)
+    from_dict = rockcd.run(config={"sample": {"n_cells": 40, "exact_cells": True}, "method": "limit"}, theta=30)
+    from_cfg = rockcd.run(config=load_case(tmp_path / "c.yaml"), theta=30)
+    assert from_dict.config == from_yaml.config == from_cfg.config
+    assert from_dict.summary["F_LA"] == from_yaml.summary["F_LA"] == from_cfg.summary["F_LA"]
+    nested = rockcd.run(config={"sample": {"file": Path(sample)}, "method": "limit"}, theta=30)
+    assert nested.summary["F_LA"] == by_text.summary["F_LA"]
+    with pytest.raises(ConfigError) as err:                  # a bad value names its key and where it came from
+        rockcd.run(config={"material": {"mu": -1.0}})
+    assert err.value.key == "material.mu" and str(err.value).startswith("config: material.mu: out of range")
+    with pytest.raises(ConfigError, match="config must be a YAML file path .* a mapping of sections or a "
+                                          "CaseConfig, got list"):
+        rockcd.run(config=[("sample", {})])
+
+
+def test_run_refuses_a_directory_as_out_before_running(tmp_path, monkeypatch):
+    # out="." said "Device or resource busy", after the whole run, where the CLI says "is a directory"
+    from rockcd.core import api
+    from rockcd.core.files import OutputError
+
+    def never(*a, **k):
+        raise AssertionError("the case ran although its output cannot be written")
+
+    monkeypatch.setattr(api, "run_method", never)
+    monkeypatch.chdir(tmp_path)
+    for out in (".", tmp_path):
+        with pytest.raises(OutputError) as err:
+            rockcd.run(cells=40, out=out)
+        assert str(err.value) == f"{out}: is a directory; give the path of the case file to write"
+
+
 @pytest.mark.parametrize("kwargs, key", [
     ({"material__muu": 0.3}, "material.muu"),
     ({"material__mu": -1.0}, "material.mu"),
@@ -87,3 +130,9 @@ def test_sweep_takes_dotted_keys_as_keywords(tmp_path):
                         "grid: {product: {loading.theta: [0]}}\nexecution: {name: s}\n")
     table = rockcd.sweep(cfg_path, out_dir=tmp_path / "out", grid__product__loading__theta=[0, 90], n_jobs=1)
     assert sorted(table["loading.theta"]) == [0.0, 90.0] and set(table["status"]) == {"ok"}
+    # the same study given as a mapping (what the YAML holds): the same cases
+    import yaml
+
+    again = rockcd.sweep(yaml.safe_load(cfg_path.read_text()), out_dir=tmp_path / "out2",
+                         grid__product__loading__theta=[0, 90], n_jobs=1)
+    assert list(again["case_id"]) == list(table["case_id"]) and set(again["status"]) == {"ok"}
