@@ -1,4 +1,4 @@
-"""Ctrl-C (and a sweep's SIGTERM) that stop the work at a safe point.
+"""Ctrl-C (and a sweep's SIGTERM and SIGHUP) that stop the work at a safe point.
 
 Python's default SIGINT handler raises KeyboardInterrupt wherever the main
 thread happens to be. Two places turn that into a wrong answer: a

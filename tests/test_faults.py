@@ -314,17 +314,19 @@ def test_workers_stop_when_the_sweep_process_is_killed(tmp_path):
 
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table from /proc")
-def test_sigterm_stops_a_sweep_like_ctrl_c(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_sigterm_or_sighup_stops_a_sweep_like_ctrl_c(tmp_path, sig):
+    # SIGHUP (kill -HUP, a closed terminal) ended the sweep silently with status 129
     from rockcd.core.sweep import read_index
 
     proc, workers, cases = _start_sweep(tmp_path)
-    proc.terminate()                              # SIGTERM
+    proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     left = _wait_gone(workers)
     for p in left:
         os.kill(p, signal.SIGKILL)
     assert proc.returncode == 130, (proc.returncode, stderr[-2000:])
-    assert "interrupted" in stdout and no_traceback(stderr)
+    assert "interrupted" in stdout and "run the same command again to resume" in stdout and no_traceback(stderr)
     assert left == []
     rows = {r["case_id"]: r for r in read_index(tmp_path / "res")}
     on_disk = {p.stem for p in cases.glob("*.h5")}

@@ -6,7 +6,8 @@
 - ``watch_parent``: a worker process stops (``os._exit``) as soon as the sweep
   process that started it is gone (``kill -9``, a crash), instead of going on
   writing case files nobody indexes.
-- SIGTERM stops a sweep the way Ctrl-C does, at a safe point: ``rockcd.core.interrupt``.
+- SIGTERM and SIGHUP stop a sweep the way Ctrl-C does, at a safe point: ``rockcd.core.interrupt``
+  (``runner.STOP_SIGNALS``).
 - ``check_writable``: an unwritable ``cases/`` folder is found before any work.
 """
 

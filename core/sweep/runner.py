@@ -21,6 +21,8 @@ from rockcd.core.sweep.worker import run_case_worker, write_error
 from rockcd.core.interrupt import checkpoint, interrupt_guard
 from rockcd.core.sweep.guard import SweepLock, check_writable
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)   # each stops a sweep as Ctrl-C does
+
 
 def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = None, progress: bool = True,
               dry_run: bool = False) -> SweepReport:
@@ -58,8 +60,8 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
 
     if todo and ex.backend == "dask":
         _require_dask()
-    # one sweep per directory; Ctrl-C and SIGTERM stop it at a safe point (rockcd.core.interrupt)
-    with SweepLock(out_dir), interrupt_guard((signal.SIGINT, signal.SIGTERM)):
+    # one sweep per directory; Ctrl-C, SIGTERM and SIGHUP stop it at a safe point (rockcd.core.interrupt)
+    with SweepLock(out_dir), interrupt_guard(STOP_SIGNALS):
         check_writable(out_dir / "cases", "case files")
         _run_todo(sweep_cfg, report, statuses, todo, notes, n_workers, progress, reuse=not force)
     report.wall_s = time.perf_counter() - t0
