@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from rockcd import __version__
+from rockcd.core.config.inputs import pinned_digests
 from rockcd.core.files import atomic_h5, json_safe, open_h5
 from rockcd.core.sample import load_sample, save_sample
 
@@ -41,7 +42,12 @@ def write_case(result, path) -> Path:
         f.attrs["format"] = FORMAT
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["rockcd_version"] = __version__
-        f.attrs["case_hash"] = result.config.hash()
+        # the sample file's digest as the case read it (sample.file; "" for a generated sample), and the
+        # case hashed with it, not with what the path holds by now (a sample replaced during a sweep)
+        digest = result.sample.params.get("file_digest", "")
+        with pinned_digests({result.config.sample.file: digest} if digest and result.config.sample.file else {}):
+            f.attrs["case_hash"] = result.config.hash()
+        f.attrs["sample_digest"] = digest
         f.attrs["config_json"] = json.dumps(result.config.to_dict(), sort_keys=True)
         f.attrs["summary_json"] = json.dumps(json_safe(result.summary), sort_keys=True)
         save_sample(result.sample, f.create_group("sample"))

@@ -328,6 +328,10 @@ def test_hdf5_round_trip(tmp_path):
     t = load_sample(p)
     for name in ("vertices", "offsets", "bonds", "bond_ends", "bond_length", "center"):
         np.testing.assert_array_equal(getattr(t, name), getattr(s, name))
+    # the parameters come back, with the digest of the bytes they were read from (not written to the file)
+    import hashlib
+
+    assert t.params.pop("file_digest") == "sha256:" + hashlib.sha256(p.read_bytes()).hexdigest()
     assert t.params == s.params
     assert load_any(p).n_cells == s.n_cells
     with h5py.File(p, "r") as f:

@@ -198,3 +198,79 @@ def test_dry_run_lists_the_four_ci_cases_and_writes_nothing(tmp_path):
     cases = json.loads(res.stdout)["cases"]
     assert [c["case_id"] for c in cases] == ids and all(c["would"] == "run" for c in cases)
     assert not out.exists()
+
+
+def _sample_sweep(tmp_path, sample_file, thetas=(0.0, 90.0)):
+    path = tmp_path / "samp_sweep.yaml"
+    path.write_text(yaml.safe_dump({"sample": {"file": str(sample_file)}, "output": {"progress": False},
+                                    "grid": {"product": {"loading.theta": list(thetas)}},
+                                    "execution": {"n_jobs": 1, "out_dir": str(tmp_path / "res")}}))
+    return path
+
+
+def _digest(path) -> str:
+    import hashlib
+
+    return "sha256:" + hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def test_a_sample_file_replaced_mid_sweep_changes_no_case_and_is_reported(tmp_path, monkeypatch):
+    # The sweep hashed its sample file when planned and each case loaded it again when it started (and
+    # hashed it again when its file was written): a file replaced mid-sweep gave "2/2 done" over two
+    # samples, a case file hashed with the content it did not run on. Here the file is replaced (a
+    # rename, as `mv` does) just before the first case file is written.
+    import shutil
+
+    from rockcd.core.sample import generate_sample, save_sample
+    from rockcd.core.sweep import worker
+
+    first, second, samp = tmp_path / "first.h5", tmp_path / "second.h5", tmp_path / "samp.h5"
+    save_sample(generate_sample(eta=1.0, n_cells=40, seed=1), first)
+    save_sample(generate_sample(eta=1.0, n_cells=20, seed=2), second)
+    shutil.copy(first, samp)
+    real_write = worker.write_case
+    swapped = []
+
+    def replace_then_write(result, path):
+        if not swapped:
+            shutil.copy(second, tmp_path / "incoming.h5")
+            os.replace(tmp_path / "incoming.h5", samp)
+            swapped.append(path)
+        return real_write(result, path)
+
+    monkeypatch.setattr(worker, "write_case", replace_then_write)   # n_jobs 1: the cases run in this process
+    cfg_path = _sample_sweep(tmp_path, samp)
+    out = tmp_path / "res"
+    rep = run_sweep(load_sweep(cfg_path), progress=False)
+    assert swapped and rep.counts["done"] == 2 and rep.exit_code == 0, rep.text()
+    rows = read_index(out)
+    for r in rows:   # every case on the content it was planned with, filed under that content's hash
+        assert r["n_cells"] == "40", rows
+        with CaseFile(case_path(out, r["case_id"])) as cf:
+            assert cf.n_cells == 40
+            assert cf.h5.attrs["case_hash"] == r["hash"] == r["case_id"].rsplit("-", 1)[1]
+            assert cf.h5.attrs["sample_digest"] == _digest(first)
+    assert rep.inputs_changed == [{"key": "sample.file", "path": str(samp), "ran_on": _digest(first),
+                                   "now": _digest(second)}]
+    assert f"CHANGED sample.file {samp} during the sweep" in rep.text()
+    # the next run is a sweep of the new content: new cases, all computed on it
+    monkeypatch.setattr(worker, "write_case", real_write)
+    again = run_sweep(load_sweep(cfg_path), progress=False)
+    assert again.counts["computed"] == 2 and again.inputs_changed == []
+    assert {r["n_cells"] for r in read_index(out)} == {"20"}
+
+
+def test_a_worker_refuses_a_case_whose_sample_file_changed_since_it_was_planned(tmp_path):
+    from rockcd.core.sample import generate_sample, save_sample
+    from rockcd.core.sweep import run_case_worker
+
+    samp = tmp_path / "samp.h5"
+    save_sample(generate_sample(eta=1.0, n_cells=20, seed=1), samp)
+    (case_id, cfg, _), = load_sweep(_sample_sweep(tmp_path, samp, thetas=[0.0])).cases()
+    save_sample(generate_sample(eta=1.0, n_cells=20, seed=2), samp)     # another sample under the name
+    path, err = tmp_path / "c.h5", tmp_path / "errors" / "c.json"
+    planned = case_id.rsplit("-", 1)[1]                                 # the hash of the first content
+    res = run_case_worker(case_id, cfg.to_dict(), str(path), str(err), expected_hash=planned)
+    assert res["status"] == "error" and not path.exists()
+    assert res["error"] == (f"InputChanged: sample.file {samp} changed since the sweep planned this case: it now "
+                            f"holds {_digest(samp)}; run the sweep again to compute the cases of its content")

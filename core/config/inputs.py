@@ -4,21 +4,31 @@ A case's identity (``CaseConfig.hash()``, the case id of a sweep, the
 ``case_hash`` of a case file) covers what its input files hold, not only
 their paths: a sample file regenerated with other cells under the same name
 makes a new case, so a sweep never serves the result of the old file.
+
+An input is read once (:func:`read_input`) and its digest taken from the
+very bytes that are parsed (:func:`bytes_digest`); a case that ran on those
+bytes is hashed with their digest (:func:`pinned_digests`), not with the
+digest of whatever the path holds by the time its file is written.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import hashlib
 import os
 import stat
+from collections.abc import Iterator, Mapping
 from typing import Any
 
-__all__ = ["INPUT_FILE_KEYS", "InputFileError", "read_input", "file_digest", "with_input_digests"]
+__all__ = ["INPUT_FILE_KEYS", "InputFileError", "read_input", "bytes_digest", "file_digest", "pinned_digests",
+           "with_input_digests"]
 
 # every config key whose value is the path of an input file
 INPUT_FILE_KEYS = ("sample.file",)
 
 _CACHE: dict[tuple, str] = {}
+_PINNED: contextvars.ContextVar[Mapping[str, str]] = contextvars.ContextVar("rockcd_pinned_digests", default={})
 
 
 class InputFileError(ValueError):
@@ -53,11 +63,35 @@ def read_input(path, limit: int | None = None, what: str = "file") -> bytes:
     return data
 
 
+def bytes_digest(data: bytes) -> str:
+    """``sha256:<hex>`` of data: the digest of an input file's content."""
+    return f"sha256:{hashlib.sha256(data).hexdigest()}"
+
+
+def _pin_key(path) -> str:
+    return os.path.abspath(os.fspath(path))
+
+
+@contextlib.contextmanager
+def pinned_digests(digests: Mapping[Any, str]) -> Iterator[None]:
+    """Within the block, :func:`file_digest` of each path named is the digest given: the digest of the
+    bytes a case was read from, whatever the path holds meanwhile (a sample file replaced mid-sweep)."""
+    merged = dict(_PINNED.get())
+    merged.update({_pin_key(p): d for p, d in digests.items()})
+    token = _PINNED.set(merged)
+    try:
+        yield
+    finally:
+        _PINNED.reset(token)
 
 
 def file_digest(path: str) -> str:
     """``sha256:<hex>`` of the file's bytes (cached on path, size, mtime and inode), or
-    ``missing:<path>`` / ``unreadable:<path>`` when it cannot be read (the run then says why)."""
+    ``missing:<path>`` / ``unreadable:<path>`` when it cannot be read (the run then says why).
+    Within :func:`pinned_digests`, the pinned digest of the path."""
+    pinned = _PINNED.get().get(_pin_key(path))
+    if pinned is not None:
+        return pinned
     try:
         st = os.stat(path)
     except OSError:

@@ -1,15 +1,21 @@
-"""Sample files: the cells as JSON, the whole sample as HDF5 (layout in docs/samples.md), loading by suffix."""
+"""Sample files: the cells as JSON, the whole sample as HDF5 (layout in docs/samples.md), loading by suffix.
+
+A sample file is read once and parsed from those bytes; the loaded Sample
+carries their digest as ``params["file_digest"]`` (``sha256:<hex>``), the
+digest of what a case ran on (its case file records it).
+"""
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from rockcd.core.config.inputs import InputFileError, read_input
-from rockcd.core.files import atomic_h5, json_text, open_h5, write_bytes_atomic
+from rockcd.core.config.inputs import InputFileError, bytes_digest, read_input
+from rockcd.core.files import atomic_h5, json_text, write_bytes_atomic
 from rockcd.core.sample.cells import sample_from_cells
 from rockcd.core.sample.model import FORMAT_VERSION, Sample
 
@@ -19,6 +25,7 @@ class SampleFileError(ValueError):
 
 
 JSON_KEYS = ("cells", "diameter")   # what save_json writes and load_json reads
+FILE_DIGEST = "file_digest"         # params key: the digest of the file's bytes the sample was parsed from
 
 
 def _read(p: Path) -> bytes:
@@ -33,10 +40,19 @@ def _read(p: Path) -> bytes:
         raise SampleFileError(f"{p}: cannot read: {e}") from None
 
 
+def _with_digest(sample: Sample, raw: bytes) -> Sample:
+    sample.params[FILE_DIGEST] = bytes_digest(raw)
+    return sample
+
+
 def load_json(path) -> Sample:
     """A sample from ``{"cells": [[[x, y], ...], ...], "diameter": optional}`` (metres)."""
     p = Path(path)
     raw = _read(p)
+    return _with_digest(_parse_json(raw, p), raw)
+
+
+def _parse_json(raw: bytes, p: Path) -> Sample:
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -146,7 +162,9 @@ def _write_group(sample: Sample, g) -> None:
     a["seed"] = -1 if sample.params.get("seed") is None else int(sample.params["seed"])
     a["source"] = str(sample.params.get("source", ""))
     a["theta_deg"] = float(sample.params.get("theta_deg", 0.0))
-    a["params_json"] = json_text(sample.params)
+    # the digest of the file a sample was read from is not one of its parameters: a case file records it
+    # as its own attribute, and a sample saved anew is another file
+    a["params_json"] = json_text({k: v for k, v in sample.params.items() if k != FILE_DIGEST})
     a["stats_json"] = json_text(st)
 
 
@@ -209,10 +227,14 @@ def load_sample(source) -> Sample:
     if isinstance(source, h5py.Group):
         return _read_group(source, f"{source.file.filename}:{source.name}")
     p = Path(source)
-    f = open_h5(p, SampleFileError)
+    raw = _read(p)
+    try:
+        f = h5py.File(io.BytesIO(raw), "r")
+    except OSError as e:
+        raise SampleFileError(f"{p}: not a readable HDF5 file (truncated or corrupt?): {e}") from None
     try:
         with f:
-            return _read_group(f, str(p))
+            return _with_digest(_read_group(f, str(p)), raw)
     except OSError as e:
         raise SampleFileError(f"{p}: corrupt HDF5 file: {e}") from None
 

@@ -7,13 +7,16 @@ import signal
 import time
 import traceback
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import joblib
 from joblib.externals.loky.process_executor import TerminatedWorkerError
 
 from rockcd.core.config import ConfigError, Issue, SweepConfig
+from rockcd.core.config.inputs import pinned_digests
 from rockcd.core.files import atomic_write_text
 from rockcd.core.progress import Progress
+from rockcd.core.sweep.inputs import changed_inputs, digests_of, read_samples, replanned
 from rockcd.core.sweep.status import CaseStatus, SweepReport
 from rockcd.core.sweep.store import (case_path, error_path, finished_summary, resolved_n_jobs, sweep_yaml_text,
                                      with_execution, write_index)
@@ -30,28 +33,35 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
 
     n_jobs overrides ``execution.n_jobs``.  dry_run lists the cases (and which
     are finished already) without writing anything.  Ctrl-C stops cleanly:
-    the report comes back with ``interrupted=True``.
+    the report comes back with ``interrupted=True``.  Each sample file is read
+    once, here: the cases are hashed with the digest of those bytes and run on
+    them (rockcd.core.sweep.inputs); one replaced meanwhile is reported in
+    ``report.inputs_changed``.
     """
     t0 = time.perf_counter()
     if n_jobs is not None:
         sweep_cfg = with_execution(sweep_cfg, n_jobs=n_jobs)
+    samples = read_samples(sweep_cfg)
+    digests = digests_of(samples)
+    sweep_cfg = replanned(sweep_cfg, digests)
     ex = sweep_cfg.execution
     out_dir = Path(ex.out_dir)
     cases = sweep_cfg.cases()
     statuses: list[CaseStatus] = []
     notes: list[str] = []
-    todo: list[tuple[CaseStatus, dict]] = []
-    for case_id, cfg, values in cases:
-        cs = CaseStatus(case_id, cfg.hash(), dict(values))
-        statuses.append(cs)
-        if not force:
-            summary, why = finished_summary(case_path(out_dir, case_id), cs.hash)
-            if summary is not None:
-                cs.finished(summary, "skipped")
-                continue
-            if why:
-                notes.append(why)
-        todo.append((cs, cfg.to_dict()))
+    todo: list[tuple[CaseStatus, dict, Any]] = []
+    with pinned_digests(digests):   # the hashes of the files as read
+        for case_id, cfg, values in cases:
+            cs = CaseStatus(case_id, cfg.hash(), dict(values))
+            statuses.append(cs)
+            if not force:
+                summary, why = finished_summary(case_path(out_dir, case_id), cs.hash)
+                if summary is not None:
+                    cs.finished(summary, "skipped")
+                    continue
+                if why:
+                    notes.append(why)
+            todo.append((cs, cfg.to_dict(), samples.get(cfg.sample.file)))
     n_workers = min(resolved_n_jobs(ex.n_jobs), max(1, len(todo)))
     report = SweepReport(sweep_cfg.name, out_dir, ex.backend, n_workers, statuses, dry_run=dry_run)
     if dry_run:
@@ -61,9 +71,12 @@ def run_sweep(sweep_cfg: SweepConfig, force: bool = False, n_jobs: int | None = 
     if todo and ex.backend == "dask":
         _require_dask()
     # one sweep per directory; Ctrl-C, SIGTERM and SIGHUP stop it at a safe point (rockcd.core.interrupt)
-    with SweepLock(out_dir), interrupt_guard(STOP_SIGNALS):
-        check_writable(out_dir / "cases", "case files")
-        _run_todo(sweep_cfg, report, statuses, todo, notes, n_workers, progress, reuse=not force)
+    try:
+        with SweepLock(out_dir), interrupt_guard(STOP_SIGNALS):
+            check_writable(out_dir / "cases", "case files")
+            _run_todo(sweep_cfg, report, statuses, todo, notes, n_workers, progress, reuse=not force)
+    finally:
+        report.inputs_changed = changed_inputs(digests)
     report.wall_s = time.perf_counter() - t0
     return report
 
@@ -94,9 +107,10 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
     bar.log(f"sweep {sweep_cfg.name}: {len(statuses)} cases, {skipped} finished already (skipped), "
             f"{len(todo)} to run on {n_workers} {where} worker(s) -> {out_dir}")
     bar.start()
-    by_id = {cs.case_id: cs for cs, _ in todo}
-    jobs = [(cs.case_id, d, str(case_path(out_dir, cs.case_id).resolve()),
-             str(error_path(out_dir, cs.case_id).resolve()), reuse) for cs, d in todo]
+    by_id = {cs.case_id: cs for cs, _, _ in todo}
+    jobs = [_Job((cs.case_id, d, str(case_path(out_dir, cs.case_id).resolve()),
+                  str(error_path(out_dir, cs.case_id).resolve()), reuse),
+                 {"expected_hash": cs.hash, "sample": sample}) for cs, d, sample in todo]
 
     def on_result(res: dict) -> None:
         cs = by_id[res["case_id"]]
@@ -129,7 +143,7 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
 def _collect_unreported(todo, out_dir: Path) -> None:
     """After a stop: a case a worker finished and wrote while the sweep was stopping (its result
     never arrived) is recorded from its file, so index.csv agrees with cases/."""
-    for cs, _ in todo:
+    for cs, _, _ in todo:
         if cs.run == "todo":
             summary, _ = finished_summary(case_path(out_dir, cs.case_id), cs.hash)
             if summary is not None:
@@ -140,9 +154,24 @@ class _Aborted(RuntimeError):
     """The run could not go on (a worker process died, the cluster went away)."""
 
 
+class _Job(NamedTuple):
+    """One case for a worker: run_case_worker(*args, **kw)."""
+
+    args: tuple      # case_id, config dict, case file path, error record path, reuse
+    kw: dict         # expected_hash, sample (the sample file's Sample as the sweep read it, or None)
+
+    @property
+    def case_id(self) -> str:
+        return self.args[0]
+
+    @property
+    def err_path(self) -> str:
+        return self.args[3]
+
+
 def _run_joblib(jobs, n_workers: int, on_result) -> None:
     gen = joblib.Parallel(n_jobs=n_workers, return_as="generator_unordered")(
-        joblib.delayed(run_case_worker)(*job, parent_pid=os.getpid()) for job in jobs)
+        joblib.delayed(run_case_worker)(*job.args, **job.kw, parent_pid=os.getpid()) for job in jobs)
     try:
         for res in gen:
             on_result(res)
@@ -166,15 +195,18 @@ def _run_dask(jobs, n_workers: int, scheduler: str | None, on_result, out_dir: P
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None)
             client = Client(cluster)
-        futures = [client.submit(run_case_worker, *job, key=f"rockcd-{job[0]}", pure=False) for job in jobs]
+        futures = [client.submit(run_case_worker, *job.args, **job.kw, key=f"rockcd-{job.case_id}", pure=False)
+                   for job in jobs]
         owner = {f.key: job for f, job in zip(futures, jobs)}
         for fut in as_completed(futures):
             try:
                 res = fut.result()
             except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker): record it, go on
-                case_id, _, _, err = owner[fut.key]
+                job = owner[fut.key]
+                case_id = job.case_id
                 msg = f"{type(exc).__name__}: {exc}"
-                write_error(Path(err), case_id, "", type(exc).__name__, str(exc), traceback.format_exc(), 0.0)
+                write_error(Path(job.err_path), case_id, job.kw["expected_hash"], type(exc).__name__, str(exc),
+                            traceback.format_exc(), 0.0)
                 res = {"case_id": case_id, "status": "error", "error": msg, "wall_s": None}
             on_result(res)
     except OSError as exc:  # the scheduler cannot be reached / went away

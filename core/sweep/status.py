@@ -78,6 +78,8 @@ class SweepReport:
     interrupted: bool = False     # Ctrl-C
     aborted: str | None = None    # why the run stopped early (worker died, cluster lost), if it did
     log: list[str] = field(default_factory=list)
+    # input files that no longer hold what the cases ran on: [{key, path, ran_on, now}] (rockcd.core.sweep.inputs)
+    inputs_changed: list[dict] = field(default_factory=list)
 
     @property
     def counts(self) -> dict[str, int]:
@@ -127,6 +129,7 @@ class SweepReport:
             "exit_code": self.exit_code,
             "errors": [{"case_id": c.case_id, "error": c.error} for c in self.failed],
             "flagged": [{"case_id": c.case_id, "flags": c.flags} for c in self.flagged],
+            "inputs_changed": self.inputs_changed,
         }
         if self.dry_run:
             d["cases"] = [{"case_id": c.case_id, "grid": c.grid, "would": "skip" if c.run == "skipped" else "run"}
@@ -152,6 +155,10 @@ class SweepReport:
             lines.append(f"  flagged {cs.case_id}: {', '.join(cs.flags)}")
         for cs in self.failed:
             lines.append(f"  FAILED  {cs.case_id}: {cs.error}  (see {Path(self.out_dir) / 'errors' / (cs.case_id + '.json')})")
+        for ch in self.inputs_changed:
+            lines.append(f"  CHANGED {ch['key']} {ch['path']} during the sweep: every case ran on the content read at its "
+                         f"start ({ch['ran_on']}; now {ch['now']}); run the same command again to compute the cases "
+                         "of the new content")
         if self.interrupted:
             lines.append(f"interrupted: the {c['done']} finished cases are on disk in {self.out_dir / 'cases'}; "
                          "run the same command again to resume")
