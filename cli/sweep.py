@@ -47,8 +47,21 @@ def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress)
 @click.argument("results_dir", type=click.Path(file_okay=False, exists=True))
 def report(results_dir):
     """Write RESULTS_DIR/report/: tables (CSV), figures (PNG, PDF), index.html with the findings."""
+    import json
+
     from rockcd.core.report import make_report
 
     with fail_cleanly():
         index = make_report(results_dir)
+        written = json.loads((index.parent / "findings.json").read_text(encoding="utf-8"))
     click.echo(f"report written: {index}")
+    problems = written["problems"]
+    if problems:   # missing, unreadable or foreign case files: listed in the page, and said here
+        click.echo(f"{len(problems)} of {written['n_expected']} cases left out (listed in the report):")
+        for p in problems[:SHOWN_PROBLEMS]:
+            click.echo(f"  {p['case_id']}: {p['problem']}")
+        if len(problems) > SHOWN_PROBLEMS:
+            click.echo(f"  ... and {len(problems) - SHOWN_PROBLEMS} more")
+
+
+SHOWN_PROBLEMS = 10   # cases left out that `rockcd report` names on the terminal

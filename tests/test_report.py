@@ -199,3 +199,31 @@ def test_strength_and_replicate_figures_have_two_panels_saying_no_data_when_empt
         assert len(a1.lines) > 0 and len(a2.lines) > 0 and not a1.texts
         fig, notes = fig_of(df.iloc[:0], intervals(df.iloc[:0]))
         assert notes == [] and [t.get_text() for ax in fig.axes for t in ax.texts] == ["no data", "no data"]
+
+
+def test_a_case_file_copied_over_another_is_left_out_and_named(ci_sweep_copy):
+    # the report read whatever file had the case's name: theta = 90's file copied over theta = 0's
+    # was reported as theta = 0 with theta = 90's strength, and no note
+    import shutil
+
+    cfg, out = ci_sweep_copy
+    ids = {(v["sample.eta"], v["loading.theta"]): cid for cid, _, v in cfg.cases()}
+    victim, donor = ids[(1.0, 0.0)], ids[(1.0, 90.0)]
+    shutil.copy(case_path(out, donor), case_path(out, victim))
+    why = (f"holds another case (loading.theta = 90 in the file, 0 in the index; case hash "
+           f"{donor.rsplit('-', 1)[1]} in the file, {victim.rsplit('-', 1)[1]} in the index)")
+    res = CliRunner().invoke(report_cmd, [str(out)])
+    assert res.exit_code == 0, res.output
+    assert f"1 of 4 cases left out (listed in the report):\n  {victim}: {why}" in res.output
+    summary = json.loads((out / "report" / "findings.json").read_text(),
+                         parse_constant=lambda name: pytest.fail(f"{name} in findings.json is not JSON"))
+    assert summary["n_read"] == 3 and [p["case_id"] for p in summary["problems"]] == [victim]
+    strength = pd.read_csv(out / "report" / "strength.csv")
+    assert sorted(zip(strength["eta"], strength["theta"])) == [(1.0, 90.0), (2.0, 0.0), (2.0, 90.0)]
+    assert why in (out / "report" / "index.html").read_text(encoding="utf-8")
+    # with no index.csv the cases of sweep.yaml are checked the same way; with neither, by the hash in the name
+    (out / "index.csv").unlink()
+    assert [p["case_id"] for p in R.load_results(out).problems] == [victim]
+    (out / "sweep.yaml").unlink()
+    problems = R.load_results(out).problems
+    assert [p["case_id"] for p in problems] == [victim] and "case hash" in problems[0]["problem"]

@@ -1,14 +1,17 @@
 """Reading a sweep's results directory into the per-case table the report works on.
 
-A case file that is missing or corrupt is reported (``Results.problems``)
-and left out; the crack measures the failure-mode rule uses are computed
-here from the bonds' state at the end of each run.
+A case file that is missing or corrupt, or that holds another case than the
+one listed (its hash or grid values not those of the index: a file copied
+over another), is reported (``Results.problems``) and left out; the crack
+measures the failure-mode rule uses are computed here from the bonds' state
+at the end of each run.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -101,6 +104,65 @@ def _number(text: str):
     return v
 
 
+_ID_HASH = re.compile(r"-([0-9a-f]{16})$")
+
+
+def _id_hash(case_id: str) -> str | None:
+    """The case hash a case id ends with (``<prefix>-<16 hex digits>``), or None."""
+    m = _ID_HASH.search(case_id)
+    return m.group(1) if m else None
+
+
+def _config_value(config: dict, key: str):
+    node = config
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return _MISSING
+        node = node[part]
+    return node
+
+
+_MISSING = object()
+
+
+def _same(listed, stored) -> bool:
+    """A grid value as the index lists it (text, or a number from _number) against the case file's config value."""
+    if stored is None:
+        return listed in ("", None)
+    if isinstance(stored, bool):
+        return str(listed).lower() == str(stored).lower()
+    if isinstance(stored, (int, float)):
+        try:
+            return math.isclose(float(listed), float(stored), rel_tol=1e-12, abs_tol=0.0)
+        except (TypeError, ValueError):
+            return False
+    return str(listed) == str(stored) or _number(str(stored)) == listed   # "1" read back as 1.0
+
+
+def _show(v) -> str:
+    if isinstance(v, float) and v.is_integer():
+        return str(int(v))
+    return "null" if v is None or v == "" else str(v)
+
+
+def other_case(cf, want_hash: str | None, grid: dict) -> str | None:
+    """Why the open case file cf is not the case listed with this hash and these grid values, or None."""
+    got = cf.h5.attrs.get("case_hash")
+    diffs = []
+    for key, listed in grid.items():
+        stored = _config_value(cf.config, key)
+        if stored is _MISSING:
+            diffs.append(f"no {key} in the file")
+        elif not _same(listed, stored):
+            diffs.append(f"{key} = {_show(stored)} in the file, {_show(listed)} in the index")
+    if want_hash is not None and got != want_hash:
+        diffs.append(f"case hash {got} in the file, {want_hash} in the index")
+    if not diffs:
+        return None
+    return ("holds another case (" + "; ".join(diffs) + "); `rockcd sweep` on the same config "
+            "recomputes it")
+
+
 def load_results(results_dir: str | Path) -> Results:
     """Every readable case of a results directory; missing / corrupt ones go to .problems."""
     fixed = {"case_id", "hash", "status", "run", "flags", "error", *INDEX_SUMMARY_KEYS}
@@ -112,38 +174,40 @@ def load_results(results_dir: str | Path) -> Results:
     if not (rd / "sweep.yaml").exists() and not cases_dir.is_dir():
         raise ValueError(f"{rd}: not a results directory (no sweep.yaml, no cases/); run `rockcd sweep` first")
     res = Results(rd, rd.name, pd.DataFrame())
-    expected: list[tuple[str, dict]] = []
+    # (case_id, grid values, the case hash it must carry): each case file is checked against its listing
+    expected: list[tuple[str, dict, str | None]] = []
     sweep_yaml = rd / "sweep.yaml"
     if sweep_yaml.exists():
         try:
             sw = load_sweep(sweep_yaml)
             res.name, res.base, res.grid_keys = sw.name, sw.base, sw.grid.keys
-            expected = [(cid, values) for cid, _, values in sw.cases()]
+            expected = [(cid, values, _id_hash(cid)) for cid, _, values in sw.cases()]
         except ConfigError as exc:
             res.notes.append(f"sweep.yaml is not a valid sweep config for this rockcd ({exc})")
     # index.csv is what the sweep actually ran (its case ids carry the hashes of the rockcd that ran them)
     index = read_index(rd)
     if index:
         grid_cols = [c for c in index[0] if c not in fixed]
-        current = {cid for cid, _ in expected}
-        expected = [(r["case_id"], {k: _number(r[k]) for k in grid_cols}) for r in index]
-        stale = len(current - {cid for cid, _ in expected}) if current else 0
+        current = {e[0] for e in expected}
+        expected = [(r["case_id"], {k: _number(r[k]) for k in grid_cols}, r.get("hash") or _id_hash(r["case_id"]))
+                    for r in index]
+        stale = len(current - {e[0] for e in expected}) if current else 0
         if stale:
             res.notes.append(f"{stale} case(s) of sweep.yaml, as this rockcd hashes them, are not in index.csv: "
                              "the config or rockcd's parameters changed since the sweep ran; `rockcd sweep "
                              f"{sweep_yaml}` brings the results up to date. Reporting the cases of index.csv.")
     elif not expected:
-        expected = [(p.stem, {}) for p in sorted(cases_dir.glob("*.h5"))]
+        expected = [(p.stem, {}, _id_hash(p.stem)) for p in sorted(cases_dir.glob("*.h5"))]
         res.notes.append("no index.csv: reporting every case file in cases/")
     res.n_expected = len(expected)
-    known = {cid for cid, _ in expected}
+    known = {e[0] for e in expected}
     if cases_dir.is_dir():
         extra = sorted(p.name for p in cases_dir.glob("*.h5") if p.stem not in known)
         if extra:
             res.notes.append(f"{len(extra)} case file(s) in cases/ are not part of sweep.yaml and are left out: "
                              + ", ".join(extra[:10]) + (" ..." if len(extra) > 10 else ""))
     rows = []
-    for cid, values in expected:
+    for cid, values, want_hash in expected:
         path = res.path(cid)
         if not path.exists():
             err = rd / "errors" / f"{cid}.json"
@@ -158,6 +222,10 @@ def load_results(results_dir: str | Path) -> Results:
             continue
         try:
             with CaseFile(path) as cf:
+                other = other_case(cf, want_hash, values)
+                if other is not None:
+                    res.problems.append({"case_id": cid, "path": str(path), "problem": other})
+                    continue
                 rows.append(_case_row(cid, cf, values))
         except (CaseFileError, OSError, KeyError, ValueError) as exc:
             res.problems.append({"case_id": cid, "path": str(path), "problem": f"unreadable: {exc}"})
