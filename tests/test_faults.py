@@ -326,7 +326,8 @@ def test_sigterm_or_sighup_stops_a_sweep_like_ctrl_c(tmp_path, sig):
     for p in left:
         os.kill(p, signal.SIGKILL)
     assert proc.returncode == 130, (proc.returncode, stderr[-2000:])
-    assert "interrupted" in stdout and "run the same command again to resume" in stdout and no_traceback(stderr)
+    assert "interrupted" in stdout and "run the same command again to resume" in stdout and no_traceback(stderr), \
+        (stdout, stderr[-2000:])
     assert left == []
     rows = {r["case_id"]: r for r in read_index(tmp_path / "res")}
     on_disk = {p.stem for p in cases.glob("*.h5")}
