@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 
 import click
@@ -30,6 +29,7 @@ def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress)
     101 when the run stopped early (a worker died); flagged cases count as done.
     """
     from rockcd.core.config import load_sweep
+    from rockcd.core.files import json_text
     from rockcd.core.sweep import run_sweep, with_execution
 
     with fail_cleanly():
@@ -37,7 +37,7 @@ def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress)
         cfg = with_execution(cfg, n_jobs=n_jobs, out_dir=out_dir)
         report = run_sweep(cfg, force=force, progress=progress and not dry_run, dry_run=dry_run)
     if as_json:
-        click.echo(json.dumps(report.to_dict(), sort_keys=True))
+        click.echo(json_text(report.to_dict(), sort_keys=True))
     else:
         click.echo(report.text())
     sys.exit(report.exit_code)
@@ -47,8 +47,21 @@ def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress)
 @click.argument("results_dir", type=click.Path(file_okay=False, exists=True))
 def report(results_dir):
     """Write RESULTS_DIR/report/: tables (CSV), figures (PNG, PDF), index.html with the findings."""
+    import json
+
     from rockcd.core.report import make_report
 
     with fail_cleanly():
         index = make_report(results_dir)
+        written = json.loads((index.parent / "findings.json").read_text(encoding="utf-8"))
     click.echo(f"report written: {index}")
+    problems = written["problems"]
+    if problems:   # missing, unreadable or foreign case files: listed in the page, and said here
+        click.echo(f"{len(problems)} of {written['n_expected']} cases left out (listed in the report):")
+        for p in problems[:SHOWN_PROBLEMS]:
+            click.echo(f"  {p['case_id']}: {p['problem']}")
+        if len(problems) > SHOWN_PROBLEMS:
+            click.echo(f"  ... and {len(problems) - SHOWN_PROBLEMS} more")
+
+
+SHOWN_PROBLEMS = 10   # cases left out that `rockcd report` names on the terminal

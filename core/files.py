@@ -7,7 +7,8 @@
   temporary file left. The bytes, text, HDF5 (assembled in memory first) and
   CSV writers below are built on it.
 - :func:`open_h5` -- open an HDF5 file for reading, with an error naming the file.
-- :func:`json_safe` -- numpy values as plain JSON ones.
+- :func:`json_safe` -- numpy values as plain JSON ones; :func:`json_text` -- strict JSON text
+  (NaN and infinities as null): every JSON rockcd prints or writes goes through it.
 - :func:`csv_columns` / :func:`write_csv` -- the one CSV column collector
   (columns in first-seen order over all rows) and writer.
 """
@@ -19,6 +20,7 @@ import csv
 import errno
 import glob
 import io
+import json
 import math
 import os
 import tempfile
@@ -44,6 +46,19 @@ def file_mode() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return 0o666 & ~mask
+
+
+def check_output_path(path, what: str = "file") -> Path:
+    """``path`` as a Path, or OutputError when it names a directory (where os.replace says "Device or
+    resource busy" for "." and "Is a directory" otherwise): found before any work is spent on the output."""
+    path = Path(path)
+    try:
+        is_dir = path.is_dir()
+    except OSError:
+        is_dir = False
+    if is_dir:
+        raise OutputError(errno.EISDIR, f"{path}: is a directory; give the path of the {what} to write")
+    return path
 
 
 def _why(exc: OSError) -> str:
@@ -74,7 +89,7 @@ def atomic_path(path, make_dirs: bool = True, what: str = "file") -> Iterator[Pa
     and ``what``. Temporary files a killed writer of ``path`` left are removed.
     ``make_dirs`` creates the missing parent folders.
     """
-    path = Path(path)
+    path = check_output_path(path, what)
     parent = path.parent if str(path.parent) else Path(".")
     tmp = None
     try:
@@ -158,6 +173,12 @@ def json_safe(v: Any, nan_to_none: bool = False) -> Any:
     if nan_to_none and isinstance(v, float) and not math.isfinite(v):
         return None
     return v
+
+
+def json_text(v: Any, **kw) -> str:
+    """``v`` as strict JSON text (RFC 8259): numpy values as plain ones, NaN and infinities as ``null``
+    (a bare ``NaN`` is not JSON: strict parsers refuse the whole document). kw: json.dumps's."""
+    return json.dumps(json_safe(v, nan_to_none=True), allow_nan=False, **kw)
 
 
 def csv_columns(rows: Sequence[Mapping[str, Any]]) -> list[str]:
