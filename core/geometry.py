@@ -20,6 +20,15 @@ one vertex array plus an ``offsets`` array (polygon ``k`` is
 The shoelace sums are evaluated relative to a reference point inside each
 polygon (its vertex mean) so that cells far from the origin keep full
 precision.
+
+Same bits on every machine: what feeds a sample's geometry (rotation,
+:func:`cos_sin_turns`, :func:`pseudo_angle`) is written with IEEE-754's
+correctly rounded operations only (+, -, *, /, sqrt, elementwise, and sums
+in numpy's fixed order). No BLAS call (``@``, ``dot``: OpenBLAS picks its
+kernels by CPU, and an FMA kernel rounds differently) and no libm
+transcendental (``np.cos``, ``math.sin``, ``**``: glibc picks an FMA or an
+SSE2 variant by CPU, numpy an SVML one on AVX-512), each of which gives
+last-bit differences between machines (docs/reproducibility.md).
 """
 
 from __future__ import annotations
@@ -35,6 +44,8 @@ __all__ = [
     "ensure_ccw",
     "cell_aspect_ratio",
     "rotate",
+    "cos_sin_turns",
+    "pseudo_angle",
     "ragged_moments",
     "ragged_aspect_ratio",
     "ragged_is_convex",
@@ -165,13 +176,69 @@ def cell_aspect_ratio(xy) -> float:
     return float(aspect_from_moments(*polygon_second_moments(xy)))
 
 
+# Taylor coefficients of sin(2 pi f) (odd powers of f) and cos(2 pi f) (even powers), |f| <= 1/8:
+# the next terms are below 1e-19 (mpmath, 50 digits, rounded to double)
+_SIN_TURN = (6.283185307179586, -41.34170224039976, 81.60524927607506, -76.70585975306139, 42.058693944897655,
+             -15.09464257682299, 3.819952584848282, -0.7181223017785006, 0.10422916220813984,
+             -0.012031585942120627)
+_COS_TURN = (1.0, -19.739208802178716, 64.9393940226683, -85.45681720669373, 60.24464137187666,
+             -26.4262567833744, 7.903536371318469, -1.714390711088672, 0.28200596845579123,
+             -0.03638284114254567, 0.0037798342006800396)
+TAU = 6.283185307179586   # 2 pi, rounded
+
+
+def _horner(coefs, z):
+    acc = np.full_like(z, coefs[-1])
+    for c in coefs[-2::-1]:
+        acc = acc * z + c
+    return acc
+
+
+def cos_sin_turns(t):
+    """(cos 2 pi t, sin 2 pi t) for angles ``t`` in turns, the same bits on every machine.
+
+    Only +, - and * (a Taylor polynomial on an eighth of a turn, reached by
+    exact reductions), so no libm or SIMD variant can change a bit; within
+    about 1 ulp of the true values, and exact (0 and +-1) at every quarter turn.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    r = t - np.rint(t)            # exact, in [-1/2, 1/2]
+    q = np.rint(4.0 * r)          # quarter turns, -2..2
+    f = r - 0.25 * q              # exact, in [-1/8, 1/8]
+    z = f * f
+    s = f * _horner(_SIN_TURN, z)
+    c = _horner(_COS_TURN, z)
+    k = q.astype(np.int64) % 4
+    cos = np.choose(k, [c, -s, -c, s]) + 0.0   # + 0.0: no negative zeros
+    sin = np.choose(k, [s, c, -s, -c]) + 0.0
+    return cos, sin
+
+
+def pseudo_angle(x, y):
+    """A monotone stand-in for the polar angle of (x, y): in [0, 4), 0 along +x, 1 along +y, 2 along -x,
+    3 along -y (the "diamond angle"); 0 at the origin. Only +, - and /: the same bits on every machine,
+    where ``np.arctan2``'s last bit depends on the libm variant."""
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    d = np.abs(x) + np.abs(y)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = y / d                 # in [-1, 1]
+    a = np.where(x >= 0, np.where(y >= 0, p, 4.0 + p), 2.0 - p)
+    return np.where(d > 0, a, 0.0)
+
+
 def rotate(xy, angle: float, center=(0.0, 0.0)) -> np.ndarray:
-    """Points rotated counter-clockwise by ``angle`` [rad] about ``center``."""
+    """Points rotated counter-clockwise by ``angle`` [rad] about ``center``.
+
+    Elementwise, with :func:`cos_sin_turns`: the same bits on every machine
+    (a ``@`` here went through BLAS, whose kernels round differently by CPU).
+    """
     p = np.asarray(xy, dtype=np.float64)
     c = np.asarray(center, dtype=np.float64)
-    ca, sa = np.cos(angle), np.sin(angle)
-    rot = np.array([[ca, -sa], [sa, ca]])
-    return (p - c) @ rot.T + c
+    ca, sa = (float(v) for v in cos_sin_turns(float(angle) / TAU))
+    d = p - c
+    x, y = d[..., 0], d[..., 1]
+    return np.stack([ca * x - sa * y, sa * x + ca * y], axis=-1) + c
 
 
 # --------------------------------------------------------------------------

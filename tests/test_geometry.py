@@ -114,3 +114,38 @@ def test_bad_polygons_raise():
         geo.polygon_area([[0, 0], [1, np.nan], [0, 1]])
     with pytest.raises(ValueError, match="zero area"):
         geo.polygon_centroid([[0, 0], [1, 1], [2, 2]])
+
+
+def test_cos_sin_turns_is_within_two_ulp_of_the_true_values():
+    # reference: mpmath at 40 digits (math.cos(2 pi t) itself is off by the rounding of 2 pi t)
+    mpmath = pytest.importorskip("mpmath")
+    mpmath.mp.dps = 40
+    t = np.concatenate([np.random.default_rng(0).uniform(-3.0, 3.0, 2000), np.arange(0, 721) / 720])
+    c, s = geo.cos_sin_turns(t)
+    for ti, ci, si in zip(t, c, s):
+        tc, ts = mpmath.cos(2 * mpmath.pi * mpmath.mpf(ti)), mpmath.sin(2 * mpmath.pi * mpmath.mpf(ti))
+        assert abs(ci - float(tc)) <= 2 * np.spacing(max(abs(float(tc)), 0.125))
+        assert abs(si - float(ts)) <= 2 * np.spacing(max(abs(float(ts)), 0.125))
+
+
+def test_cos_sin_turns_is_exact_at_quarter_turns():
+    c, s = geo.cos_sin_turns(np.array([0.0, 0.25, 0.5, 0.75, 1.0, -0.25, 3.5]))
+    assert c.tolist() == [1.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0]
+    assert s.tolist() == [0.0, 1.0, 0.0, -1.0, 0.0, -1.0, 0.0]
+    assert not np.signbit(c[[1, 3, 5]]).any() and not np.signbit(s[[0, 2, 4, 6]]).any()   # no -0.0
+
+
+def test_pseudo_angle_orders_points_as_the_polar_angle():
+    p = np.random.default_rng(1).normal(size=(5000, 2))
+    a = geo.pseudo_angle(p[:, 0], p[:, 1])
+    assert a.min() >= 0.0 and a.max() < 4.0
+    polar = np.mod(np.arctan2(p[:, 1], p[:, 0]), 2 * np.pi)
+    np.testing.assert_array_equal(np.argsort(a), np.argsort(polar))
+    axes = geo.pseudo_angle([1.0, 0.0, -1.0, 0.0, 0.0], [0.0, 2.0, 0.0, -3.0, 0.0])
+    assert axes.tolist() == [0.0, 1.0, 2.0, 3.0, 0.0]
+
+
+def test_rotate_by_a_quarter_turn_is_exact():
+    p = np.random.default_rng(2).normal(size=(50, 2))
+    q = geo.rotate(p, math.pi / 2)
+    np.testing.assert_array_equal(q, np.stack([-p[:, 1], p[:, 0]], axis=1))
