@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from rockcd.cli.mesh import mesh as mesh_cmd
 from rockcd.core import geometry as geo
+from rockcd.core.sample import lbfgs
 from rockcd.core.sample import (
     Sample,
     SampleFileError,
@@ -108,6 +109,41 @@ def test_determinism_bit_for_bit(seed, n, eta):
         assert x.tobytes() == y.tobytes(), name
     c = generate_sample(eta, n_cells=n, seed=seed + 1)
     assert c.vertices.shape != a.vertices.shape or c.vertices.tobytes() != a.vertices.tobytes()
+
+
+def rosenbrock(x):
+    f = np.sum(100.0 * (x[1:] - x[:-1] ** 2) ** 2 + (1.0 - x[:-1]) ** 2)
+    g = np.zeros_like(x)
+    g[:-1] = -400.0 * x[:-1] * (x[1:] - x[:-1] ** 2) - 2.0 * (1.0 - x[:-1])
+    g[1:] += 200.0 * (x[1:] - x[:-1] ** 2)
+    return f, g
+
+
+def test_lbfgs_finds_the_rosenbrock_minimum():
+    calls = []
+
+    def fun(x):
+        calls.append(x.copy())
+        return rosenbrock(x)
+
+    x, status = lbfgs.minimize(fun, np.full(8, -1.2), max_evals=2000, first_step=1e-3,
+                               stop=lambda x: np.linalg.norm(rosenbrock(x)[1]) < 1e-8)
+    assert status == "stopped"
+    np.testing.assert_allclose(x, 1.0, atol=1e-7)
+    assert len(calls) < 200   # quasi-Newton: ~60 evaluations, where steepest descent needs thousands
+
+
+def test_lbfgs_keeps_to_its_evaluation_budget():
+    calls = []
+
+    def fun(x):
+        calls.append(1)
+        return rosenbrock(x)
+
+    x0 = np.full(4, -1.2)
+    x, status = lbfgs.minimize(fun, x0, max_evals=7, first_step=1e-3)
+    assert status == "budget" and len(calls) == 7
+    assert rosenbrock(x)[0] < rosenbrock(x0)[0]   # the best accepted point, not the start
 
 
 def test_isotropic_sample_is_hexagon_like():

@@ -12,8 +12,9 @@ with aspect ratio ``eta`` by the affine-stretch trick:
 maps the disc onto an ellipse, wide along x. An isotropic CVT is built there
 (seeds: Voronoi regions clipped to the stretched rim polygon; a few Lloyd
 steps -- each seed moved to its region's centroid -- then L-BFGS on the CVT
-energy, whose stationary points are exactly Lloyd's fixed points, and Lloyd
-again if its line search stalls; ``method='lloyd'`` runs plain Lloyd), and
+energy (rockcd's own, without BLAS, so that the sample is the same on every
+machine: docs/reproducibility.md), whose stationary points are exactly
+Lloyd's fixed points, and Lloyd again if its line search stalls; ``method='lloyd'`` runs plain Lloyd), and
 the cells are mapped back. The map is affine, so convexity and the exact
 sharing of edges survive; a round cell in the ellipse becomes a cell of
 aspect ratio ``eta`` elongated along y in the disc. Clipping and centroids
@@ -47,6 +48,7 @@ tolerance, T-junctions allowed).
 One module per job: :mod:`~rockcd.core.sample.model` (the Sample),
 :mod:`~rockcd.core.sample.checks` (argument checks against the config
 schema), :mod:`~rockcd.core.sample.cvt` (generation),
+:mod:`~rockcd.core.sample.lbfgs` (its quasi-Newton descent, no BLAS),
 :mod:`~rockcd.core.sample.cells` (import of user cells),
 :mod:`~rockcd.core.sample.io` (JSON and HDF5 files),
 :mod:`~rockcd.core.sample.plot` (pictures),

@@ -1,4 +1,13 @@
-"""Generated samples: the centroidal Voronoi tessellation of a stretched disc (see rockcd.core.sample)."""
+"""Generated samples: the centroidal Voronoi tessellation of a stretched disc (see rockcd.core.sample).
+
+The same seed gives the same sample, bit for bit, on every x86-64 machine
+(docs/reproducibility.md): whatever feeds the geometry is IEEE-754's
+correctly rounded arithmetic (+, -, *, /, sqrt), sums in numpy's fixed
+order, integer work and sorting, Qhull and the KD-tree (scipy's own compiled
+code, no CPU dispatch). No BLAS (the L-BFGS is rockcd.core.sample.lbfgs, not
+scipy's), no libm transcendental (cos and sin by geometry.cos_sin_turns,
+angular order by geometry.pseudo_angle) and no ``**`` on floats (glibc's pow).
+"""
 
 from __future__ import annotations
 
@@ -6,13 +15,13 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import minimize
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import Delaunay, cKDTree
 
 from rockcd.core import geometry as geo
 from rockcd.core.interrupt import checkpoint
+from rockcd.core.sample import lbfgs
 from rockcd.core.sample.checks import (DEFAULT_LLOYD_TOL, DEFAULT_N_REF_CELLS, DEFAULT_SEED, N_CELLS_MAX,
                                        N_CELLS_MIN, check_count, check_diameter, check_eta, check_lloyd_tol,
                                        check_seed)
@@ -29,32 +38,41 @@ _BOND_REL_TOL = 0.01  # the bond-length solve's tolerance (relative)
 
 def _auto_rim_segments(diameter: float, n_cells: int, eta: float) -> int:
     """Rim edges about half the cells' smallest dimension h / sqrt(eta); >= 64, multiple of 4."""
-    h = math.sqrt(math.pi * diameter**2 / 4.0 / n_cells)
+    h = math.sqrt(math.pi * diameter * diameter / 4.0 / n_cells)
     n = math.ceil(math.pi * diameter / (0.5 * h / math.sqrt(eta)))
     return max(64, 4 * math.ceil(n / 4))
 
 
 class _Domain:
-    """The rim: a regular N-gon inscribed in the circle, vertex at the top, centred at 0."""
+    """The rim: a regular N-gon inscribed in the circle, vertex at the top, centred at 0.
+
+    Vertex k at a quarter turn plus k/N turns (CCW), edge k from vertex k to k+1.
+    """
 
     def __init__(self, radius: float, n_seg: int):
         self.R = radius
         self.N = n_seg
-        self.dphi = 2 * math.pi / n_seg
-        self.phi0 = math.pi / 2
         k = np.arange(n_seg)
-        ang = self.phi0 + k * self.dphi
-        self.rim = radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-        mid = ang + 0.5 * self.dphi
-        self.normals = np.stack([np.cos(mid), np.sin(mid)], axis=1)
-        self.apothem = radius * math.cos(0.5 * self.dphi)
-        self.area = 0.5 * n_seg * radius**2 * math.sin(self.dphi)
+        # angles in turns, each one division of integers: vertex k at 1/4 + k/N, edge k's normal at 1/4 + (k + 1/2)/N
+        self.rim = radius * np.stack(geo.cos_sin_turns((n_seg + 4 * k) / (4 * n_seg)), axis=1)
+        self.normals = np.stack(geo.cos_sin_turns((n_seg + 4 * k + 2) / (4 * n_seg)), axis=1)
+        c_half, _ = geo.cos_sin_turns(0.5 / n_seg)
+        _, s_full = geo.cos_sin_turns(1.0 / n_seg)
+        self.apothem = radius * float(c_half)
+        self.area = 0.5 * n_seg * radius * radius * float(s_full)
+        # each vertex's pseudo-angle counted from vertex 0 (the top, pseudo-angle 1): increasing in k
+        self._sector_start = self._from_top(geo.pseudo_angle(self.rim[:, 0], self.rim[:, 1]))
+
+    @staticmethod
+    def _from_top(a):
+        return np.where(a >= 1.0, a - 1.0, a + 3.0)
 
     def inside(self, p: np.ndarray) -> np.ndarray:
-        """Strictly-or-on inside flag for points (m, 2)."""
-        phi = np.arctan2(p[:, 1], p[:, 0]) - self.phi0
-        k = np.floor(phi / self.dphi).astype(np.int64) % self.N
-        return np.einsum("ij,ij->i", p, self.normals[k]) <= self.apothem
+        """Strictly-or-on inside flag for points (m, 2): against the edge of the rim sector they lie in."""
+        a = self._from_top(geo.pseudo_angle(p[:, 0], p[:, 1]))
+        k = np.searchsorted(self._sector_start, a, side="right") - 1
+        n = self.normals[k]
+        return p[:, 0] * n[:, 0] + p[:, 1] * n[:, 1] <= self.apothem
 
     def clip_segments(self, a: np.ndarray, b: np.ndarray):
         """Cyrus-Beck: parameters (t0, t1) of segments a + t (b - a) inside the rim."""
@@ -207,8 +225,8 @@ def _tessellate(seeds_s: np.ndarray, scale: np.ndarray, dom: _Domain, h: float, 
     cid = np.concatenate([rc0, rc1, rc0[on_rim0], rc1[on_rim1], rim_cell])
     pid = np.concatenate([start0, start1, end0[on_rim0], end1[on_rim1], rim_pt])
     rel = pts[pid] - seeds_o[cid]
-    # one float sort key: cell index, then angle in [0, 2 pi] (resolution ~1e-10 rad at 2e5 cells)
-    order = np.argsort(cid * 8.0 + (np.arctan2(rel[:, 1], rel[:, 0]) + np.pi), kind="stable")
+    # by cell, then by angle about the seed (a pseudo-angle: same order as arctan2, same bits everywhere)
+    order = np.lexsort((geo.pseudo_angle(rel[:, 0], rel[:, 1]), cid))
     cid, pid = cid[order], pid[order]
     # a crossing that starts one ridge and ends another, or a merged point, repeats
     dup = np.zeros(cid.size, dtype=bool)
@@ -234,8 +252,8 @@ def _tessellate(seeds_s: np.ndarray, scale: np.ndarray, dom: _Domain, h: float, 
 def _initial_seeds(rng, n: int, dom: _Domain, scale: np.ndarray) -> np.ndarray:
     """n points uniform in the disc (inside the rim), in stretched coordinates."""
     r = 0.999 * dom.apothem * np.sqrt(rng.random(n))
-    phi = 2 * np.pi * rng.random(n)
-    p = np.stack([r * np.cos(phi), r * np.sin(phi)], axis=1)
+    c, s = geo.cos_sin_turns(rng.random(n))   # a uniform angle, in turns
+    p = np.stack([r * c, r * s], axis=1)
     return p * scale
 
 
@@ -258,7 +276,7 @@ class _CVTEnergy:
 
     def project(self, xs):
         xo = xs / self.scale
-        r = np.hypot(xo[:, 0], xo[:, 1])
+        r = np.sqrt(xo[:, 0] * xo[:, 0] + xo[:, 1] * xo[:, 1])
         rmax = 0.995 * self.dom.apothem
         f = np.minimum(1.0, rmax / np.maximum(r, 1e-300))
         return xs * f[:, None]
@@ -270,20 +288,22 @@ class _CVTEnergy:
         v, o, _, _ = _tessellate(s, self.scale, self.dom, self.h, with_bonds=False)
         a, c, ixx, iyy, _ = geo.ragged_moments(v, o)
         d = c - s / self.scale
-        sx2, sy2 = self.scale**2
-        e = sx2 * (iyy + a * d[:, 0] ** 2) + sy2 * (ixx + a * d[:, 1] ** 2)
+        sx2, sy2 = self.scale * self.scale
+        e = sx2 * (iyy + a * d[:, 0] * d[:, 0]) + sy2 * (ixx + a * d[:, 1] * d[:, 1])
         cs = c * self.scale
         pen = 10.0 * self.a0
         grad = 2.0 * a[:, None] * (s - cs) + 2.0 * pen * (xs - s)
-        energy = float(e.sum() + pen * np.sum((xs - s) ** 2))
-        move = float(np.sqrt(np.max(np.sum((cs - xs) ** 2, axis=1)))) / self.h
+        out = xs - s
+        dm = cs - xs
+        energy = float(e.sum() + pen * np.sum(out * out))
+        move = float(np.sqrt(np.max(np.sum(dm * dm, axis=1)))) / self.h
         self.evaluations += 1
         self.last = (xs.copy(), move)
         return energy, grad, cs, move
 
     def fun(self, x):
         energy, grad, _, _ = self.evaluate(x.reshape(-1, 2))
-        k = 1.0 / self.a0**2
+        k = 1.0 / (self.a0 * self.a0)
         return energy * k, grad.ravel() * k
 
 
@@ -301,11 +321,10 @@ def _cvt(n: int, eta: float, diameter: float, seed: int, rim_segments, lloyd_tol
     rng = np.random.default_rng(seed)
     x = _initial_seeds(rng, n, dom, scale)
     prob = _CVTEnergy(n, scale, dom, h)
-    move = np.inf
     n_lloyd = 5 if method == "lbfgs" else max_lloyd
 
-    def lloyd(x, steps):
-        move = np.inf
+    def lloyd(x, steps, move):
+        """Lloyd steps from x until the rule holds or the budget is spent; (x, the last move measured)."""
         for _ in range(steps):
             if prob.evaluations >= max_lloyd:
                 break
@@ -315,28 +334,18 @@ def _cvt(n: int, eta: float, diameter: float, seed: int, rim_segments, lloyd_tol
             x = cs
         return x, move
 
-    x, move = lloyd(x, n_lloyd)
-    if method == "lbfgs":
-
-        def stop(intermediate_result):
-            xs, mv = prob.last
-            if mv < lloyd_tol and np.array_equal(xs.ravel(), intermediate_result.x):
-                raise StopIteration
-
-        if move >= lloyd_tol and prob.evaluations < max_lloyd:
-            budget = max_lloyd - prob.evaluations
-            res = minimize(
-                prob.fun,
-                x.ravel(),
-                jac=True,
-                method="L-BFGS-B",
-                callback=stop,
-                options={"maxiter": budget, "maxfun": budget, "gtol": 0.0, "ftol": 0.0, "maxcor": 10},
-            )
-            x = prob.project(res.x.reshape(-1, 2))
-            _, _, _, move = prob.evaluate(x)
-            if move >= lloyd_tol:  # line search stalled on a kink of E: finish with Lloyd
-                x, move = lloyd(x, max_lloyd)
+    x, move = lloyd(x, n_lloyd, np.inf)
+    if method == "lbfgs" and move >= lloyd_tol and prob.evaluations < max_lloyd:
+        # L-BFGS from the last Lloyd point; its first direction, -a0/2 times the gradient, is a Lloyd step
+        xf, status = lbfgs.minimize(prob.fun, x.ravel(), max_evals=max_lloyd - prob.evaluations,
+                                    first_step=0.5 * prob.a0, stop=lambda _: prob.last[1] < lloyd_tol)
+        x = prob.project(xf.reshape(-1, 2))
+        if status == "stopped":
+            move = prob.last[1]
+        else:
+            _, _, cs, move = prob.evaluate(x)
+            if move >= lloyd_tol:  # line search stalled on a kink of E, or no budget left: finish with Lloyd
+                x, move = lloyd(cs, max_lloyd, move)
     verts, offs, bonds, ends = _tessellate(x, scale, dom, h)
     convex = geo.ragged_is_convex(verts, offs, tol=1e-9)
     if not convex.all():  # pragma: no cover - would be a bug in the clipping
