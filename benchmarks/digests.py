@@ -22,6 +22,17 @@ later stages (rotation, scene, solver) are compared on the same input bits
 even where generation differs. ``--json`` prints the digests as one JSON
 object (full hex digests); ``--no-run`` skips the whole case (the slowest
 stage, ~3 s at 400 cells).
+
+``--compare`` runs this script again in subprocesses, once per way this
+machine can compute as another x86-64 machine would (:func:`variants`:
+each OpenBLAS core type its CPU can run, numpy's baseline loops only,
+glibc's SSE2 libm), and prints one row per variant: ``=`` where a stage's
+digest is the native one, the digest where it differs::
+
+    python benchmarks/digests.py --compare --theta 30 --no-run
+
+The sample digest is :meth:`Sample.digest` (the same arrays in the same
+order), computed here so that the script also runs on older rockcd.
 """
 
 from __future__ import annotations
@@ -30,7 +41,10 @@ import argparse
 import hashlib
 import json
 import math
+import os
+import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -99,7 +113,63 @@ def stages(eta: float, cells: int, seed: int, theta: float, steps: int, sample_f
     return out
 
 
+def cpu_flags() -> set[str]:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+# OpenBLAS core types and the /proc/cpuinfo flags their kernels need (pni = SSE3)
+CORE_TYPES = (("Prescott", {"pni"}), ("Nehalem", {"sse4_2"}), ("Sandybridge", {"avx"}),
+              ("Haswell", {"avx2", "fma"}), ("SkylakeX", {"avx512f", "avx512dq", "avx512bw", "avx512vl"}),
+              ("Zen", {"avx2", "fma"}))
+# glibc's libm without its FMA/AVX2 variants (names of glibc >= 2.33, then of older ones)
+GLIBC_SSE2 = "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX2_Usable,-FMA_Usable"
+
+
+def variants() -> list[tuple[str, dict]]:
+    """(name, environment) of each way this machine can compute as another x86-64 would."""
+    flags = cpu_flags()
+    out = [("native", {})]
+    out += [(f"OpenBLAS {c}", {"OPENBLAS_CORETYPE": c}) for c, need in CORE_TYPES if need <= flags]
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__
+        out.append(("numpy baseline loops", {"NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}))
+    except ImportError:
+        pass
+    out.append(("glibc SSE2 libm", {"GLIBC_TUNABLES": GLIBC_SSE2}))
+    return out
+
+
+def compare(argv: list[str]) -> int:
+    rows = []
+    for name, env in variants():
+        proc = subprocess.run([sys.executable, __file__, "--json", *argv], env={**os.environ, **env},
+                              capture_output=True, text=True)
+        if proc.returncode:
+            print(f"{name}: failed ({proc.returncode}): {proc.stderr.strip().splitlines()[-1:]}")
+            continue
+        rows.append((name, json.loads(proc.stdout)))
+    ref = rows[0][1]
+    stages_ = list(ref)
+    print(f"{'':22s}" + "".join(f"{st:>18s}" for st in stages_))
+    for name, d in rows:
+        cells = ["=" if d[st]["digest"] == ref[st]["digest"] and name != "native" else d[st]["digest"][:16]
+                 for st in stages_]
+        print(f"{name:22s}" + "".join(f"{c:>18s}" for c in cells))
+    if "summary" in ref:
+        for name, d in rows:
+            print(f"{name:22s} F_c = {d['summary']['F_c']!r}  sweeps = {d['summary']['sweeps']}  "
+                  f"steps = {d['summary']['steps']}")
+    return 0
+
+
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--eta", type=float, default=1.0)
     p.add_argument("--cells", type=int, default=400)
@@ -109,10 +179,13 @@ def main(argv=None) -> int:
     p.add_argument("--sample", help="read the sample from this file instead of generating it")
     p.add_argument("--no-run", action="store_true", help="skip the whole case (the summary stage)")
     p.add_argument("--json", action="store_true", help="one JSON object, full digests")
+    p.add_argument("--compare", action="store_true", help="one row per emulated machine (see variants())")
     a = p.parse_args(argv)
+    if a.compare:
+        return compare([x for x in argv if x != "--compare"])
     out = stages(a.eta, a.cells, a.seed, a.theta, a.steps, a.sample, run=not a.no_run)
     if a.json:
-        print(json.dumps(out, sort_keys=True))
+        print(json.dumps(out))
         return 0
     for name, d in out.items():
         rest = "  ".join(f"{k}={v!r}" for k, v in d.items() if k != "digest")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -254,6 +255,18 @@ class Sample:
             params=params,
         )
 
+    def digest(self) -> str:
+        """sha256 (hex) of the sample's geometry bits: vertices, offsets, bonds, bond ends and lengths,
+        center and diameter (not ``params``). Equal digests: the same sample, bit for bit; a generated
+        sample's digest is the same on every x86-64 machine (docs/reproducibility.md)."""
+        h = hashlib.sha256()
+        for a in (self.vertices, self.offsets, self.bonds, self.bond_ends, self.bond_length, self.center,
+                  np.float64(self.diameter)):
+            a = np.ascontiguousarray(a)
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.tobytes())
+        return h.hexdigest()
+
     def stats(self) -> dict:
         """The measured statistics (plain Python types, JSON-ready)."""
         eta = self.eta_cells
@@ -279,6 +292,7 @@ class Sample:
             "diameter": self.diameter,
             "seed": self.params.get("seed"),
             "theta_deg": float(self.params.get("theta_deg", 0.0)),
+            "sha256": self.digest(),
         }
         return d
 
