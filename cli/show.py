@@ -30,12 +30,17 @@ _OUT = click.Path(dir_okay=False, path_type=Path)
 @click.option("--dpi", type=click.IntRange(min=20, max=1200), default=150, show_default=True,
               help="resolution of the PNGs")
 def show(case, png, which, gif, fps, series, intact, dpi):
-    """Draw a case file: cells, cracks by mode (traction red, shear blue), fragments, platens."""
+    """Draw a case file: cells, cracks by mode (traction red, shear blue), fragments, platens.
+
+    First prints what made it: rockcd's version, the sample's sha256, the CPU and the numerical
+    libraries (with the OpenBLAS core type) it ran on, so that two files can be told apart."""
     from rockcd.core import viz
     from rockcd.core.case_io import CaseFile
 
     with fail_cleanly():
         with CaseFile(case) as cf:
+            for line in _provenance(cf):
+                click.echo(line)
             if png is None and gif is None and series is None:
                 png = case.with_name(f"{case.stem}_{which}.png")
             written = []
@@ -48,6 +53,26 @@ def show(case, png, which, gif, fps, series, intact, dpi):
                 written.append(("animation", viz.save_gif(cf, gif, fps=fps)))
     for what, path in written:
         click.echo(f"written   {path}  ({what})")
+
+
+def _provenance(cf) -> list[str]:
+    """What made the case: rockcd, the sample's digest, the machine and its numerical libraries
+    (docs/reproducibility.md: two files that differ differ in one of these)."""
+    a = cf.h5.attrs
+    theta = cf.config.get("loading", {}).get("theta")
+    lines = [f"case      {cf.path}  (rockcd {a.get('rockcd_version', '?')}, case hash {a.get('case_hash', '?')})",
+             f"sample    sha256 {cf.sample().digest()}  (as tested: rotated by theta = {theta})"]
+    m = cf.machine
+    if m is None:
+        return lines + ["machine   not recorded (a case file written before rockcd recorded it)"]
+    flags = f"; {m['cpu_flags']}" if m.get("cpu_flags") else ""
+    lines.append(f"machine   {m.get('cpu', '?')} ({m.get('arch', '?')}{flags}), {m.get('os', '?')}, "
+                 f"{m.get('libc') or 'libc ?'}")
+    blas = [f"{' '.join((b.get('config') or 'OpenBLAS ?').split()[:2])}, core {b.get('core') or '?'}  "
+            f"({b.get('library')})" for b in m.get("blas") or []]
+    lines.append(f"numerics  Python {m.get('python', '?')}, numpy {m.get('numpy', '?')}, scipy {m.get('scipy', '?')}")
+    lines += [f"BLAS      {b}" for b in blas] or [f"BLAS      {m.get('numpy_blas_build') or 'unknown'} (numpy's build)"]
+    return lines
 
 
 @click.command()

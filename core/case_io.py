@@ -6,7 +6,9 @@ half-written file under the final name.
 
 from __future__ import annotations
 
+import ctypes
 import json
+import platform
 from pathlib import Path
 
 import h5py
@@ -23,6 +25,107 @@ FORMAT_VERSION = 1
 
 class CaseFileError(ValueError):
     """A case file is missing, truncated, corrupt or not a rockcd case."""
+
+
+# ==========================================================================
+# the machine a case ran on (so that a user can tell why two files differ: docs/reproducibility.md)
+
+# the /proc/cpuinfo flags that choose the numerical code a process runs: OpenBLAS's kernels,
+# glibc's libm variant (FMA and AVX2: its FMA variant), numpy's SIMD loops (avx512*)
+_CPU_FLAGS = ("sse3", "sse4_2", "avx", "avx2", "fma", "fma4", "avx512f")
+
+
+def _cpuinfo() -> dict:
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return {}
+    out = {}
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        key = key.strip()
+        if key in ("model name", "flags") and key not in out:
+            out[key] = value.strip()
+    return out
+
+
+def cpu_model() -> str:
+    """The CPU's model name (/proc/cpuinfo), else platform.processor(), else 'unknown'."""
+    return _cpuinfo().get("model name") or platform.processor() or "unknown"
+
+
+def _openblas_paths() -> list[str]:
+    """The OpenBLAS libraries mapped into this process (numpy's and scipy's are two), by /proc/self/maps."""
+    try:
+        maps = Path("/proc/self/maps").read_text()
+    except OSError:
+        return []
+    paths = []
+    for line in maps.splitlines():
+        path = line.split(maxsplit=5)[-1] if line.count(" ") >= 5 else ""
+        if "openblas" in Path(path).name.lower() and ".so" in path and path not in paths:
+            paths.append(path)
+    return paths
+
+
+def _openblas_call(lib, name: str):
+    # plain OpenBLAS, scipy-openblas32, scipy-openblas64 (numpy's) spell the getters differently
+    for symbol in (f"openblas_{name}", f"scipy_openblas_{name}", f"scipy_openblas_{name}64_", f"openblas_{name}64_"):
+        fn = getattr(lib, symbol, None)
+        if fn is not None:
+            fn.restype = ctypes.c_char_p
+            fn.argtypes = []
+            raw = fn()
+            return raw.decode(errors="replace").strip() if raw else None
+    return None
+
+
+def blas_runtime() -> list[dict]:
+    """Each OpenBLAS loaded in this process: its file, its build (openblas_get_config) and the core type
+    whose kernels it runs (openblas_get_corename: chosen by CPU, or by OPENBLAS_CORETYPE)."""
+    out = []
+    for path in _openblas_paths():
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        out.append({"library": Path(path).name, "config": _openblas_call(lib, "get_config"),
+                    "core": _openblas_call(lib, "get_corename")})
+    return out
+
+
+def _numpy_blas() -> str | None:
+    """numpy's BLAS as built (name and version), for when no loaded OpenBLAS could be asked."""
+    try:
+        import numpy as np
+
+        blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        return f"{blas.get('name')} {blas.get('version')}"
+    except (AttributeError, KeyError, TypeError, ValueError):   # an old numpy without mode="dicts", another layout
+        return None
+
+
+def machine_info() -> dict:
+    """The machine and numerical libraries of this process, as a case file records them (docs/case_format.md)."""
+    import numpy
+    import scipy
+
+    info = _cpuinfo()
+    flags = set(info.get("flags", "").split())
+    flags |= {"sse3"} if "pni" in flags else set()
+    libc = " ".join(x for x in platform.libc_ver() if x)
+    return {
+        "cpu": cpu_model(),
+        "cpu_flags": " ".join(f for f in _CPU_FLAGS if f in flags),
+        "arch": platform.machine(),
+        "os": f"{platform.system()} {platform.release()}",
+        "libc": libc or None,
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "blas": blas_runtime(),
+        "numpy_blas_build": _numpy_blas(),
+    }
 
 
 def _write_bonds(g: h5py.Group, bonds: dict, pose: np.ndarray) -> None:
@@ -44,6 +147,7 @@ def write_case(result, path) -> Path:
         f.attrs["case_hash"] = result.config.hash()
         f.attrs["config_json"] = json.dumps(result.config.to_dict(), sort_keys=True)
         f.attrs["summary_json"] = json.dumps(json_safe(result.summary), sort_keys=True)
+        f.attrs["machine_json"] = json.dumps(machine_info(), sort_keys=True)
         save_sample(result.sample, f.create_group("sample"))
         s = f.create_group("series")
         s.attrs["columns"] = ",".join(result.columns)
@@ -110,6 +214,21 @@ class CaseFile:
     @property
     def h5(self) -> h5py.File:
         return self._f
+
+    @property
+    def machine(self) -> dict | None:
+        """The machine and numerical libraries the case ran on (machine_info()), None for a file written
+        before rockcd recorded them."""
+        raw = self._f.attrs.get("machine_json")
+        if raw is None:
+            return None
+        try:
+            m = json.loads(raw)
+        except (TypeError, ValueError) as exc:
+            raise CaseFileError(f"{self.path}: attribute machine_json is not JSON: {exc}") from None
+        if not isinstance(m, dict):
+            raise CaseFileError(f"{self.path}: attribute machine_json is not a JSON object")
+        return m
 
     # -- checked reads: every dataset by name, shape, dtype (and finiteness where it must hold)
     @property
