@@ -1,7 +1,7 @@
 """Stage-by-stage digests of one case: where do two machines' runs first differ?
 
-Prints one line per stage of the pipeline, a sha256 (first 16 hex digits)
-of that stage's output bits:
+Prints one line per stage of the pipeline, the sha256 of that stage's
+output bits:
 
     seeds      the CVT's initial seeds (the random draw, before any Lloyd step)
     sample     the generated sample: vertices, offsets, bonds, bond ends, bond lengths
@@ -189,7 +189,7 @@ def main(argv=None) -> int:
         return 0
     for name, d in out.items():
         rest = "  ".join(f"{k}={v!r}" for k, v in d.items() if k != "digest")
-        print(f"{name:8s} {d['digest'][:16]}  {rest}")
+        print(f"{name:8s} {d['digest']}  {rest}")
     return 0
 
 

@@ -28,7 +28,7 @@ from rockcd.core.config import load_case
 from rockcd.core.sample import load_or_generate_sample
 
 # The default case (`rockcd run`: eta 1, 400 cells, seed 1, theta 0) on every x86-64 machine with AVX2
-# and FMA. Regenerate after a deliberate change: python benchmarks/digests.py (its sample and summary lines).
+# and FMA. Regenerate after a deliberate change: python benchmarks/digests.py (its 'sample' and 'summary' lines).
 DEFAULT_SAMPLE_SHA256 = "709c8a53d42d5763452066fcff6e72bb683e4c190bf61cc7e1acf822ae2da2f0"
 DEFAULT_CASE = {"F_c": 27596.509179272296, "sweeps": 27736, "steps": 180}
 
@@ -143,7 +143,7 @@ RUN_DEFAULT = "import json, rockcd; s = rockcd.run().summary; print(json.dumps([
                     "does not run")
 def test_under_glibcs_sse2_libm_the_default_case_keeps_its_strength_within_the_documented_bound():
     # the solver's sin and cos come from libm: under its SSE2 variants the default case departs in the last bit
-    # after the collapse (measured: from step 150 of 180), so F_c is the same and the sweeps differ (docs)
+    # after the collapse (measured: from step 151 of 180), so F_c is the same and the sweeps differ (docs)
     if libm_values({"GLIBC_TUNABLES": GLIBC_SSE2}) == FMA_LIBM_VALUES:
         pytest.skip("GLIBC_TUNABLES does not select glibc's SSE2 libm here: nothing to compare")
     proc = subprocess.run([sys.executable, "-c", RUN_DEFAULT], env={**os.environ, "GLIBC_TUNABLES": GLIBC_SSE2},
