@@ -12,6 +12,7 @@ checked against a measured bound under the SSE2 one.
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -36,10 +37,11 @@ DEFAULT_CASE = {"F_c": 27596.509179272296, "sweeps": 27736, "steps": 180}
 GLIBC_SSE2 = "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX2_Usable,-FMA_Usable"
 
 
-# Where glibc's FMA and SSE2 variants of sin and cos round differently (found by search): the values
-# are those of the FMA variant, the one every x86-64 with AVX2 and FMA runs (glibc 2.36).
-LIBM_PROBE = "import math; print(math.sin(0.7227612016480904).hex(), math.cos(7.993565392695622).hex())"
+# Arguments where glibc's FMA and SSE2 variants of sin and cos round differently (found by search), and
+# the FMA variant's values, those of every x86-64 with AVX2 and FMA (glibc 2.36)
+SIN_COS_AT = (0.7227612016480904, 7.993565392695622)
 FMA_LIBM_VALUES = "0x1.52aaa0ebe1262p-1 -0x1.1cf0add4189efp-3"
+LIBM_PROBE = f"import math; print(math.sin({SIN_COS_AT[0]!r}).hex(), math.cos({SIN_COS_AT[1]!r}).hex())"
 
 
 def cpu_flags() -> set[str]:
@@ -53,20 +55,25 @@ def cpu_flags() -> set[str]:
 
 
 def libm_values(env: dict) -> str:
+    """sin and cos at SIN_COS_AT (hex) in a process with this environment."""
     proc = subprocess.run([sys.executable, "-c", LIBM_PROBE], env={**os.environ, **env}, capture_output=True,
                           text=True, timeout=60)
     return proc.stdout.strip()
 
 
 FLAGS = cpu_flags()
-FMA_LIBM = libm_values({}) == FMA_LIBM_VALUES   # this process's sin and cos are the ones the summary was pinned with
+# this process's sin and cos are the ones the summary was pinned with
+FMA_LIBM = f"{math.sin(SIN_COS_AT[0]).hex()} {math.cos(SIN_COS_AT[1]).hex()}" == FMA_LIBM_VALUES
 pytestmark = pytest.mark.skipif(not FLAGS or "pni" not in FLAGS,
                                 reason="needs an x86-64 Linux machine (/proc/cpuinfo with SSE3)")
 
 
 def numpy_baseline_only() -> dict:
     """The environment that keeps numpy to its baseline loops (no AVX2, no AVX-512 dispatch)."""
-    from numpy._core._multiarray_umath import __cpu_dispatch__
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__
+    except ImportError:   # numpy 1.x
+        from numpy.core._multiarray_umath import __cpu_dispatch__
 
     return {"NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}
 
@@ -106,6 +113,8 @@ def probe(env: dict) -> dict:
     return json.loads(proc.stdout)
 
 
+@pytest.mark.skipif(not blas_runtime(), reason="no OpenBLAS loaded (numpy built with another BLAS): "
+                    "OPENBLAS_CORETYPE cannot emulate other CPUs here")
 def test_the_sample_rotation_and_scene_are_the_same_bits_under_other_kernels_and_libraries():
     native = probe({})
     assert native["default"] == DEFAULT_SAMPLE_SHA256
@@ -163,14 +172,17 @@ def test_the_machine_record_names_this_process():
     assert m["cpu"] and m["arch"] == "x86_64"
     assert m["numpy"] == __import__("numpy").__version__ and m["scipy"] == __import__("scipy").__version__
     assert "sse3" in m["cpu_flags"].split()
-    assert m["blas"] and all(b["core"] and b["config"].startswith("OpenBLAS") for b in m["blas"])
+    assert m["blas"] == blas_runtime()
+    assert all(b["core"] and b["config"].startswith("OpenBLAS") and "openblas" in b["library"] for b in m["blas"])
 
 
 def test_a_case_file_records_the_machine_and_show_prints_it(tiny_case_file, tmp_path):
     with CaseFile(tiny_case_file) as cf:
         m = cf.machine
         digest = cf.sample().digest()
-    assert m == json.loads(json.dumps(machine_info(), sort_keys=True))   # this process wrote it
+    now = machine_info()   # this process wrote it (it may have loaded another OpenBLAS since)
+    assert {k: v for k, v in m.items() if k != "blas"} == {k: v for k, v in now.items() if k != "blas"}
+    assert all(b in now["blas"] for b in m["blas"])
     r = CliRunner().invoke(show, [str(tiny_case_file), "--png", str(tmp_path / "c.png"), "--dpi", "20"])
     assert r.exit_code == 0, r.output
     assert f"sample    sha256 {digest}" in r.output

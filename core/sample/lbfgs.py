@@ -1,10 +1,10 @@
 """L-BFGS for the CVT energy, in numpy, with the same bits on every machine.
 
 scipy's L-BFGS-B does its vector algebra in BLAS (ddot, daxpy, dpotrf):
-OpenBLAS chooses those kernels by CPU, and their sums round differently
-(an AVX2 kernel accumulates four partial sums with FMA, an SSE3 one two
-without), so the same seed gave samples that differ in the 11th digit
-between an Intel and an AMD machine (docs/reproducibility.md). Here every
+OpenBLAS chooses those kernels by CPU, and they sum in other orders, with
+or without FMA, so the same seed gave samples that differ from the 11th
+digit on under two kernels of one machine, and between the Intel and the AMD
+machine of issue 22 (docs/reproducibility.md). Here every
 inner product is ``np.sum(a * b)``: an elementwise product, then numpy's
 pairwise sum, whose order is fixed by numpy's source whatever the CPU; the
 rest is elementwise arithmetic.
