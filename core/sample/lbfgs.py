@@ -20,6 +20,8 @@ derivative and copes with the energy's kinks (a Voronoi topology change).
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 C1, C2 = 1e-4, 0.9        # sufficient decrease, curvature (weak Wolfe)
@@ -47,17 +49,15 @@ def minimize(fun, x0: np.ndarray, *, max_evals: int, first_step: float, memory: 
     evals = 1
     if stop is not None and stop(x):
         return x, "stopped"
-    S: list[np.ndarray] = []
-    Y: list[np.ndarray] = []
-    RHO: list[float] = []
+    pairs: deque = deque(maxlen=memory)   # (s, y, 1 / s.y) of the last steps, oldest first
     gamma = first_step
     while True:
         if evals >= max_evals:
             return x, "budget"
-        d = -_inverse_hessian_times(g, S, Y, RHO, gamma)
+        d = -_inverse_hessian_times(g, pairs, gamma)
         gd = dot(g, d)
         if not gd < 0.0:                 # not a descent direction: forget the curvature pairs
-            S.clear(), Y.clear(), RHO.clear()
+            pairs.clear()
             gamma = first_step
             d = -gamma * g
             gd = dot(g, d)
@@ -84,23 +84,21 @@ def minimize(fun, x0: np.ndarray, *, max_evals: int, first_step: float, memory: 
         s, y = xt - x, gt - g
         sy, yy = dot(s, y), dot(y, y)
         if sy > _EPS * yy:
-            S.append(s), Y.append(y), RHO.append(1.0 / sy)
-            if len(S) > memory:
-                S.pop(0), Y.pop(0), RHO.pop(0)
+            pairs.append((s, y, 1.0 / sy))
             gamma = sy / yy
         x, f, g = xt, ft, gt
 
 
-def _inverse_hessian_times(g, S, Y, RHO, gamma):
+def _inverse_hessian_times(g, pairs, gamma):
     """H g by the two-loop recursion (H: the L-BFGS inverse Hessian, H0 = gamma I)."""
     q = g.copy()
     alpha = []
-    for s, y, rho in zip(reversed(S), reversed(Y), reversed(RHO)):
+    for s, y, rho in reversed(pairs):
         a = rho * dot(s, q)
         alpha.append(a)
         q -= a * y
     r = gamma * q
-    for (s, y, rho), a in zip(zip(S, Y, RHO), reversed(alpha)):
+    for (s, y, rho), a in zip(pairs, reversed(alpha)):
         b = rho * dot(y, r)
         r += (a - b) * s
     return r
