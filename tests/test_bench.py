@@ -169,8 +169,9 @@ def test_a_run_that_makes_energy_is_diverged():
     # in, so the run is a divergence; the Gauss-Seidel run of the same case is not.
     from rockcd.core.bench.variants import _run_one
 
+    # (seed 2: on seed 1's sample the velocities grow past the solver's size bound, a NumericalError)
     base = CaseConfig().with_overrides({"sample.n_cells": 40, "sample.exact_cells": True, "solver.h": 0.008,
-                                        "output.progress": False})
+                                        "sample.seed": 2, "output.progress": False})
     smp = load_or_generate_sample(base)
     jac = _run_one({}, base.with_overrides({"solver.jacobi": True, "solver.omega": 0.4}).to_dict(), smp)
     assert jac["error"] == "" and np.isfinite(jac["F_c"]) and "overflow" not in jac["warnings"]
