@@ -4,15 +4,13 @@ One machine computes as another would under environment variables: OPENBLAS_CORE
 OpenBLAS's kernels (Prescott: SSE3 without FMA, Haswell: AVX2 with FMA, SkylakeX: AVX-512),
 NPY_DISABLE_CPU_FEATURES keeps numpy to its baseline loops, GLIBC_TUNABLES hides AVX2 and FMA
 from glibc's libm (its SSE2 variants, which round sin, cos, exp, pow differently). The sample is
-generated in a subprocess under each and compared bit for bit. The solver calls libm's sin and
-cos, so its results are pinned for the libm that the x86-64 machines with AVX2 and FMA run, and
-checked against a measured bound under the SSE2 one.
+generated in a subprocess under each and compared bit for bit, and so is the default case's run
+(the solver computes its own cos and sin, so no libm variant enters it).
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 import sys
@@ -28,20 +26,12 @@ from rockcd.core.case_io import CaseFile, CaseFileError, blas_runtime, machine_i
 from rockcd.core.config import load_case
 from rockcd.core.sample import load_or_generate_sample
 
-# The default case (`rockcd run`: eta 1, 400 cells, seed 1, theta 0) on every x86-64 machine with AVX2
-# and FMA. Regenerate after a deliberate change: python benchmarks/digests.py (its 'sample' and 'summary' lines).
+# The default case (`rockcd run`: eta 1, 400 cells, seed 1, theta 0) on every x86-64 machine. Regenerate after a deliberate change: python benchmarks/digests.py (its 'sample' and 'summary' lines).
 DEFAULT_SAMPLE_SHA256 = "709c8a53d42d5763452066fcff6e72bb683e4c190bf61cc7e1acf822ae2da2f0"
-DEFAULT_CASE = {"F_c": 27596.509179272296, "sweeps": 27230, "steps": 176}
+DEFAULT_CASE = {"F_c": 27586.31168597634, "sweeps": 28573, "steps": 177}
 
 # glibc's libm without its FMA/AVX2 variants (the names of glibc >= 2.33, then of older ones)
 GLIBC_SSE2 = "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX2_Usable,-FMA_Usable"
-
-
-# Arguments where glibc's FMA and SSE2 variants of sin and cos round differently (found by search), and
-# the FMA variant's values, those of every x86-64 with AVX2 and FMA (glibc 2.36)
-SIN_COS_AT = (0.7227612016480904, 7.993565392695622)
-FMA_LIBM_VALUES = "0x1.52aaa0ebe1262p-1 -0x1.1cf0add4189efp-3"
-LIBM_PROBE = f"import math; print(math.sin({SIN_COS_AT[0]!r}).hex(), math.cos({SIN_COS_AT[1]!r}).hex())"
 
 
 def cpu_flags() -> set[str]:
@@ -54,16 +44,7 @@ def cpu_flags() -> set[str]:
     return set()
 
 
-def libm_values(env: dict) -> str:
-    """sin and cos at SIN_COS_AT (hex) in a process with this environment."""
-    proc = subprocess.run([sys.executable, "-c", LIBM_PROBE], env={**os.environ, **env}, capture_output=True,
-                          text=True, timeout=60)
-    return proc.stdout.strip()
-
-
 FLAGS = cpu_flags()
-# this process's sin and cos are the ones the summary was pinned with
-FMA_LIBM = f"{math.sin(SIN_COS_AT[0]).hex()} {math.cos(SIN_COS_AT[1]).hex()}" == FMA_LIBM_VALUES
 pytestmark = pytest.mark.skipif(not FLAGS or "pni" not in FLAGS,
                                 reason="needs an x86-64 Linux machine (/proc/cpuinfo with SSE3)")
 
@@ -138,8 +119,6 @@ def test_the_default_sample_has_its_recorded_digest():
     assert sample.stats()["sha256"] == DEFAULT_SAMPLE_SHA256
 
 
-@pytest.mark.skipif(not FMA_LIBM, reason="the recorded strength is that of glibc's FMA variants of sin and cos "
-                    "(an x86-64 with AVX2 and FMA); this libm rounds them otherwise (docs/reproducibility.md)")
 def test_the_default_case_has_its_recorded_strength():
     s = rockcd.run().summary
     assert {k: s[k] for k in DEFAULT_CASE} == DEFAULT_CASE
@@ -148,19 +127,15 @@ def test_the_default_case_has_its_recorded_strength():
 RUN_DEFAULT = "import json, rockcd; s = rockcd.run().summary; print(json.dumps([s['F_c'], s['sweeps'], s['steps']]))"
 
 
-@pytest.mark.skipif(not FMA_LIBM, reason="compares glibc's SSE2 sin and cos with its FMA ones, which this machine "
-                    "does not run")
-def test_under_glibcs_sse2_libm_the_default_case_keeps_its_strength_within_the_documented_bound():
-    # the solver's sin and cos come from libm: under its SSE2 variants the default case departs in the last bit
-    # after the collapse (measured: from step 151 of 180), so F_c is the same and the sweeps differ (docs)
-    if libm_values({"GLIBC_TUNABLES": GLIBC_SSE2}) == FMA_LIBM_VALUES:
-        pytest.skip("GLIBC_TUNABLES does not select glibc's SSE2 libm here: nothing to compare")
-    proc = subprocess.run([sys.executable, "-c", RUN_DEFAULT], env={**os.environ, "GLIBC_TUNABLES": GLIBC_SSE2},
-                          capture_output=True, text=True, timeout=300)
+def test_the_default_case_is_the_same_bits_under_other_kernels_and_glibcs_sse2_libm():
+    # the solver takes its bodies' cos and sin from its own polynomial, not libm (whose FMA and SSE2
+    # variants round some arguments differently): the whole run is the same on every x86-64
+    env = {"OPENBLAS_CORETYPE": "Prescott", "GLIBC_TUNABLES": GLIBC_SSE2, **numpy_baseline_only()}
+    proc = subprocess.run([sys.executable, "-c", RUN_DEFAULT], env={**os.environ, **env}, capture_output=True,
+                          text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     f_c, sweeps, steps = json.loads(proc.stdout)
-    assert f_c == pytest.approx(DEFAULT_CASE["F_c"], rel=1e-3)
-    assert sweeps == pytest.approx(DEFAULT_CASE["sweeps"], rel=0.1)
+    assert {"F_c": f_c, "sweeps": sweeps, "steps": steps} == DEFAULT_CASE
 
 
 # --------------------------------------------------------------------------

@@ -9,7 +9,8 @@ namespace rcd {
 void World::update_geometry() {
     for (size_t i = 0; i < bodies.size(); ++i) {
         const Body& b = bodies[i];
-        const double c = std::cos(b.phi), s = std::sin(b.phi);
+        double c, s;
+        cos_sin(b.phi, c, s);
         Aabb box{Vec2(1e300, 1e300), Vec2(-1e300, -1e300)};
         for (int k = 0; k < b.nv; ++k) {
             const Vec2 p = b.x + rot(c, s, local_verts[b.v0 + k]);
@@ -70,8 +71,9 @@ void World::prepare_contacts(const StepContext& ctx) {
         if (iface_alive[bp.iface] == 0) continue;  // retired interface
         const Body& A = bodies[bp.a];
         const Body& B = bodies[bp.b];
-        const double ca = std::cos(A.phi), sa = std::sin(A.phi);
-        const double cb = std::cos(B.phi), sb = std::sin(B.phi);
+        double ca, sa, cb, sb;
+        cos_sin(A.phi, ca, sa);
+        cos_sin(B.phi, cb, sb);
         const Vec2 xa = A.x + rot(ca, sa, bp.la), xb = B.x + rot(cb, sb, bp.lb);
         Vec2 n = rot(ca, sa, bp.na) - rot(cb, sb, bp.nb);
         n.normalize();

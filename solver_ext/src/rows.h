@@ -6,6 +6,7 @@
 #ifndef ROCKCD_ROWS_H
 #define ROCKCD_ROWS_H
 
+#include <cmath>
 #include <cstdint>
 
 #include "collide.h"
@@ -108,6 +109,38 @@ inline void rel_vel(const BodyState* st, const Contact& c, double& un, double& u
     const Vec2 dv = sb.v - sa.v;
     un = c.n.dot(dv) + c.cnb * sb.w - c.cna * sa.w;
     ut = c.t.dot(dv) + c.ctb * sb.w - c.cta * sa.w;
+}
+
+// (cos phi, sin phi) by +, - and * alone: the same bits on every machine, where libm's sin and cos
+// round some arguments differently in their FMA and SSE2 variants (glibc picks one by CPU). The
+// angle is reduced exactly to an eighth of a turn and a Taylor polynomial in turns (the same one as
+// rockcd.core.geometry.cos_sin_turns) gives both within about 1 ulp, exact (0, +-1) at quarter turns.
+inline void cos_sin(double phi, double& c, double& s) {
+    static const double kSin[10] = {6.283185307179586, -41.34170224039976, 81.60524927607506,
+                                    -76.70585975306139, 42.058693944897655, -15.09464257682299,
+                                    3.819952584848282, -0.7181223017785006, 0.10422916220813984,
+                                    -0.012031585942120627};
+    static const double kCos[11] = {1.0, -19.739208802178716, 64.9393940226683, -85.45681720669373,
+                                    60.24464137187666, -26.4262567833744, 7.903536371318469,
+                                    -1.714390711088672, 0.28200596845579123, -0.03638284114254567,
+                                    0.0037798342006800396};
+    const double t = phi * 0.15915494309189535;  // turns (1 / 2 pi, rounded)
+    const double r = t - std::nearbyint(t);      // exact, in [-1/2, 1/2]
+    const double q = std::nearbyint(4.0 * r);    // quarter turns, -2..2
+    const double f = r - 0.25 * q;               // exact, in [-1/8, 1/8]
+    const double z = f * f;
+    double ps = kSin[9], pc = kCos[10];
+    for (int k = 8; k >= 0; --k) ps = ps * z + kSin[k];
+    for (int k = 9; k >= 0; --k) pc = pc * z + kCos[k];
+    ps *= f;
+    switch (((static_cast<int>(q) % 4) + 4) % 4) {
+        case 0: c = pc; s = ps; break;
+        case 1: c = -ps; s = pc; break;
+        case 2: c = -pc; s = -ps; break;
+        default: c = ps; s = -pc; break;
+    }
+    c += 0.0;  // no negative zeros
+    s += 0.0;
 }
 
 struct StepContext {

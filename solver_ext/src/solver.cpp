@@ -184,7 +184,7 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
             const double x = sc.verts[2 * (b.v0 + k)], y = sc.verts[2 * (b.v0 + k) + 1];
             check(finite(x) && finite(y), at("polygon", i) + " has a non-finite vertex");
             w.local_verts[b.v0 + k] = Vec2(x, y);
-            size = std::max(size, std::hypot(x, y));
+            size = std::max(size, std::sqrt(x * x + y * y));
         }
         w.radius[i] = size;
         for (int k = 0; k < b.nv; ++k) {
@@ -241,14 +241,19 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
         Vec2 nrm = perp(p1 - p0).normalized();
         Vec2 ca = Vec2::Zero();
         for (int m = 0; m < A.nv; ++m) ca += w.local_verts[A.v0 + m];
-        ca = A.x + rot(std::cos(A.phi), std::sin(A.phi), ca / A.nv);
+        double cA, sA;
+        cos_sin(A.phi, cA, sA);
+        ca = A.x + rot(cA, sA, ca / A.nv);
         if (nrm.dot(0.5 * (p0 + p1) - ca) < 0.0) nrm = -nrm;
         auto to_local = [](const Body& B_, const Vec2& p) {
-            const double c = std::cos(B_.phi), s = std::sin(B_.phi);
+            double c, s;
+            cos_sin(B_.phi, c, s);
             return rot(c, -s, p - B_.x);
         };
         auto dir_local = [](const Body& B_, const Vec2& d) {
-            return rot(std::cos(B_.phi), -std::sin(B_.phi), d);
+            double c, s;
+            cos_sin(B_.phi, c, s);
+            return rot(c, -s, d);
         };
         for (int m = 0; m < 2; ++m) {
             BondPoint bp;
