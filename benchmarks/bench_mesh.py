@@ -3,11 +3,11 @@
 Times ``generate_sample(eta, n_cells=n)`` (exact count, no bond-length solve)
 for n = 400, 2000, 10000 and eta = 1, 3; the median of a few repeats (seeds
 0, 1, ...). Prints a table and writes benchmarks/results/mesh.csv with the
-machine named, the load average during the run, wall and CPU times (CPU > wall: idle
-OpenBLAS threads spinning in L-BFGS), and the growth exponent b of
+machine named, the load average during the run, wall and CPU times (CPU > wall: threads of
+numpy's or scipy's own libraries), and the growth exponent b of
 t_wall ~ n^b (least squares on log t vs log n, per eta).
 
-    PYTHONPATH=/work/dev python benchmarks/bench_mesh.py [--quick]
+    python benchmarks/bench_mesh.py [--quick]
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ sample:
   exact_cells: false
   # disc diameter d (1 um to 1000 km: beyond, the numbers overflow) [m]. Allowed: float in [1e-06, 1000000.0]
   diameter: 1.0
-  # seed of the random generator (same inputs + seed = same sample, bit for bit). Allowed: int in [0, 4294967295]
+  # seed of the random generator (same inputs + seed = same sample, bit for bit, on every x86-64: docs/reproducibility.md). Allowed: int in [0, 4294967295]
   seed: 1
   # Lloyd iterations stop when the largest seed move is below this fraction of the cell size. Allowed: float in (0.0, 0.1]
   lloyd_tol: 0.0001

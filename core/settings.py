@@ -23,7 +23,9 @@ def scaled_tol(tol: float, n_cells: int | None, ref_cells: int | None, exponent:
         return float(tol)
     if n_cells is None or n_cells < 1:
         raise ValueError(f"solver.tol_ref_cells: the size-aware tol needs the sample's cell count, got {n_cells!r}")
-    return float(tol) * min(1.0, (ref_cells / n_cells) ** exponent)
+    ratio = ref_cells / n_cells
+    # (no libm pow for the default exponent: its FMA and SSE2 variants may round differently)
+    return float(tol) * min(1.0, ratio if exponent == 1.0 else ratio**exponent)
 
 
 def alert_distance(cfg: CaseConfig, cell_size: float) -> float:

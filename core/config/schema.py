@@ -39,7 +39,8 @@ class SampleConfig(_Section):
         "bool", False, "use exactly n_cells cells for every eta, without matching the total bond length")
     diameter: float = _spec("float", 1.0, "disc diameter d (1 um to 1000 km: beyond, the numbers overflow)", unit="m",
                             lo=1e-6, hi=1e6)
-    seed: int = _spec("int", 1, "seed of the random generator (same inputs + seed = same sample, bit for bit)",
+    seed: int = _spec("int", 1, "seed of the random generator (same inputs + seed = same sample, bit for bit, on "
+                      "every x86-64: docs/reproducibility.md)",
                       lo=0, hi=_SEED_MAX)
     lloyd_tol: float = _spec(
         "float", 1e-4, "Lloyd iterations stop when the largest seed move is below this fraction of the cell size",
