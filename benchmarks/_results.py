@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import platform
 from pathlib import Path
 
 RESULTS = Path(__file__).parent / "results"
@@ -34,3 +35,14 @@ def append_rows(path, rows: list[dict]) -> Path:
             w.writeheader()
         w.writerows(rows)
     return path
+
+
+def machine() -> str:
+    """The CPU model (/proc/cpuinfo's "model name"), else what platform knows: the machine a row was measured on."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()

@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from pathlib import Path
+
+from _results import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 CSV = ROOT / "benchmarks" / "results" / "bounded_error.csv"
@@ -25,16 +26,6 @@ SIZES = (400, 1600, 6400)
 MODES = ("velocity", "force")
 KEYS = ("F_c", "sigma_y_over_Cn", "Ec_over_2gamma_d")
 BOUND = 0.005
-
-
-def machine() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def name(cells: int, mode: str, tighten: float, sets: list[str]) -> str:

@@ -161,6 +161,37 @@ def test_the_report_shows_a_censored_mean_as_a_lower_bound(ci_sweep_copy):
     assert strength["sigma_c_censored"].sum() == 1
 
 
+def _replicated(mean: float, spread: float, n: int = 5) -> pd.DataFrame:
+    """eta = 1 at three angles, n seeds each, sigma_c/C_n = mean + spread * (a fixed zero-mean pattern)."""
+    offsets = np.linspace(-1.0, 1.0, n)
+    rows = [{"case_id": f"t{t}s{k}", "eta": 1.0, "theta": t, "seed": k, "sigma_c_over_Cn": mean + spread * o,
+             "E_n": 40.0, "E_t": 60.0, "Ec_over_2gamma_d": 1.0, "E_n_at_Fc": 30.0, "E_t_at_Fc": 45.0, "Z0": 5.8,
+             "Z_star": 5.5} for t in (0.0, 45.0, 90.0) for k, o in enumerate(offsets)]
+    return pd.DataFrame(rows)
+
+
+def test_a_verdict_the_resampled_seeds_do_not_agree_on_is_undecided():
+    # finding 1 needs max |mean sigma_c/C_n - 1| <= 0.2: a mean of 1.19 with a +-0.15 seed spread passes on
+    # the data but fails in many resamples of the seeds; 1.05 with +-0.02 passes in every resample
+    from rockcd.core.report.findings import UNDECIDED, evaluate
+
+    close = evaluate(_replicated(1.19, 0.15))["peak"][0]
+    assert close.data_verdict == R.SUPPORTED and close.verdict == UNDECIDED and 0.1 < close.support < 0.9
+    clear = evaluate(_replicated(1.05, 0.02))["peak"][0]
+    assert clear.verdict == R.SUPPORTED and clear.support == 1.0
+    # one case per point: nothing to resample, the data's verdict as it is
+    single = evaluate(_replicated(1.19, 0.15, n=1))["peak"][0]
+    assert single.support is None and single.verdict == R.SUPPORTED
+
+
+def test_the_bootstrap_is_the_same_whatever_the_workers():
+    from rockcd.core.report.findings import support_shares
+
+    df = _replicated(1.19, 0.15)
+    a, b = support_shares(df, 50, n_jobs=1), support_shares(df, 50, n_jobs=2)
+    assert all((a[s] == b[s]).all() for s in a)
+
+
 def test_combine_rule():
     assert R.findings._combine([("a", True, ""), ("b", True, "")]) == R.SUPPORTED
     assert R.findings._combine([("a", True, ""), ("b", None, "")]) == R.NOT_ENOUGH

@@ -15,9 +15,11 @@ from typing import Callable
 
 import numpy as np
 import pandas as pd
+from joblib import Parallel, delayed
 from scipy.stats import rankdata
 
 SUPPORTED, NOT_SUPPORTED, NOT_ENOUGH = "supported", "not supported", "not enough data"
+UNDECIDED = "undecided"   # the data's verdict, but the resampled seeds do not agree on it
 
 FINDING_TEXT = {
     1: "η = 1: σ_c stays near C_n for every θ.",
@@ -60,6 +62,11 @@ F7_MIN_BEFORE = 0.5      # median share of E_c consumed before t_c
 F8_Z0 = 6.0
 F8_Z0_TOL = 0.5          # |Z_0(eta = 1) - 6| allowed
 
+# How sure a verdict is: the seeds resampled (a bootstrap of the replicates of each (eta, theta) point)
+BOOTSTRAP = 100          # resamples (the share's Monte Carlo error is 3 % at 0.9)
+SURE = 0.9               # a verdict stands when at least this share of the resamples gives it (or at most
+                         # 1 - SURE gives "supported", for "not supported"); between, it is "undecided"
+
 
 
 # ---------------------------------------------------------------------------
@@ -73,7 +80,8 @@ class Finding:
     rule: str               # the rule and its threshold
     parts: list = field(default_factory=list)  # (label, passed: bool | None, text)
     censored: tuple = (0, 0)  # (lower bounds among the values it read, values it read): peaks read at a cut-off
-
+    support: float | None = None  # share of the bootstrap resamples in which it is supported (None: not resampled)
+    data_verdict: str = ""    # the verdict of the data as they are, before the resampling
     @property
     def claim(self) -> str:
         return FINDING_TEXT[self.number]
@@ -81,7 +89,8 @@ class Finding:
     def to_dict(self) -> dict:
         return {"number": self.number, "claim": self.claim, "verdict": self.verdict, "value": self.value,
                 "rule": self.rule, "parts": [{"check": a, "passed": b, "value": c} for a, b, c in self.parts],
-                "censored": {"lower_bounds": self.censored[0], "values": self.censored[1]}}
+                "censored": {"lower_bounds": self.censored[0], "values": self.censored[1]},
+                "support": self.support, "data_verdict": self.data_verdict or self.verdict}
 
     @property
     def censored_text(self) -> str:
@@ -431,19 +440,64 @@ def _censored_count(df: pd.DataFrame, number: int) -> tuple[int, int]:
     return k, len(rows)
 
 
-def evaluate(df: pd.DataFrame) -> dict[str, list[Finding]]:
-    """Every finding judged on both strengths: {'peak': [...], 'yield': [...]} (empty table: no cases).
-
-    A peak verdict carries how many of the peak values it read are lower bounds (Finding.censored);
-    the yield strength is read at first flow, before any cut-off."""
+def _judge(df: pd.DataFrame) -> dict[str, list[Finding]]:
+    """Every finding on both strengths, as the data are."""
     out = {}
     for strength in STRENGTHS:
         view = strength_view(df, strength)
-        found = [rule(view) if len(view) else _finding(n, [], "no readable cases") for n, rule in FINDINGS.items()]
-        if strength == "peak":
-            for f in found:
-                f.censored = _censored_count(df, f.number)
-        out[strength] = found if strength == "peak" else [_renamed(f) for f in found]
+        out[strength] = [rule(view) if len(view) else _finding(n, [], "no readable cases")
+                         for n, rule in FINDINGS.items()]
+    return out
+
+
+def _groups(df: pd.DataFrame) -> list[np.ndarray]:
+    """The row positions of each (eta, theta) point."""
+    return [np.asarray(g) for g in df.groupby(["eta", "theta"]).indices.values()] if len(df) else []
+
+
+def _supported_counts(df: pd.DataFrame, groups: list[np.ndarray], n: int, seed: tuple) -> dict[str, np.ndarray]:
+    """How often each finding is supported, per strength, over ``n`` resamples drawn from ``seed``."""
+    rng = np.random.default_rng(seed)
+    hits = {s: np.zeros(len(FINDINGS)) for s in STRENGTHS}
+    for _ in range(n):
+        d = df.iloc[np.concatenate([g[rng.integers(0, len(g), len(g))] for g in groups])]
+        for s, found in _judge(d).items():
+            hits[s] += [f.verdict == SUPPORTED for f in found]
+    return hits
+
+
+def support_shares(df: pd.DataFrame, n: int = BOOTSTRAP, seed: int = 0, n_jobs: int = 2) -> dict | None:
+    """Per strength, the share of ``n`` bootstrap resamples in which each finding is supported: within each
+    (eta, theta) point its cases drawn with replacement (the sample seeds resampled). Deterministic (the
+    resamples come in fixed chunks of fixed seeds, whatever n_jobs); None when no point has two cases."""
+    groups = _groups(df)
+    if not any(len(g) > 1 for g in groups):
+        return None
+    chunks = [min(25, n - k) for k in range(0, n, 25)]
+    parts = Parallel(n_jobs=min(n_jobs, len(chunks)))(
+        delayed(_supported_counts)(df, groups, m, (seed, k)) for k, m in enumerate(chunks))
+    return {s: sum(p[s] for p in parts) / n for s in STRENGTHS}
+
+
+def evaluate(df: pd.DataFrame, bootstrap: int = BOOTSTRAP) -> dict[str, list[Finding]]:
+    """Every finding judged on both strengths: {'peak': [...], 'yield': [...]} (empty table: no cases).
+
+    A peak verdict carries how many of the peak values it read are lower bounds (Finding.censored);
+    the yield strength is read at first flow, before any cut-off. With replicates, each verdict also
+    carries its support: the share of ``bootstrap`` resamples of the seeds in which it is supported. A
+    verdict stands when at least SURE of them agree with it; else it is "undecided" (the data's own
+    verdict is kept in data_verdict)."""
+    out = _judge(df)
+    for f in out["peak"]:
+        f.censored = _censored_count(df, f.number)
+    shares = support_shares(df, bootstrap) if bootstrap else None
+    if shares is not None:
+        for s in STRENGTHS:
+            for f, h in zip(out[s], shares[s]):
+                f.support, f.data_verdict = float(h), f.verdict
+                if f.verdict != NOT_ENOUGH and (1.0 - SURE) < h < SURE:
+                    f.verdict = UNDECIDED
+    out["yield"] = [_renamed(f) for f in out["yield"]]
     return out
 
 
@@ -451,4 +505,5 @@ def _renamed(f: Finding) -> Finding:
     """A yield verdict's texts with the yield point's names (σ_y, Z_y, t_y) in place of the peak's."""
     def r(text: str) -> str:
         return text.replace("σ_c", "σ_y").replace("Z*", "Z_y").replace("t_c", "t_y")
-    return Finding(f.number, f.verdict, r(f.value), r(f.rule), [(a, b, r(c)) for a, b, c in f.parts])
+    return Finding(f.number, f.verdict, r(f.value), r(f.rule), [(a, b, r(c)) for a, b, c in f.parts],
+                   f.censored, f.support, f.data_verdict)

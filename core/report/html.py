@@ -12,7 +12,8 @@ import pandas as pd
 
 from rockcd.core.flags import flag_text
 from rockcd.core.report.figures import FIGURES
-from rockcd.core.report.findings import NOT_ENOUGH, NOT_SUPPORTED, SUPPORTED, Finding, spread_texts, strength_view
+from rockcd.core.report.findings import (BOOTSTRAP, NOT_ENOUGH, NOT_SUPPORTED, SURE, SUPPORTED, UNDECIDED, Finding,
+                                         spread_texts, strength_view)
 from rockcd.core.report.load import Results
 from rockcd.core.report.tables import TABLES
 
@@ -25,7 +26,7 @@ padding:0 1em;color:#222;line-height:1.45}
 h1,h2,h3{line-height:1.2} table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}
 td,th{border:1px solid #ccc;padding:3px 6px;text-align:right} th{background:#f3f3f3}
 td.l,th.l{text-align:left} .supported{background:#d9f2d9} .not-supported{background:#f8d7d7}
-.not-enough-data{background:#eee} img{max-width:100%;border:1px solid #eee} .note{color:#555;font-size:0.9em}
+.not-enough-data{background:#eee} .undecided{background:#fdf0c8} img{max-width:100%;border:1px solid #eee} .note{color:#555;font-size:0.9em}
 figure{margin:1.5em 0} figcaption{font-size:0.9em;color:#444} code{background:#f5f5f5;padding:0 3px}
 """
 
@@ -48,6 +49,14 @@ def _bound(mean: float, censored) -> str:
     return f"≥ {mean:.4g}" if pd.notna(censored) and censored > 0 else f"{mean:.4g}"
 
 
+def _support_html(f: Finding) -> str:
+    """The bootstrap support of a verdict, or nothing when the cases were not resampled."""
+    if f.support is None:
+        return ""
+    own = f" (the data: {_e(f.data_verdict)})" if f.data_verdict and f.data_verdict != f.verdict else ""
+    return f"<br><span class='note'>supported in {f.support:.0%} of the resamples{own}</span>"
+
+
 def _parts_html(f: Finding) -> str:
     return "<br>".join(
         f"{_e(lbl)}: <b>{'✔' if ok else ('✘' if ok is False else '?')}</b> {_e(txt)}" for lbl, ok, txt in f.parts) \
@@ -64,24 +73,28 @@ def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -
         spread_y = spreads["yield"][fy.number].replace(
             "sigma_c_over_Cn", "sigma_y_over_Cn").replace("Z_star", "Z_y").replace("share_before_tc", "share_before_ty")
         rows.append(f"<tr><td>{fp.number}</td><td class='l'><b>Finding {fp.number}.</b> {_e(fp.claim)}</td>"
-                    f"<td class='l {cy}'><b>{_e(fy.verdict)}</b></td><td class='l'>{_parts_html(fy)}"
+                    f"<td class='l {cy}'><b>{_e(fy.verdict)}</b>{_support_html(fy)}</td><td class='l'>{_parts_html(fy)}"
                     f"<br><span class='note'>spread: {_e(spread_y)}</span></td>"
-                    f"<td class='l {cp}'><b>{_e(fp.verdict)}</b></td><td class='l'>{_parts_html(fp)}"
+                    f"<td class='l {cp}'><b>{_e(fp.verdict)}</b>{_support_html(fp)}</td><td class='l'>{_parts_html(fp)}"
                     + (f"<br><b>{_e(fp.censored_text)}</b>" if fp.censored_text else "")
                     + f"<br><span class='note'>spread: {_e(spread)}</span></td>"
                     f"<td class='l note'>{_e(fp.rule)}</td></tr>")
 
     def count(fs):
-        c = {v: sum(f.verdict == v for f in fs) for v in (SUPPORTED, NOT_SUPPORTED, NOT_ENOUGH)}
-        return f"{c[SUPPORTED]} supported, {c[NOT_SUPPORTED]} not supported, {c[NOT_ENOUGH]} not enough data"
+        c = {v: sum(f.verdict == v for f in fs) for v in (SUPPORTED, NOT_SUPPORTED, UNDECIDED, NOT_ENOUGH)}
+        return (f"{c[SUPPORTED]} supported, {c[NOT_SUPPORTED]} not supported, {c[UNDECIDED]} undecided, "
+                f"{c[NOT_ENOUGH]} not enough data")
 
     head = (f"<p>From the {n_cases} readable cases ({n_flagged} of them flagged, included). "
             f"On the yield strength σ_y: {count(yld)}; on the peak strength σ_c: {count(peak)}. "
             "Each verdict comes from one rule on the per-case table (means over replicates), with the threshold in "
             "the last column; the yield column applies the same rule to the yield point's σ_y, Z and energies in "
             "place of the peak's (docs/sweeps.md). ✔ passed, ✘ failed, ? could not be decided from these data. A "
-            "finding is supported when every check passes, not supported when one fails. Beside each verdict: the "
-            "95 % interval of the deciding quantity's mean over the replicates.</p>")
+            "finding is supported when every check passes, not supported when one fails. With replicates, the "
+            f"sample seeds are resampled {BOOTSTRAP} times (a bootstrap within each (η, θ) point) and the verdict "
+            f"stands only where at least {SURE:.0%} of the resamples agree with it; else it is undecided (the data's "
+            "own verdict and the support are given). Beside each verdict: the 95 % interval of the deciding "
+            "quantity's mean over the replicates.</p>")
     return (head + "<table><tr><th>#</th><th class='l'>finding (MODEL.md §6)</th><th class='l'>on σ_y</th>"
             "<th class='l'>the numbers (yield)</th><th class='l'>on σ_c</th><th class='l'>the numbers (peak)</th>"
             "<th class='l'>rule and threshold</th></tr>" + "".join(rows) + "</table>")
