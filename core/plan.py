@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from rockcd.core.config import ConfigError
 from rockcd.core.config.errors import Issue
 
+EXPECTED_TRAVEL = 3.0    # velocity mode: the platen travel / delta_c a run is expected to fail within
 N_CHUNKS = 50            # about this many chunks (and auto snapshots) to the expected failure
 SETTLE_STEPS = 25        # gravity: steps the sample settles for before the drive starts
 MAX_TIME_FACTOR = 20.0   # default loading.max_time: this many times the expected failure time
@@ -55,17 +56,21 @@ def settle_steps(cfg) -> int:
 
 
 def expected_failure_time(cfg, diameter: float) -> float:
-    """A guess of the failure time after the drive starts [s]: for chunking, the progress bar and the plan."""
+    """A guess of the failure time after the drive starts [s]: for chunking, the progress bar and the plan.
+
+    Force ramp: the ramp reaching 1.6 C_n d; velocity mode: EXPECTED_TRAVEL delta_c of platen travel (not
+    loading.max_travel: a cut-off moves no chunk boundary, so no post-collapse number of a run that collapses
+    before it)."""
     L = cfg.loading
     if L.mode == "force":
         return 1.6 * cfg.material.cn * diameter / L.force_rate
-    return cfg.delta_c * L.max_travel / L.velocity
+    return cfg.delta_c * EXPECTED_TRAVEL / L.velocity
 
 
 def _why(cfg) -> str:
     if cfg.loading.mode == "force":
         return "loading.force_rate, material.cn, sample.diameter and solver.h"
-    return "loading.velocity, material.delta_c (2 material.gamma / material.cn unless set), loading.max_travel and solver.h"
+    return "loading.velocity, material.delta_c (2 material.gamma / material.cn unless set) and solver.h"
 
 
 def plan_run(cfg, diameter: float, n_bonds: int) -> RunPlan:
