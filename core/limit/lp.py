@@ -1,4 +1,4 @@
-"""Limit analysis: the rigid-plastic collapse load of a bonded sample (docs/limit.md).
+"""The limit-analysis LP: the rigid-plastic collapse load of a bonded sample (docs/limit.md).
 
 An independent reference for the contact-dynamics failure load F_c: the
 cells are rigid, the bonds rigid-plastic, and the largest platen load that
@@ -49,18 +49,16 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-import pandas as pd
 from scipy.optimize import linprog
 from scipy.sparse import coo_matrix, vstack
 
 from rockcd.core.brazil import brazilian_stress
-from rockcd.core.sample import generate_sample
+from rockcd.core.sample.checks import check_bonded
 
-__all__ = ["LimitResult", "LimitAnalysisError", "limit_load", "limit_load_for", "limit_map", "platen_contacts",
-           "bond_frames", "active_points", "draw_mechanism", "save_mechanism_png", "LIMIT_REL_TOL"]
+__all__ = ["LimitResult", "LimitAnalysisError", "limit_load", "limit_load_for", "platen_contacts", "bond_frames",
+           "point_velocity", "active_points", "LIMIT_REL_TOL"]
 
 LIMIT_REL_TOL = 1e-6   # a point is "at its limit" within this fraction of its threshold
 _FALLBACK_METHODS = ("highs-ds", "highs")
@@ -350,7 +348,7 @@ def limit_load(sample, cn: float, ct: float, mu_wall: float, theta_deg: float = 
     bf = np.stack((fn, T[:, None] * share), axis=-1)
     # mechanism: jump rates at the bond points, velocity of j minus i at the point
     if nb:
-        pv = _point_velocity(vel, np.repeat(sample.bonds, 2, axis=0), sample.bond_ends.reshape(-1, 2), c)
+        pv = point_velocity(vel, np.repeat(sample.bonds, 2, axis=0), sample.bond_ends.reshape(-1, 2), c)
         jump = pv[:, 1] - pv[:, 0]
         rates = np.stack((np.einsum("ij,ij->i", jump, np.repeat(n, 2, axis=0)),
                           np.einsum("ij,ij->i", jump, np.repeat(t, 2, axis=0))), axis=-1).reshape(nb, 2, 2)
@@ -379,7 +377,7 @@ def limit_load(sample, cn: float, ct: float, mu_wall: float, theta_deg: float = 
     )
 
 
-def _point_velocity(vel, owners, points, centroids):
+def point_velocity(vel, owners, points, centroids):
     """(m, k, 2) velocity at points (m, 2) of each of the cells owners (m, k)."""
     v = vel[owners]                                       # (m, k, 3)
     r = points[:, None, :] - centroids[owners]            # (m, k, 2)
@@ -416,7 +414,7 @@ def _solve(cost, A_ub, b_ub, A_eq, lo, hi):
 
 
 # ==========================================================================
-# strength maps
+# a case's LP, and the mechanism's active points
 
 
 def limit_load_for(sample, cfg, platen_tol: float | None = None) -> LimitResult:
@@ -428,52 +426,11 @@ def limit_load_for(sample, cfg, platen_tol: float | None = None) -> LimitResult:
     (``mu_bond = material.mu``), so F_LA is then the load of the hull: an
     upper reference for the Mohr-Coulomb sample (docs/limit.md).
     """
-    from rockcd.core.sample.checks import check_bonded
-
     m = cfg.material
     theta = float(cfg.loading.theta)
     loaded = sample.rotated(theta) if theta != 0.0 else sample   # rotated once: the check and the LP see the same
     check_bonded(loaded, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
     return limit_load(loaded, m.cn, m.ct, m.mu_wall, platen_tol=platen_tol, mu_bond=m.mu if m.mohr_coulomb else None)
-
-
-def limit_map(etas, thetas, n_cells: int = 400, seed: int = 1, cn: float = 1e4, ct: float = 1e4,
-              mu_wall: float = 0.5, diameter: float = 1.0, lloyd_tol: float = 1e-4, platen_tol=None,
-              samples: dict | None = None):
-    """An eta x theta strength map by limit analysis: a pandas DataFrame.
-
-    Each eta's sample is generated once (as ``rockcd run`` does: eta = 1 has
-    ``n_cells`` cells; eta > 1 matches its total bond length) and rotated per
-    theta. ``samples`` may map eta -> an unrotated Sample to skip generation.
-    Columns: eta, theta, F_LA, sigma_LA_over_Cn, time_s (the LP), mesh_s
-    (generation of that eta's sample, on its first row), n_cells, n_bonds,
-    shear_share, status.
-    """
-    rows = []
-    for eta in etas:
-        eta = float(eta)
-        t0 = time.perf_counter()
-        if samples is not None and eta in samples:
-            smp = samples[eta]
-        elif eta == 1.0:
-            smp = generate_sample(eta=eta, n_cells=n_cells, diameter=diameter, seed=seed, lloyd_tol=lloyd_tol)
-        else:
-            smp = generate_sample(eta=eta, n_ref_cells=n_cells, diameter=diameter, seed=seed,
-                                       lloyd_tol=lloyd_tol)
-        mesh_s = time.perf_counter() - t0
-        for k, theta in enumerate(thetas):
-            r = limit_load(smp, cn, ct, mu_wall, theta_deg=float(theta), platen_tol=platen_tol)
-            sm = r.summary()
-            rows.append({"eta": eta, "theta": float(theta), "F_LA": r.F_LA,
-                         "sigma_LA_over_Cn": r.sigma_LA_over_Cn, "time_s": r.time_s,
-                         "mesh_s": mesh_s if k == 0 else 0.0, "n_cells": r.n_cells, "n_bonds": r.n_bonds,
-                         "shear_share": sm["shear_share"], "status": r.status})
-    return pd.DataFrame(rows, columns=["eta", "theta", "F_LA", "sigma_LA_over_Cn", "time_s", "mesh_s",
-                                       "n_cells", "n_bonds", "shear_share", "status"])
-
-
-# ==========================================================================
-# the mechanism, drawn
 
 
 def active_points(result: LimitResult, rel: float = 1e-6):
@@ -487,71 +444,3 @@ def active_points(result: LimitResult, rel: float = 1e-6):
     r = result.bond_rates
     scale = rel * max(float(np.abs(result.velocities[:, :2]).max(initial=0.0)), 1e-300)
     return r[..., 0] > scale, np.abs(r[..., 1]) > scale
-
-
-def draw_mechanism(result: LimitResult, ax, amplitude: float = 0.06, colorbar: bool = True):
-    """Draw the collapse mechanism on a matplotlib Axes.
-
-    The cells are displaced by the virtual velocities (scaled so the fastest
-    vertex moves ``amplitude`` d) over their outlines at rest, coloured by
-    their speed |v| at the centroid (top platen speed = 1); bond points the
-    mechanism opens are red dots, those it slips blue crosses; the platens
-    are grey lines at their initial faces.
-    """
-    from matplotlib.collections import PolyCollection
-
-    smp = result.sample
-    d = smp.diameter
-    vel = result.velocities
-    owner = np.repeat(np.arange(smp.n_cells), np.diff(smp.offsets))
-    pv = _point_velocity(vel, owner[:, None], smp.vertices, smp.centroids)[:, 0]
-    vmax = float(np.linalg.norm(pv, axis=1).max(initial=0.0))
-    k = amplitude * d / vmax if vmax > 0 else 0.0
-    moved = smp.vertices + k * pv
-    cells = [moved[smp.offsets[i]:smp.offsets[i + 1]] for i in range(smp.n_cells)]
-    rest = [smp.vertices[smp.offsets[i]:smp.offsets[i + 1]] for i in range(smp.n_cells)]
-    ax.add_collection(PolyCollection(rest, facecolors="none", edgecolors="0.8", linewidths=0.3))
-    pc = PolyCollection(cells, edgecolors="k", linewidths=0.3, cmap="viridis")
-    pc.set_array(np.linalg.norm(vel[:, :2], axis=1))
-    pc.set_clim(0.0, max(1.0, float(np.linalg.norm(vel[:, :2], axis=1).max(initial=0.0))))
-    ax.add_collection(pc)
-    opening, slipping = active_points(result)
-    pts = smp.bond_ends
-    if opening.any():
-        p = pts[opening]
-        ax.plot(p[:, 0], p[:, 1], "o", ms=2.5, color="#d62728", label=f"opening at C_n s ({int(opening.sum())})")
-    if slipping.any():
-        p = pts[slipping]
-        ax.plot(p[:, 0], p[:, 1], "x", ms=3, mew=0.8, color="#1f77b4",
-                label=f"slipping at C_t s ({int(slipping.sum())})")
-    x0, x1 = smp.vertices[:, 0].min() - 0.15 * d, smp.vertices[:, 0].max() + 0.15 * d
-    y0, y1 = result.extra["y_min"], result.extra["y_max"]
-    ax.plot([x0, x1], [y0, y0], color="0.45", lw=3)
-    ax.plot([x0, x1], [y1, y1], color="0.45", lw=3)
-    ax.annotate("", xy=(smp.center[0], y1), xytext=(smp.center[0], y1 + 0.12 * d),
-                arrowprops=dict(arrowstyle="->", color="0.3"))
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0 - 0.1 * d, y1 + 0.15 * d)
-    ax.set_aspect("equal")
-    ax.set_axis_off()
-    ax.set_title(f"limit analysis, theta = {result.theta_deg:g} deg: F_LA = {result.F_LA:.4g} N/m, "
-                 f"sigma/C_n = {result.sigma_LA_over_Cn:.3f}\nshear share of the dissipation "
-                 f"{result.summary()['shear_share']:.2f}", fontsize=9)
-    if opening.any() or slipping.any():
-        ax.legend(loc="lower right", fontsize=7, framealpha=0.8)
-    if colorbar:
-        ax.figure.colorbar(pc, ax=ax, shrink=0.7, label="cell speed |v| / platen speed")
-    return ax
-
-
-def save_mechanism_png(result: LimitResult, path, dpi: int = 150):
-    """Draw :func:`draw_mechanism` into a PNG (Agg canvas, no pyplot). Returns the path."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.5, 6), layout="constrained")
-    FigureCanvasAgg(fig)
-    draw_mechanism(result, fig.add_subplot())
-    path = Path(path)
-    fig.savefig(path, dpi=dpi)
-    return path
