@@ -30,6 +30,7 @@ import numpy as np
 from rockcd.core.brazil import PLATEN_THICKNESS, PLATEN_WIDTH
 from rockcd.core.case_io import CaseFile
 from rockcd.core.failure import fragments  # noqa: F401 - drawn here, computed with the failure rules
+from rockcd.core.figures import new_figure
 from rockcd.solver_ext.binding import BOND_BROKEN_SHEAR as BOND_SHEAR
 from rockcd.solver_ext.binding import BOND_BROKEN_TRACTION as BOND_TRACTION
 from rockcd.solver_ext.binding import BOND_INTACT
@@ -314,21 +315,12 @@ def draw_failure(case, ax, which: str = "end", *, intact_bonds: bool = False, le
         return art
 
 
-def _new_figure(figsize, layout="constrained"):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize, layout=layout)
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def save_failure_png(case_path, png_path, which: str = "end", dpi: int = 150, intact_bonds: bool = False) -> Path:
     """Draw the failure pattern (see :func:`draw_failure`) into a PNG; returns its path."""
     _check_which(which)
     png_path = Path(png_path)
     with _opened(case_path) as case:
-        fig = _new_figure((6.0, 5.6))
+        fig = new_figure((6.0, 5.6))
         draw_failure(case, fig.add_subplot(), which=which, intact_bonds=intact_bonds)
         png_path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(png_path, dpi=dpi, format="png")
@@ -358,7 +350,7 @@ def save_gif(case_path, gif_path, fps: float = 10, dpi: int = 80) -> Path:
         sample = case.sample()
         times = snaps["time"]
         disp = _series_disp_at(case, times)
-        fig = _new_figure((5.0, 5.2), layout=None)   # a fixed layout: frames must not jump
+        fig = new_figure((5.0, 5.2), layout=None)   # a fixed layout: frames must not jump
         ax = fig.add_axes((0.02, 0.12, 0.96, 0.76))
         s = case.summary
         head = (f"$\\eta$ = {s.get('eta', float('nan')):g}, $\\theta$ = {s.get('theta', float('nan')):g}°, "
@@ -427,7 +419,7 @@ def save_series_png(case_path, png_path, dpi: int = 150) -> Path:
     """Two panels (force, normalised energies) against time into a PNG; returns its path."""
     png_path = Path(png_path)
     with _opened(case_path) as case:
-        fig = _new_figure((6.0, 5.5))
+        fig = new_figure((6.0, 5.5))
         ax1, ax2 = fig.subplots(2, 1, sharex=True)
         plot_series(case, ax1, ax2)
         s = case.summary

@@ -7,15 +7,15 @@ report reads samples, it does not generate them).
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
 import pandas as pd
 
 from rockcd.core.case_io import CaseFile
+from rockcd.core.figures import new_figure
 from rockcd.core.report.load import Results
-from rockcd.core.sample import plot_samples_grid
+from rockcd.core.sample.plot import samples_grid_figure
 from rockcd.core.report.findings import _is
 from rockcd.core.viz import SHEAR_COLOR, TRACTION_COLOR, draw_failure
 
@@ -29,12 +29,6 @@ FIGURES = ("samples", "strength", "replicates", "failure_patterns", "energy_evol
 # ---------------------------------------------------------------------------
 # Figures
 # ---------------------------------------------------------------------------
-def _figure(figsize):
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=figsize, layout="constrained")
-
-
 def _no_data(ax, text="no data"):
     ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.4")
     ax.set_xticks([])
@@ -99,11 +93,10 @@ def fig_samples(res: Results):
         samples.append(got)
         source.append(f"η = {e}: case {row['case_id']}")
     if not samples:
-        fig = _figure((6, 2.5))
+        fig = new_figure((6, 2.5))
         _no_data(fig.add_subplot(), "no sample available")
         return fig, notes + source
-    # plot_samples_grid saves the figure itself: into a buffer here, the report saves PNG and PDF
-    fig = plot_samples_grid(samples, io.BytesIO(), ncols=len(samples))
+    fig = samples_grid_figure(samples, ncols=len(samples))
     return fig, source + notes
 
 
@@ -143,7 +136,7 @@ def _interval_note(iv: pd.DataFrame, col: str, has_err: bool) -> str:
 
 def _two_panels(size, empty: bool, sharey: bool = True):
     """A figure of two side-by-side panels (sharing y unless told not to); both say "no data" when there is none."""
-    fig = _figure(size)
+    fig = new_figure(size)
     a1, a2 = fig.subplots(1, 2, sharey=sharey)
     if empty:
         _no_data(a1)
@@ -195,7 +188,7 @@ def _draw_failure(cf, ax):
 def fig_failure_patterns(res: Results):
     picks, notes = _pick(res.df, PATTERN_WANTS)
     n = max(1, len(picks))
-    fig = _figure((3.2 * n, 3.9))
+    fig = new_figure((3.2 * n, 3.9))
     axes = fig.subplots(1, n, squeeze=False).ravel()
     if not picks:
         _no_data(axes[0])
@@ -220,7 +213,7 @@ def fig_failure_patterns(res: Results):
 
 def fig_energy_evolution(res: Results):
     picks, notes = _pick(res.df, ENERGY_WANTS)
-    fig = _figure((6.4, 4.4))
+    fig = new_figure((6.4, 4.4))
     ax = fig.add_subplot()
     if not picks:
         _no_data(ax)
@@ -278,7 +271,7 @@ def fig_energy_totals(df: pd.DataFrame):
 
 
 def fig_coordination(df: pd.DataFrame):
-    fig = _figure((6.4, 4.4))
+    fig = new_figure((6.4, 4.4))
     ax = fig.add_subplot()
     if df.empty:
         _no_data(ax)

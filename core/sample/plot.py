@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from rockcd.core.figures import new_figure
 from rockcd.core.sample.model import Sample
 
 
@@ -19,15 +20,14 @@ def plot_sample(sample: Sample, ax=None, color_by: str | None = "eta", cmap: str
     """Draw the cells (matplotlib PolyCollection) and return the Axes.
 
     color_by: 'eta' (per-cell measured aspect ratio), 'area', or None (plain).
-    Without ``ax`` a new Figure (no pyplot, no backend needed) is made.
+    Without ``ax`` a new Figure (rockcd.core.figures.new_figure, 5 x 5 in, fixed layout) is made.
     """
     from matplotlib.collections import LineCollection, PolyCollection
-    from matplotlib.figure import Figure
 
     if color_by not in (None, "eta", "area"):
         raise ValueError(f"color_by must be 'eta', 'area' or None, got {color_by!r}")
     if ax is None:
-        ax = Figure(figsize=(5, 5)).add_subplot()
+        ax = new_figure((5, 5), layout=None).add_subplot()
     pc = PolyCollection(sample.cells(), edgecolors=edgecolor, linewidths=linewidth)
     if color_by is None:
         pc.set_facecolor("0.85")
@@ -60,27 +60,29 @@ def sample_title(sample: Sample) -> str:
     return f"{head}\nmeasured {sample.eta_mean:.2f}, {sample.n_cells} cells"
 
 
-def plot_samples_grid(samples, path, ncols: int | None = None, color_by: str | None = "eta", dpi: int = 150):
-    """Side-by-side picture of several samples (the paper's figure 1), saved to ``path``.
+def samples_grid_figure(samples, ncols: int | None = None, color_by: str | None = "eta"):
+    """Side-by-side picture of several samples (the paper's figure 1): a Figure.
 
     Each title gives the target eta, the measured mean eta and the cell count.
-    Colours share one scale (per-cell aspect ratio). Returns the Figure.
+    Colours share one scale (per-cell aspect ratio).
     """
-    from matplotlib.figure import Figure
-
     samples = list(samples)
     if not samples:
         raise ValueError("plot_samples_grid needs at least one sample")
     ncols = ncols or len(samples)
     nrows = math.ceil(len(samples) / ncols)
-    fig = Figure(figsize=(2.6 * ncols, 3.2 * nrows), layout="constrained")
+    fig = new_figure((2.6 * ncols, 3.2 * nrows))
     axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
     vmax = max(float(s.eta_cells.max()) for s in samples)
     for ax, s in zip(axes, samples):
         plot_sample(s, ax=ax, color_by=color_by, vmin=1.0, vmax=vmax, title=sample_title(s))
     for ax in axes[len(samples):]:
         ax.set_axis_off()
-    fig.savefig(path, dpi=dpi)
     return fig
 
 
+def plot_samples_grid(samples, path, ncols: int | None = None, color_by: str | None = "eta", dpi: int = 150):
+    """:func:`samples_grid_figure` saved to ``path``. Returns the Figure."""
+    fig = samples_grid_figure(samples, ncols=ncols, color_by=color_by)
+    fig.savefig(path, dpi=dpi)
+    return fig
