@@ -210,6 +210,26 @@ def measured_flags(s: dict, *, failed: bool, rule, settled, kin_ratio: float, re
     return flags
 
 
+# the contact-dynamics entries a case of method 'limit' states as null: its LP has no time history to read
+# an instant, an energy or a coordination at failure from (rockcd.core.methods.limit_case)
+CD_ONLY_NULL = ("t_c", "E_n", "E_t", "Ec_over_2gamma_d", "E_n_at_Fc", "E_t_at_Fc", "E_n_end", "E_t_end", "Z_star")
+
+
+def sample_fields(cfg, sample) -> dict:
+    """The summary entries of every case, whatever its method: the sample it ran on and its intact
+    coordination (Z0, n_cells, n_bonds, eta asked and measured) and the case's theta and seed."""
+    n_cells = sample.n_cells
+    return {
+        "Z0": 2.0 * sample.n_bonds / n_cells,
+        "n_cells": n_cells,
+        "n_bonds": int(sample.n_bonds),
+        "eta": float(cfg.sample.eta),
+        "eta_measured": float(sample.eta_mean),
+        "theta": float(cfg.loading.theta),
+        "seed": int(cfg.sample.seed),
+    }
+
+
 def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch, wall_s: float, tol_used: float,
               cap_step: int | None = None, settled: bool | None = None, stopped: str | None = None) -> dict:
     """The case summary: strength, energies, coordination, cost, flags.
@@ -259,16 +279,10 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch,
         "E_t_end": float(last[col["E_t"]]),
         "W_n": float(row_f[col["W_n"]]),
         "W_t": float(row_f[col["W_t"]]),
-        "Z0": 2.0 * sample.n_bonds / n_cells,
         "Z_star": 2.0 * float(row_c[col["n_intact_bonds"]]) / n_cells,
         "broken_traction": bt,
         "broken_shear": bs,
-        "n_cells": n_cells,
-        "n_bonds": int(sample.n_bonds),
-        "eta": float(cfg.sample.eta),
-        "eta_measured": float(sample.eta_mean),
-        "theta": float(cfg.loading.theta),
-        "seed": int(cfg.sample.seed),
+        **sample_fields(cfg, sample),
         **cost,
         "kinetic_ratio_at_Fc": kin_ratio,
         "energy_residual": resid,

@@ -16,6 +16,7 @@ import numpy as np
 from rockcd.core.brazil import brazilian_scene, brazilian_stress
 from rockcd.core.config import CaseConfig
 from rockcd.core.limit import limit_load_for
+from rockcd.core.measure import CD_ONLY_NULL, sample_fields
 from rockcd.core.result import CaseResult
 from rockcd.core.run import run_case
 from rockcd.core.sample import load_or_generate_sample
@@ -32,7 +33,8 @@ def limit_case(cfg: CaseConfig, sample=None) -> CaseResult:
     ``rockcd report`` read it as any other) with no time series: summary.method
     = 'limit', F_LA and sigma_LA_over_Cn, and F_c / sigma_c / sigma_c_over_Cn
     holding the same values (the report's strength map is then the LA map);
-    the CD-only quantities (energies, t_c, Z*) are null, the bonds all intact,
+    the CD-only quantities (measure.CD_ONLY_NULL: energies, t_c, Z*) are null,
+    the sample's entries those of every case (measure.sample_fields), the bonds all intact,
     the poses those of t = 0, the bond forces the LA's static field. The LP
     takes any bonded assembly between the platens (hand-solved test levers
     among them); on one that is not a disc the flag ``not_a_disc`` says that
@@ -45,17 +47,14 @@ def limit_case(cfg: CaseConfig, sample=None) -> CaseResult:
     rotated = r.sample if r.sample is not None else sample.rotated(cfg.loading.theta)
     scene = brazilian_scene(rotated, cfg.sample.density, cfg.loading.platen_mass)
     d = rotated.diameter
-    nb, n = rotated.n_bonds, rotated.n_cells
+    nb = rotated.n_bonds
     lsum = r.summary()
     summary = {
         "method": "limit",
         "F_LA": r.F_LA, "sigma_LA_over_Cn": r.sigma_LA_over_Cn, "lp_status": r.status, "lp_s": r.time_s,
         "F_c": r.F_LA, "F_peak_raw": r.F_LA, "sigma_c": brazilian_stress(r.F_LA, d),
         "sigma_c_over_Cn": r.sigma_LA_over_Cn,
-        "t_c": None, "E_n": None, "E_t": None, "Ec_over_2gamma_d": None, "E_n_at_Fc": None, "E_t_at_Fc": None,
-        "E_n_end": None, "E_t_end": None, "Z_star": None,
-        "Z0": 2.0 * nb / n, "n_cells": n, "n_bonds": int(nb), "eta": float(cfg.sample.eta),
-        "eta_measured": float(rotated.eta_mean), "theta": float(cfg.loading.theta), "seed": int(cfg.sample.seed),
+        **dict.fromkeys(CD_ONLY_NULL), **sample_fields(cfg, rotated),
         "steps": 0, "sweeps": 0, "contact_updates": 0,
         "n_top_contacts": lsum["n_top_contacts"], "n_bottom_contacts": lsum["n_bottom_contacts"],
         "D_tension": lsum["D_tension"], "D_shear": lsum["D_shear"], "shear_share": lsum["shear_share"],

@@ -48,6 +48,20 @@ def test_run_by_limit_analysis_gives_the_lp_load_of_the_same_sample():
     assert r.series.empty and r.path is None
 
 
+def test_both_methods_name_the_same_sample_and_null_what_only_contact_dynamics_measures(tiny_case_file):
+    # the fixture's case (40 cells, theta 0, seed 1) by limit analysis: one summary builder serves both methods
+    cd = rockcd.load(tiny_case_file)
+    la = rockcd.run(cells=40, sample__exact_cells=True, solver__h=4e-3, method="limit")
+    n, nb = cd.sample.n_cells, cd.sample.n_bonds
+    want = {"Z0": 2.0 * nb / n, "n_cells": n, "n_bonds": nb, "eta": 1.0, "eta_measured": cd.sample.eta_mean,
+            "theta": 0.0, "seed": 1}
+    for key, value in want.items():
+        assert cd.summary[key] == pytest.approx(value, rel=1e-12), key
+        assert la.summary[key] == pytest.approx(value, rel=1e-12), key
+    for key in ("t_c", "E_n", "E_t", "Ec_over_2gamma_d", "E_n_at_Fc", "E_t_at_Fc", "E_n_end", "E_t_end", "Z_star"):
+        assert isinstance(cd.summary[key], float) and la.summary[key] is None, key
+
+
 def test_cli_run_dispatches_on_method():
     # before: `rockcd run --set method=limit` silently ran contact dynamics
     res = CliRunner().invoke(run_cmd, ["--cells", "60", "--set", "sample.exact_cells=true", "--theta", "30",
