@@ -17,8 +17,8 @@ import pandas as pd
 
 from rockcd import __version__
 from rockcd.core.config.inputs import pinned_digests
-from rockcd.core.files import atomic_h5, json_safe, open_h5
-from rockcd.core.sample import load_sample, save_sample
+from rockcd.core.files import atomic_h5, h5_damage, json_safe, open_h5
+from rockcd.core.sample import SampleFileError, load_sample, save_sample
 
 FORMAT = "rockcd-case"
 FORMAT_VERSION = 1
@@ -186,27 +186,23 @@ class CaseFile:
 
     def __init__(self, path):
         self.path = Path(path)
-        if not self.path.exists():
-            raise CaseFileError(f"{self.path}: no such case file")
-        self._f = open_h5(self.path, CaseFileError)
+        self._f = open_h5(self.path, CaseFileError, "case file")   # open until close(): not read_h5's block
         try:
-            if self._f.attrs.get("format") != FORMAT:
-                raise CaseFileError(f"{self.path}: not a rockcd case file (format attribute missing)")
-            version = int(self._f.attrs.get("format_version", -1))
-            if version > FORMAT_VERSION:
-                raise CaseFileError(f"{self.path}: case format version {version} is newer than this rockcd "
-                                    f"reads ({FORMAT_VERSION}); upgrade rockcd")
-            self.config = json.loads(self._f.attrs["config_json"])
-            self.summary = json.loads(self._f.attrs["summary_json"])
-            for g in ("sample", "series", "failure", "end"):
-                if g not in self._f:
-                    raise CaseFileError(f"{self.path}: group /{g} is missing")
-        except CaseFileError:
+            with h5_damage(self.path, CaseFileError, "case file"):
+                if self._f.attrs.get("format") != FORMAT:
+                    raise CaseFileError(f"{self.path}: not a rockcd case file (format attribute missing)")
+                version = int(self._f.attrs.get("format_version", -1))
+                if version > FORMAT_VERSION:
+                    raise CaseFileError(f"{self.path}: case format version {version} is newer than this rockcd "
+                                        f"reads ({FORMAT_VERSION}); upgrade rockcd")
+                self.config = json.loads(self._f.attrs["config_json"])
+                self.summary = json.loads(self._f.attrs["summary_json"])
+                for g in ("sample", "series", "failure", "end"):
+                    if g not in self._f:
+                        raise CaseFileError(f"{self.path}: group /{g} is missing")
+        except BaseException:
             self._f.close()
             raise
-        except (KeyError, OSError, ValueError) as exc:
-            self._f.close()
-            raise CaseFileError(f"{self.path}: damaged case file: {exc}") from None
 
     def close(self):
         self._f.close()
@@ -276,8 +272,6 @@ class CaseFile:
         return arr
 
     def sample(self):
-        from rockcd.core.sample.io import SampleFileError
-
         try:
             return load_sample(self._f["sample"])
         except SampleFileError as exc:

@@ -6,7 +6,8 @@
   follows the umask; a full disk is one OutputError naming the file, with no
   temporary file left. The bytes, text, HDF5 (assembled in memory first) and
   CSV writers below are built on it.
-- :func:`open_h5` -- open an HDF5 file for reading, with an error naming the file.
+- :func:`read_h5` -- the one HDF5 opening: open a file for reading (:func:`open_h5`) and turn
+  what h5py raises on a damaged file into the reader's error naming the file (:func:`h5_damage`).
 - :func:`json_safe` -- numpy values as plain JSON ones; :func:`json_text` -- strict JSON text
   (NaN and infinities as null): every JSON rockcd prints or writes goes through it.
 - :func:`csv_columns` / :func:`write_csv` -- the one CSV column collector
@@ -150,15 +151,48 @@ def atomic_h5(path, make_dirs: bool = True, what: str = "HDF5 file") -> Iterator
     write_bytes_atomic(path, buf.getbuffer(), make_dirs=make_dirs, what=what)
 
 
-def open_h5(path, error: type[Exception]) -> h5py.File:
-    """h5py.File(path, "r"), or ``error`` saying the file is missing or unreadable."""
+# what h5py raises on a damaged file once it is open: a truncated dataset or attribute (OSError), a missing
+# member (KeyError), a value of the wrong kind or shape (ValueError, TypeError)
+H5_DAMAGE = (OSError, KeyError, ValueError, TypeError)
+
+
+def open_h5(path, error: type[Exception], what: str = "file", data: bytes | None = None) -> h5py.File:
+    """h5py.File(path, "r"), or ``error`` naming the file: "no such <what>", or not a readable HDF5 file.
+
+    data: the file's bytes, already read from ``path`` (by a reader that also
+    digests them): the file is opened from them in memory, ``path`` names it.
+    """
     p = Path(path)
-    if not p.exists():
-        raise error(f"{p}: no such file")
+    if data is None and not p.exists():
+        raise error(f"{p}: no such {what}")
     try:
-        return h5py.File(p, "r")
+        return h5py.File(p if data is None else io.BytesIO(data), "r")
     except OSError as exc:
         raise error(f"{p}: not a readable HDF5 file (truncated or corrupt?): {exc}") from None
+
+
+@contextlib.contextmanager
+def h5_damage(path, error: type[Exception], what: str) -> Iterator[None]:
+    """Context manager: an H5_DAMAGE exception inside becomes ``error`` "<path>: damaged <what>: ...";
+    an ``error`` raised inside (a reader's own check, which names the file) passes as it is."""
+    try:
+        yield
+    except error:
+        raise
+    except H5_DAMAGE as exc:
+        raise error(f"{path}: damaged {what}: {exc}") from None
+
+
+@contextlib.contextmanager
+def read_h5(path, error: type[Exception], what: str, data: bytes | None = None) -> Iterator[h5py.File]:
+    """Context manager: the file opened by :func:`open_h5`, read under :func:`h5_damage`, closed on exit.
+
+    The one way rockcd's HDF5 readers (samples, case files, FCLIB problems)
+    open a file and turn what h5py raises into ``error`` naming the file.
+    """
+    f = open_h5(path, error, data=data)
+    with h5_damage(path, error, what), f:
+        yield f
 
 
 def json_safe(v: Any, nan_to_none: bool = False) -> Any:

@@ -5,6 +5,7 @@ The damaged files are made in the tests from small real ones (20 cells).
 """
 
 import json
+import re
 import shutil
 import time
 from pathlib import Path
@@ -239,6 +240,43 @@ def test_the_undamaged_case_file_passes_every_reader(files, tmp_path):
     for cmd in COMMANDS:
         res = cli(*COMMANDS[cmd](files / "case.h5", tmp_path))
         assert res.exit_code == 0, (cmd, res.output)
+
+
+def test_the_three_hdf5_readers_name_the_file_the_same_way(tmp_path):
+    from rockcd.core.case_io import CaseFile, CaseFileError
+    from rockcd.core.fclib.problem import FclibError
+    from rockcd.core.fclib.read import read_fclib
+    from rockcd.core.sample import SampleFileError, load_sample
+
+    text = tmp_path / "text.h5"
+    text.write_text("not HDF5")
+    readers = {SampleFileError: load_sample, CaseFileError: CaseFile, FclibError: read_fclib}
+    for error, read in readers.items():
+        with pytest.raises(error, match=f"^{re.escape(str(text))}: not a readable HDF5 file \\(truncated or corrupt\\?\\)"):
+            read(text)
+        with pytest.raises(error, match=f"^{re.escape(str(tmp_path / 'nope.h5'))}: no such"):
+            read(tmp_path / "nope.h5")
+
+
+def test_read_h5_turns_what_h5py_raises_into_the_readers_error_and_closes_the_file(tmp_path):
+    from rockcd.core.files import read_h5
+
+    class ReaderError(ValueError):
+        pass
+
+    p = tmp_path / "f.h5"
+    with h5py.File(p, "w") as f:
+        f["x"] = np.arange(3)
+    with pytest.raises(ReaderError, match=f"^{re.escape(str(p))}: damaged test file: .*'y'"):
+        with read_h5(p, ReaderError, "test file") as f:
+            opened = f
+            f["y"]                                   # KeyError: a member the file lacks
+    assert not opened.id.valid
+    with pytest.raises(ReaderError, match="^own check$"):   # the reader's own error passes as it is
+        with read_h5(p, ReaderError, "test file"):
+            raise ReaderError("own check")
+    with read_h5(p, ReaderError, "test file", data=p.read_bytes()) as f:   # from bytes already read
+        assert f["x"][()].tolist() == [0, 1, 2]
 
 
 # ---------------------------------------------------------------------------

@@ -11,7 +11,7 @@ from scipy import sparse
 from scipy.sparse.linalg import splu
 
 from rockcd.core.fclib.problem import FORMAT, FORMAT_VERSION, FclibError
-from rockcd.core.files import open_h5
+from rockcd.core.files import read_h5
 
 
 # ---------------------------------------------------------------------------
@@ -107,15 +107,8 @@ def _text(g, name) -> str | None:
 def read_fclib(path) -> FclibProblem:
     """Read an FCLIB 2D problem; FclibError names what is missing or wrong."""
     path = Path(path)
-    where = str(path)
-    f = open_h5(path, FclibError)
-    try:
-        with f:
-            return _read(f, path, where)
-    except FclibError:
-        raise
-    except (OSError, KeyError, ValueError, TypeError) as exc:
-        raise FclibError(f"{where}: damaged FCLIB file: {exc}") from None
+    with read_h5(path, FclibError, "FCLIB file") as f:
+        return _read(f, path, str(path))
 
 
 def _read(f: h5py.File, path: Path, where: str) -> FclibProblem:

@@ -7,7 +7,6 @@ digest of what a case ran on (its case file records it).
 
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 
@@ -15,7 +14,7 @@ import h5py
 import numpy as np
 
 from rockcd.core.config.inputs import InputFileError, bytes_digest, read_input
-from rockcd.core.files import atomic_h5, json_text, write_bytes_atomic
+from rockcd.core.files import atomic_h5, json_text, read_h5, write_bytes_atomic
 from rockcd.core.sample.cells import sample_from_cells
 from rockcd.core.sample.model import FORMAT_VERSION, Sample
 
@@ -228,15 +227,8 @@ def load_sample(source) -> Sample:
         return _read_group(source, f"{source.file.filename}:{source.name}")
     p = Path(source)
     raw = _read(p)
-    try:
-        f = h5py.File(io.BytesIO(raw), "r")
-    except OSError as e:
-        raise SampleFileError(f"{p}: not a readable HDF5 file (truncated or corrupt?): {e}") from None
-    try:
-        with f:
-            return _with_digest(_read_group(f, str(p)), raw)
-    except OSError as e:
-        raise SampleFileError(f"{p}: corrupt HDF5 file: {e}") from None
+    with read_h5(p, SampleFileError, "sample file", data=raw) as f:
+        return _with_digest(_read_group(f, str(p)), raw)
 
 
 def save_any(sample: Sample, path) -> None:
