@@ -29,6 +29,17 @@ def case(case_path):
 
 
 @pytest.fixture(scope="module")
+def shown(case_path, tmp_path_factory):
+    """`rockcd show` asked for all three pictures of the fixture case, run once for the module (the GIF of its
+    snapshots is most of the module's time): {'result': click's Result, 'dir': where they were written}."""
+    out = tmp_path_factory.mktemp("show")
+    r = CliRunner().invoke(show, [str(case_path), "--png", str(out / "f.png"), "--at", "failure",
+                                  "--gif", str(out / "a.gif"), "--series", str(out / "s.png"),
+                                  "--dpi", "50", "--fps", "4"])
+    return {"result": r, "dir": out}
+
+
+@pytest.fixture(scope="module")
 def sample():
     return generate_sample(n_cells=30, seed=3).rotated(20.0)
 
@@ -183,15 +194,20 @@ def test_draw_failure_draws_every_broken_point(case):
         viz.draw_failure(case, ax, which="peak")
 
 
-def test_gif_has_one_frame_per_snapshot(case_path, case, tmp_path):
+def test_gif_has_one_frame_per_snapshot_at_the_asked_rate(shown, case):
     from PIL import Image
 
-    out = viz.save_gif(case_path, tmp_path / "a.gif", fps=5, dpi=40)
+    out = shown["dir"] / "a.gif"                 # rendered once, by `rockcd show --gif ... --fps 4` (the fixture)
     assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     with Image.open(out) as im:
         assert im.n_frames == len(case.snapshots()["time"])
+        assert im.info["duration"] == pytest.approx(1000 / 4, abs=10)   # ms per frame at 4 frames per second
+
+
+def test_gif_refuses_a_rate_of_zero(case_path, tmp_path):
     with pytest.raises(ValueError, match="fps"):
         viz.save_gif(case_path, tmp_path / "b.gif", fps=0)
+    assert not (tmp_path / "b.gif").exists()
 
 
 def test_series_png(case_path, case, tmp_path):
@@ -228,14 +244,13 @@ def _truncated(case_path, tmp_path):
     return bad
 
 
-def test_show_writes_what_it_is_asked(case_path, tmp_path):
-    r = CliRunner().invoke(show, [str(case_path), "--png", str(tmp_path / "f.png"), "--at", "failure",
-                                  "--gif", str(tmp_path / "a.gif"), "--series", str(tmp_path / "s.png"),
-                                  "--dpi", "50", "--fps", "4"])
+def test_show_writes_what_it_is_asked(shown):
+    r, out = shown["result"], shown["dir"]
     assert r.exit_code == 0, r.output
-    for name in ("f.png", "a.gif", "s.png"):
-        assert (tmp_path / name).stat().st_size > 0
-        assert str(tmp_path / name) in r.output
+    assert (out / "f.png").read_bytes()[:8] == PNG_MAGIC and (out / "s.png").read_bytes()[:8] == PNG_MAGIC
+    for name, what in (("f.png", "crack pattern"), ("a.gif", "animation"), ("s.png", "time series")):
+        assert (out / name).stat().st_size > 0
+        assert f"written   {out / name}  ({what})" in r.output
 
 
 def test_show_defaults_to_a_png_beside_the_case(case_path, tmp_path):
