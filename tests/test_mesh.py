@@ -18,6 +18,7 @@ from rockcd.core.sample import lbfgs
 from rockcd.core.sample import (
     Sample,
     SampleFileError,
+    figure1_samples,
     generate_sample,
     load_any,
     load_json,
@@ -165,20 +166,21 @@ def test_arrays_are_read_only_and_typed():
         s.eta_cells[0] = 1.0
 
 
-def test_study_samples_eta_and_constant_bond_length():
-    """The study's samples (400 reference cells): eta within 5 %, L_b within 1 % across eta = 1..6."""
-    ref = generate_sample(1.0, seed=1)
-    assert ref.n_cells == 400
-    assert ref.eta_fabric == pytest.approx(1.0, rel=0.05)
-    counts = [ref.n_cells]
-    for eta in (2, 3, 4, 5, 6):
-        s = generate_sample(eta, seed=1)
+def test_figure1_samples_keep_eta_and_the_bond_length_of_the_reference():
+    """The figure-1 rule (rockcd mesh --figure1) on 150 reference cells: L_b within the solve's 1 % across
+    eta = 1..6, eta within 7.5 % (the spread measured at 100-150 cells, test_measured_eta_matches_target)."""
+    samples = figure1_samples(n_ref_cells=150, seed=1)
+    ref = samples[0]
+    assert ref.n_cells == 150 and ref.params["eta_target"] == 1.0
+    assert ref.eta_fabric == pytest.approx(1.0, rel=0.075)
+    for eta, s in zip((2, 3, 4, 5, 6), samples[1:]):
+        assert s.params["eta_target"] == eta
         assert s.bond_total_length == pytest.approx(ref.bond_total_length, rel=0.01)
         assert s.params["n_cells_rule"] == "bond_length_of_reference"
-        assert s.eta_mean == pytest.approx(eta, rel=0.05)
-        assert s.eta_fabric == pytest.approx(eta, rel=0.05)
-        counts.append(s.n_cells)
-    assert counts == sorted(counts, reverse=True), "elongated samples have fewer cells"
+        assert s.eta_mean == pytest.approx(eta, rel=0.075)
+        assert s.eta_fabric == pytest.approx(eta, rel=0.075)
+    counts = [s.n_cells for s in samples]
+    assert counts == sorted(counts, reverse=True) and len(set(counts)) == 6, "elongated samples have fewer cells"
 
 
 def test_explicit_bond_length_target():
@@ -427,6 +429,31 @@ def test_cli_generate_save_and_json(tmp_path):
     assert stats["n_cells"] == 40 and stats["eta_target"] == 2.0
     assert load_sample(out).n_cells == 40
     assert png.stat().st_size > 0
+
+
+def test_cli_figure1_draws_the_six_samples_and_lists_them(tmp_path):
+    png = tmp_path / "fig1.png"
+    res = CliRunner().invoke(mesh_cmd, ["--figure1", str(png), "--cells", "50", "--seed", "2"])
+    assert res.exit_code == 0, res.output
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = [ln for ln in res.output.splitlines() if ln.startswith("eta ")]
+    assert [ln.split(":")[0] for ln in rows] == [f"eta {e}" for e in range(1, 7)]
+    cells = [int(ln.split(", ")[1].split()[0]) for ln in rows]
+    assert cells[0] == 50 and cells == sorted(cells, reverse=True)
+    assert res.output.strip().endswith(f"wrote {png}")
+
+
+def test_samples_grid_titles_every_sample_on_one_colour_scale():
+    from rockcd.core.sample.plot import samples_grid_figure
+
+    samples = [generate_sample(float(e), n_cells=30, seed=1) for e in (1, 3, 5)]
+    fig = samples_grid_figure(samples, ncols=2)
+    axes = fig.get_axes()
+    assert len(axes) == 4 and not axes[3].axison                 # 2 x 2 grid, the spare panel blank
+    titles = [ax.get_title() for ax in axes[:3]]
+    assert titles == [f"$\\eta$ = {e:g}\nmeasured {s.eta_mean:.2f}, {s.n_cells} cells" for e, s in zip((1, 3, 5), samples)]
+    clims = {ax.collections[0].get_clim() for ax in axes[:3]}
+    assert clims == {(1.0, max(float(s.eta_cells.max()) for s in samples))}
 
 
 def test_cli_from_json(tmp_path):
