@@ -81,14 +81,44 @@ def test_generated_files_are_up_to_date():
     assert (ROOT / "docs" / "config.md").read_text() == C.docs_markdown()
 
 
-def test_schema_markdown_lists_every_field():
+# Every key a user can set, written out by hand: the expectation the schema and its documentation are checked
+# against, independent of the registry that generates both. Adding or removing a key means changing it here too.
+DOCUMENTED_KEYS = {
+    "sample": ("file", "eta", "n_cells", "bond_length", "exact_cells", "diameter", "seed", "lloyd_tol", "density"),
+    "material": ("cn", "ct", "gamma", "delta_c", "mu", "mu_wall", "mohr_coulomb"),
+    "loading": ("theta", "mode", "force_rate", "velocity", "velocity_ramp", "platen_mass", "gravity", "post_failure",
+                "max_time", "max_steps", "max_travel", "yield_offset", "failure_speed"),
+    "solver": ("h", "theta", "tol", "max_sweeps", "min_sweeps", "post_failure_sweeps", "omega", "warm_start",
+               "extrapolate", "jacobi", "symmetric", "shuffle", "order_seed", "alert", "gap_correction",
+               "balance_tol", "tol_ref_cells", "tol_exponent", "method", "acceleration", "anderson_memory"),
+    "output": ("record_every", "snapshot_every", "progress"),
+    "": ("method",),
+    "grid": ("product", "zip", "replicates"),
+    "execution": ("n_jobs", "backend", "scheduler", "out_dir", "name"),
+}
+TABLE_KEY = re.compile(r"^\| `([a-z_.]+)` \|", re.MULTILINE)
+
+
+def test_the_schema_and_its_docs_hold_the_documented_keys_and_no_other():
+    want = {f"{section}.{k}" if section else k for section, keys in DOCUMENTED_KEYS.items() for k in keys}
+    assert {key for key, _ in C.iter_fields(sweep=True)} == want
     md = C.schema_markdown()
+    assert set(TABLE_KEY.findall(md)) == want
+    assert set(TABLE_KEY.findall((ROOT / "docs" / "config.md").read_text())) == want
+    assert set(_flat(CaseConfig().to_dict())) == {k for k in want if not k.startswith(("grid.", "execution."))}
     for key, spec in C.iter_fields(sweep=True):
-        assert f"| `{key}` |" in md, key
         if spec.provisional:
             line = next(line for line in md.splitlines() if line.startswith(f"| `{key}` |"))
             assert "provisional" in line
     assert "| key | type | default | allowed | unit | doc |" in md
+
+
+def _flat(d: dict, prefix: str = "") -> list[str]:
+    """The dotted keys of a nested config dict (its leaves)."""
+    out = []
+    for k, v in d.items():
+        out += _flat(v, f"{prefix}{k}.") if isinstance(v, dict) else [f"{prefix}{k}"]
+    return out
 
 
 # ------------------------------------------------------------------ errors
