@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+import shutil
 
+import h5py
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -30,13 +32,21 @@ def case(case_path):
 
 @pytest.fixture(scope="module")
 def shown(case_path, tmp_path_factory):
-    """`rockcd show` asked for all three pictures of the fixture case, run once for the module (the GIF of its
-    snapshots is most of the module's time): {'result': click's Result, 'dir': where they were written}."""
+    """`rockcd show` asked for all three pictures, run once for the module on a copy of the fixture case that
+    keeps every 10th of its ~120 snapshots (a GIF frame costs 0.1-0.3 s): {'result': click's Result, 'dir':
+    where they were written, 'case': the copy}."""
     out = tmp_path_factory.mktemp("show")
-    r = CliRunner().invoke(show, [str(case_path), "--png", str(out / "f.png"), "--at", "failure",
+    thin = out / "thin.h5"
+    shutil.copyfile(case_path, thin)
+    with h5py.File(thin, "r+") as f:
+        for name in list(f["snapshots"]):
+            kept = f["snapshots"][name][::10]
+            del f["snapshots"][name]
+            f["snapshots"].create_dataset(name, data=kept)
+    r = CliRunner().invoke(show, [str(thin), "--png", str(out / "f.png"), "--at", "failure",
                                   "--gif", str(out / "a.gif"), "--series", str(out / "s.png"),
                                   "--dpi", "50", "--fps", "4"])
-    return {"result": r, "dir": out}
+    return {"result": r, "dir": out, "case": thin}
 
 
 @pytest.fixture(scope="module")
@@ -194,13 +204,16 @@ def test_draw_failure_draws_every_broken_point(case):
         viz.draw_failure(case, ax, which="peak")
 
 
-def test_gif_has_one_frame_per_snapshot_at_the_asked_rate(shown, case):
+@pytest.mark.slow
+def test_gif_has_one_frame_per_snapshot_at_the_asked_rate(shown):
     from PIL import Image
 
     out = shown["dir"] / "a.gif"                 # rendered once, by `rockcd show --gif ... --fps 4` (the fixture)
     assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    with CaseFile(shown["case"]) as cf:
+        n = len(cf.snapshots()["time"])
     with Image.open(out) as im:
-        assert im.n_frames == len(case.snapshots()["time"])
+        assert n >= 5 and im.n_frames == n
         assert im.info["duration"] == pytest.approx(1000 / 4, abs=10)   # ms per frame at 4 frames per second
 
 
@@ -244,6 +257,7 @@ def _truncated(case_path, tmp_path):
     return bad
 
 
+@pytest.mark.slow
 def test_show_writes_what_it_is_asked(shown):
     r, out = shown["result"], shown["dir"]
     assert r.exit_code == 0, r.output
