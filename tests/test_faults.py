@@ -292,6 +292,7 @@ def _wait_gone(pids, timeout=5.0) -> list[int]:
     return [p for p in pids if _alive(p)]
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table from /proc")
 def test_workers_stop_when_the_sweep_process_is_killed(tmp_path):
     proc, workers, cases = _start_sweep(tmp_path)
@@ -313,6 +314,7 @@ def test_workers_stop_when_the_sweep_process_is_killed(tmp_path):
             os.kill(p, signal.SIGKILL)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table from /proc")
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_sigterm_or_sighup_stops_a_sweep_like_ctrl_c(tmp_path, sig):
@@ -507,6 +509,7 @@ def test_a_full_disk_that_also_takes_the_error_record_still_reports_the_case(tmp
     assert tmp_files(tmp_path) == [] and not (tmp_path / "c.h5").exists()
 
 
+@pytest.mark.slow
 def test_sweep_into_a_real_full_tmpfs_records_errors_without_a_crash(tiny_fs):
     cfg = tiny_fs.parent / "s.yaml"
     cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
@@ -521,6 +524,7 @@ def test_sweep_into_a_real_full_tmpfs_records_errors_without_a_crash(tiny_fs):
     assert tmp_files(tiny_fs) == []
 
 
+@pytest.mark.slow
 def test_a_diverging_solver_is_a_clean_error_not_a_huge_strength(tmp_path):
     """Over-relaxation at omega = 1.9 blows the default 400-cell disc up within
     a few steps. Before, the run went on and reported F_c ~ 1e62-1e155 N/m

@@ -168,6 +168,7 @@ def _rockcd_bounded(*args):
         pytest.fail(f"rockcd {' '.join(map(str, args))} still running after 60 s")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["a character device", "a pipe"])
 def test_a_config_that_is_not_a_regular_file_is_refused_unread(tmp_path, kind):
     # /dev/zero as a config was read to its (missing) end, growing by 1 GB/s; a pipe with no writer
@@ -236,6 +237,7 @@ def test_a_damaged_case_file_gives_an_error_naming_file_and_dataset(files, tmp_p
     clean_error(res, "damaged.h5", dataset, what)
 
 
+@pytest.mark.slow
 def test_the_undamaged_case_file_passes_every_reader(files, tmp_path):
     for cmd in COMMANDS:
         res = cli(*COMMANDS[cmd](files / "case.h5", tmp_path))

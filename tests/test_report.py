@@ -144,6 +144,7 @@ def test_a_peak_verdict_says_how_many_of_its_values_are_lower_bounds():
     assert all(f.censored == (0, 0) for f in both["yield"])
 
 
+@pytest.mark.slow
 def test_the_report_shows_a_censored_mean_as_a_lower_bound(ci_sweep_copy):
     # the ci sweep's cases, one of them marked as read at a cut-off in its case file
     import h5py
@@ -184,6 +185,7 @@ def test_crack_measures_of_a_vertical_crack():
     assert m["broken_length"] == pytest.approx(0.8)
 
 
+@pytest.mark.slow
 def test_a_corrupt_or_missing_case_file_is_reported_not_a_crash(ci_sweep_copy):
     cfg, out = ci_sweep_copy
     ids = [cid for cid, _, _ in cfg.cases()]
@@ -231,6 +233,7 @@ def test_strength_and_replicate_figures_have_two_panels_saying_no_data_when_empt
         assert notes == [] and [t.get_text() for ax in fig.axes for t in ax.texts] == ["no data", "no data"]
 
 
+@pytest.mark.slow
 def test_a_case_file_copied_over_another_is_left_out_and_named(ci_sweep_copy):
     # the report read whatever file had the case's name: theta = 90's file copied over theta = 0's
     # was reported as theta = 0 with theta = 90's strength, and no note
