@@ -19,6 +19,7 @@ from click.testing import CliRunner
 from rockcd.cli.limit import limit
 from rockcd.core import geometry as geo
 from rockcd.core.limit import LimitAnalysisError, active_points, limit_load, limit_map, platen_contacts
+from rockcd.core.config import ConfigError
 from rockcd.core.sample import Sample, generate_sample, save_sample
 
 CN = 1e4
@@ -240,10 +241,11 @@ def test_default_sample_finite_admissible_and_dual(base400):
 def test_default_sample_scaling(sample400, base400):
     """Homogeneous in the cohesions: F(2 C_n, 2 C_t) = 2 F; non-decreasing in each."""
     f = base400.F_LA
-    assert limit_load(sample400, 2 * CN, 2 * CN, 0.5).F_LA == pytest.approx(2 * f, rel=1e-6)
+    f2 = limit_load(sample400, 2 * CN, 2 * CN, 0.5).F_LA
+    assert f2 == pytest.approx(2 * f, rel=1e-6)
     assert limit_load(sample400, 2 * CN, CN, 0.5).F_LA >= f * (1 - 1e-7)
     assert limit_load(sample400, CN, 2 * CN, 0.5).F_LA >= f * (1 - 1e-7)
-    assert limit_load(sample400, 3 * CN, 3 * CN, 0.5).F_LA >= limit_load(sample400, 2 * CN, 2 * CN, 0.5).F_LA
+    assert limit_load(sample400, 3 * CN, 3 * CN, 0.5).F_LA >= f2
 
 
 def test_bond_friction_hull_is_stronger(sample400, base400):
@@ -253,20 +255,26 @@ def test_bond_friction_hull_is_stronger(sample400, base400):
     assert r.D_tension + r.D_shear == pytest.approx(r.F_LA, rel=1e-6)
 
 
-def test_limit_map(sample400):
+def test_limit_map(sample400, base400):
     df = limit_map([1.0], [0.0, 90.0], samples={1.0: sample400})
     assert list(df.columns[:5]) == ["eta", "theta", "F_LA", "sigma_LA_over_Cn", "time_s"]
     assert len(df) == 2 and (df["F_LA"] > 0).all() and (df["status"] == "optimal").all()
-    assert df["F_LA"].iloc[0] == pytest.approx(limit_load(sample400, CN, CN, 0.5).F_LA, rel=1e-9)
-    small = limit_map([1.0], [30.0], n_cells=30, seed=2)
-    assert small["n_cells"].iloc[0] == 30 and small["F_LA"].iloc[0] > 0
+    assert df["F_LA"].iloc[0] == pytest.approx(base400.F_LA, rel=1e-9)
+    # generated as a case makes its sample: eta = 1 with n_cells cells, eta > 1 with the same total bond length
+    small = limit_map([1.0, 2.0], [30.0], n_cells=30, seed=2)
+    assert small["n_cells"].tolist() == [30, generate_sample(eta=2.0, n_ref_cells=30, seed=2).n_cells]
+    assert small["n_cells"].iloc[1] < 30
+    assert small["F_LA"].iloc[0] == pytest.approx(
+        limit_load(generate_sample(eta=1.0, n_cells=30, seed=2), CN, CN, 0.5, theta_deg=30.0).F_LA, rel=1e-9)
+    with pytest.raises(ConfigError, match="loading.theta"):       # the case schema checks its inputs
+        limit_map([1.0], [120.0], n_cells=30, seed=2)
 
 
 # ==========================================================================
 # the command
 
 
-def test_cli_json_png_and_sample_file(tmp_path, sample400):
+def test_cli_json_png_and_sample_file(tmp_path, sample400, base400):
     path = tmp_path / "s.h5"
     save_sample(sample400, path)
     png = tmp_path / "mech.png"
@@ -282,7 +290,7 @@ def test_cli_json_png_and_sample_file(tmp_path, sample400):
                                       "--set", "material.ct=2e4", "--json"])
     assert res2.exit_code == 0, res2.output
     d2 = json.loads(res2.output.strip().splitlines()[-1])
-    assert d2["F_LA"] == pytest.approx(2 * limit_load(sample400, CN, CN, 0.5).F_LA, rel=1e-6)
+    assert d2["F_LA"] == pytest.approx(2 * base400.F_LA, rel=1e-6)
 
 
 def test_limit_load_for_is_limit_load_of_the_case_at_its_theta(sample400):
