@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+import shutil
 
+import h5py
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -26,6 +28,25 @@ def case_path(tiny_case_file):
 def case(case_path):
     with CaseFile(case_path) as c:
         yield c
+
+
+@pytest.fixture(scope="module")
+def shown(case_path, tmp_path_factory):
+    """`rockcd show` asked for all three pictures, run once for the module on a copy of the fixture case that
+    keeps every 10th of its ~120 snapshots (a GIF frame costs 0.1-0.3 s): {'result': click's Result, 'dir':
+    where they were written, 'case': the copy}."""
+    out = tmp_path_factory.mktemp("show")
+    thin = out / "thin.h5"
+    shutil.copyfile(case_path, thin)
+    with h5py.File(thin, "r+") as f:
+        for name in list(f["snapshots"]):
+            kept = f["snapshots"][name][::10]
+            del f["snapshots"][name]
+            f["snapshots"].create_dataset(name, data=kept)
+    r = CliRunner().invoke(show, [str(thin), "--png", str(out / "f.png"), "--at", "failure",
+                                  "--gif", str(out / "a.gif"), "--series", str(out / "s.png"),
+                                  "--dpi", "50", "--fps", "4"])
+    return {"result": r, "dir": out, "case": thin}
 
 
 @pytest.fixture(scope="module")
@@ -183,15 +204,23 @@ def test_draw_failure_draws_every_broken_point(case):
         viz.draw_failure(case, ax, which="peak")
 
 
-def test_gif_has_one_frame_per_snapshot(case_path, case, tmp_path):
+@pytest.mark.slow
+def test_gif_has_one_frame_per_snapshot_at_the_asked_rate(shown):
     from PIL import Image
 
-    out = viz.save_gif(case_path, tmp_path / "a.gif", fps=5, dpi=40)
+    out = shown["dir"] / "a.gif"                 # rendered once, by `rockcd show --gif ... --fps 4` (the fixture)
     assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    with CaseFile(shown["case"]) as cf:
+        n = len(cf.snapshots()["time"])
     with Image.open(out) as im:
-        assert im.n_frames == len(case.snapshots()["time"])
+        assert n >= 5 and im.n_frames == n
+        assert im.info["duration"] == pytest.approx(1000 / 4, abs=10)   # ms per frame at 4 frames per second
+
+
+def test_gif_refuses_a_rate_of_zero(case_path, tmp_path):
     with pytest.raises(ValueError, match="fps"):
         viz.save_gif(case_path, tmp_path / "b.gif", fps=0)
+    assert not (tmp_path / "b.gif").exists()
 
 
 def test_series_png(case_path, case, tmp_path):
@@ -228,14 +257,14 @@ def _truncated(case_path, tmp_path):
     return bad
 
 
-def test_show_writes_what_it_is_asked(case_path, tmp_path):
-    r = CliRunner().invoke(show, [str(case_path), "--png", str(tmp_path / "f.png"), "--at", "failure",
-                                  "--gif", str(tmp_path / "a.gif"), "--series", str(tmp_path / "s.png"),
-                                  "--dpi", "50", "--fps", "4"])
+@pytest.mark.slow
+def test_show_writes_what_it_is_asked(shown):
+    r, out = shown["result"], shown["dir"]
     assert r.exit_code == 0, r.output
-    for name in ("f.png", "a.gif", "s.png"):
-        assert (tmp_path / name).stat().st_size > 0
-        assert str(tmp_path / name) in r.output
+    assert (out / "f.png").read_bytes()[:8] == PNG_MAGIC and (out / "s.png").read_bytes()[:8] == PNG_MAGIC
+    for name, what in (("f.png", "crack pattern"), ("a.gif", "animation"), ("s.png", "time series")):
+        assert (out / name).stat().st_size > 0
+        assert f"written   {out / name}  ({what})" in r.output
 
 
 def test_show_defaults_to_a_png_beside_the_case(case_path, tmp_path):
