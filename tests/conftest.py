@@ -25,6 +25,17 @@ CI = ROOT / "configs" / "ci.yaml"
 TINY = ["sample.n_cells=40", "sample.exact_cells=true", "solver.h=4e-3", "output.progress=false"]
 
 
+@pytest.fixture(autouse=True)
+def few_bootstrap_resamples(request, monkeypatch):
+    """The report's verdict bootstrap with 10 resamples instead of 100 (0.1-0.2 s each, whatever the table's
+    size): its result is what every report test but the bootstrap's own checks; those (marked
+    ``full_bootstrap``) keep the default."""
+    if "full_bootstrap" not in request.keywords:
+        from rockcd.core.report import findings
+
+        monkeypatch.setattr(findings, "BOOTSTRAP", 10)
+
+
 @pytest.fixture(scope="session")
 def tiny_case_file(tmp_path_factory) -> Path:
     """A small isotropic case that fails (40 cells, a few seconds at most)."""

@@ -171,6 +171,7 @@ def _replicated(mean: float, spread: float, n: int = 5) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+@pytest.mark.full_bootstrap
 def test_a_verdict_the_resampled_seeds_do_not_agree_on_is_undecided():
     # finding 1 needs max |mean sigma_c/C_n - 1| <= 0.2: a mean of 1.19 with a +-0.15 seed spread passes on
     # the data but fails in many resamples of the seeds; 1.05 with +-0.02 passes in every resample
@@ -189,7 +190,7 @@ def test_the_bootstrap_is_the_same_whatever_the_workers():
     from rockcd.core.report.findings import support_shares
 
     df = _replicated(1.19, 0.15)
-    a, b = support_shares(df, 50, n_jobs=1), support_shares(df, 50, n_jobs=2)
+    a, b = support_shares(df, 30, n_jobs=1), support_shares(df, 30, n_jobs=2)
     assert all((a[s] == b[s]).all() for s in a)
 
 

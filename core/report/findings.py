@@ -479,17 +479,19 @@ def support_shares(df: pd.DataFrame, n: int = BOOTSTRAP, seed: int = 0, n_jobs: 
     return {s: sum(p[s] for p in parts) / n for s in STRENGTHS}
 
 
-def evaluate(df: pd.DataFrame, bootstrap: int = BOOTSTRAP) -> dict[str, list[Finding]]:
+def evaluate(df: pd.DataFrame, bootstrap: int | None = None) -> dict[str, list[Finding]]:
     """Every finding judged on both strengths: {'peak': [...], 'yield': [...]} (empty table: no cases).
 
     A peak verdict carries how many of the peak values it read are lower bounds (Finding.censored);
     the yield strength is read at first flow, before any cut-off. With replicates, each verdict also
-    carries its support: the share of ``bootstrap`` resamples of the seeds in which it is supported. A
+    carries its support: the share of ``bootstrap`` (default BOOTSTRAP) resamples of the seeds in which it is
+    supported. A
     verdict stands when at least SURE of them agree with it; else it is "undecided" (the data's own
     verdict is kept in data_verdict)."""
     out = _judge(df)
     for f in out["peak"]:
         f.censored = _censored_count(df, f.number)
+    bootstrap = BOOTSTRAP if bootstrap is None else bootstrap
     shares = support_shares(df, bootstrap) if bootstrap else None
     if shares is not None:
         for s in STRENGTHS:
