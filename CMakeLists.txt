@@ -18,8 +18,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(rockcd_solver SHARED solver_ext/src/solver.cpp solver_ext/src/prepare.cpp solver_ext/src/step_solve.cpp
-  solver_ext/src/integrate.cpp solver_ext/src/collide.cpp solver_ext/src/local_nsgs.cpp
-  solver_ext/src/active_set.cpp solver_ext/src/anderson.cpp)
+  solver_ext/src/integrate.cpp solver_ext/src/collide.cpp solver_ext/src/local_nsgs.cpp)
 target_include_directories(rockcd_solver PRIVATE solver_ext/include solver_ext/src)
 target_link_libraries(rockcd_solver PRIVATE Eigen3::Eigen)
 set_target_properties(rockcd_solver PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib")

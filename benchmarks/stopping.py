@@ -2,8 +2,10 @@
 
 The default case (eta = 1, theta = 0, plain NSGS: solver.acceleration=none, the solver of the
 recorded study; a --set solver.acceleration=momentum after it measures the default) at 400, 1,600 and 6,400 cells under
-several stopping tests: the Quad tol, the Quad tol plus the platens' force
-balance (solver.balance_tol), the size-scaled Quad tol (solver.tol_ref_cells).
+several stopping tests: the Quad tol and the size-scaled Quad tol
+(solver.tol_ref_cells). (The Quad tol plus the platens' force balance,
+solver.balance_tol, was measured by this script until 1a8ba38: docs/solver.md,
+"Measured and removed".)
 Each run writes its case file and a JSON sidecar with its CPU time; `table`
 reads them all, takes each size's tightest run as the reference and writes
 benchmarks/results/stopping.csv and the markdown table.
@@ -34,10 +36,9 @@ BOUND = 0.005  # the F_c error a stopping test should keep below, at every size
 # The study (what `plan` prints): per size, the settings of each run (besides sample.n_cells).
 PLAN = {
     400: [["solver.tol=1e-4"], ["solver.tol=3e-5"], ["solver.tol=1e-5"], ["solver.tol=3e-6"],
-          ["solver.tol=1e-6", "solver.max_sweeps=20000"],
-          ["solver.tol=1e-4", "solver.balance_tol=1e-3"], ["solver.tol=1.5e-5", "solver.tol_ref_cells=400"]],
+          ["solver.tol=1e-6", "solver.max_sweeps=20000"], ["solver.tol=1.5e-5", "solver.tol_ref_cells=400"]],
     1600: [["solver.tol=1e-4"], ["solver.tol=3e-5"], ["solver.tol=1e-5"], ["solver.tol=3e-6"],
-           ["solver.tol=1e-4", "solver.balance_tol=1e-3"], ["solver.tol=1.5e-5", "solver.tol_ref_cells=400"]],
+           ["solver.tol=1.5e-5", "solver.tol_ref_cells=400"]],
     6400: [["solver.tol=1e-4"], ["solver.tol=3e-5"], ["solver.tol=7.5e-6", "solver.max_sweeps=10000"]],
 }
 
@@ -96,7 +97,7 @@ def _row(h5: Path, side: dict) -> dict:
     return {
         "cells": side["cells"], "label": side["label"], "settings": side["settings"] or "defaults",
         "tol": float(sv["tol"]), "max_sweeps": int(sv["max_sweeps"]),
-        "balance_tol": sv.get("balance_tol"), "tol_ref_cells": sv.get("tol_ref_cells"),
+        "tol_ref_cells": sv.get("tol_ref_cells"),
         "tol_used": float(s.get("tol_used", sv["tol"])),
         "F_c": float(s["F_c"]), "sigma_c_over_Cn": float(s["sigma_c_over_Cn"]),
         "sigma_y_over_Cn": float(s["sigma_y_over_Cn"]) if s.get("sigma_y_over_Cn") is not None else math.nan,
@@ -127,13 +128,13 @@ def cmd_table(args) -> None:
         raise SystemExit(f"{d}: no finished run (a .json beside its .h5)")
     for n in sorted({r["cells"] for r in rows}):
         g = [r for r in rows if r["cells"] == n]
-        ref = min((r for r in g if not r["balance_tol"]), key=_tightness, default=None)
+        ref = min(g, key=_tightness, default=None)
         for r in g:
             r["reference"] = ref["label"] if ref else ""
             for k, e in (("F_c", "dF_c"), ("sigma_y_over_Cn", "dsigma_y"), ("Ec_over_2gamma_d", "dE_c"),
                          ("Z_star", "dZ_star")):
                 r[e] = (r[k] / ref[k] - 1.0) if ref and ref[k] else math.nan
-    rows.sort(key=lambda r: (r["cells"], r["balance_tol"] is not None, -r["tol_used"]))
+    rows.sort(key=lambda r: (r["cells"], -r["tol_used"]))
     import csv
 
     path = Path(args.csv)
@@ -157,8 +158,8 @@ def cmd_table(args) -> None:
     # per size: the Quad tol at which |dF_c| crosses 0.5 % (log-log interpolation between the
     # plain-Quad runs that straddle it; the reference itself is left out)
     for n in sorted({r["cells"] for r in rows}):
-        g = sorted((r for r in rows if r["cells"] == n and r["balance_tol"] is None and r["label"] != r["reference"]
-                    and math.isfinite(r["dF_c"])), key=lambda r: r["tol_used"])
+        g = sorted((r for r in rows if r["cells"] == n and r["label"] != r["reference"] and math.isfinite(r["dF_c"])),
+                   key=lambda r: r["tol_used"])
         hit = next(((a, b) for a, b in zip(g, g[1:]) if abs(a["dF_c"]) <= BOUND < abs(b["dF_c"])), None)
         if hit:
             (a, b), (ea, eb) = hit, (abs(hit[0]["dF_c"]), abs(hit[1]["dF_c"]))

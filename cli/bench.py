@@ -27,8 +27,7 @@ def _progress(enabled: bool):
               help="a grid key and its values (absolute, or *k = k times the case's value; key 'rate' is the "
                    "loading rate of the case's mode); when given, only these keys are varied (repeatable) "
                    "[default grid: solver.h=*2,*0.5 rate=*2,*0.5 solver.tol=*10,*3,*0.1 "
-                   "solver.max_sweeps=100,300,1000 solver.omega=0.8,1.2 solver.warm_start=false "
-                   "solver.extrapolate=false]")
+                   "solver.max_sweeps=100,300,1000]")
 @click.option("--reference", "ref_items", multiple=True, metavar="KEY=VALUE",
               help="the most refined run (repeatable; replaces the default solver.h=*0.25 rate=*0.5 "
                    "solver.tol=*0.1 solver.max_sweeps=*5)")
@@ -87,11 +86,9 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="override a base case value")
 @click.option("--grid", "grid_items", multiple=True, metavar="KEY=V1,V2",
               help="replace one list of the map: h, velocity, force_rate (a); tol, max_sweeps (b); delta_c, "
-                   "orderings, seeds (c); omega (d); methods, sizes (e: a method is a solver.method value or "
-                   "KEY=V overrides joined by '+') (repeatable)")
-@click.option("--parts", default="abcde", show_default=True,
-              help="which parts: a (h x rate), b (tol x max_sweeps), c (delta_c), d (Jacobi vs Gauss-Seidel), "
-                   "e (step method x sample size)")
+                   "orderings, seeds (c); sizes (d) (repeatable)")
+@click.option("--parts", default="abcd", show_default=True,
+              help="which parts: a (h x rate), b (tol x max_sweeps), c (delta_c), d (sample size)")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=".", show_default=True,
               help="directory for stability.csv, stability_boundaries.csv and stability.png")
 @click.option("--name", default="stability", show_default=True, help="file stem")

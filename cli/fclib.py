@@ -37,7 +37,6 @@ def export_fclib(case, step, out, include_bonds):
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.option("--tol", type=float, default=1e-8, show_default=True, help="tolerance on the Quad norm")
 @click.option("--max-sweeps", type=int, default=10000, show_default=True, help="cap on NSGS sweeps")
-@click.option("--omega", type=float, default=1.0, show_default=True, help="relaxation, in (0, 2)")
 @click.option("--laws", type=click.Choice(["fclib", "rockcd"]), default="fclib", show_default=True,
               help="fclib: the FCLIB problem (Signorini-Coulomb); rockcd: the whole step with rockcd's own laws "
                    "(needs a file written by rockcd)")
@@ -49,13 +48,13 @@ def export_fclib(case, step, out, include_bonds):
               help="NSGS acceleration, as a run's solver.acceleration (momentum: the run's rule; the report "
                    "names the acceleration of the run that wrote the file)")
 @click.option("--json", "as_json", is_flag=True, help="print the report as one JSON line")
-def solve_fclib(problem, tol, max_sweeps, omega, laws, start, natural_tol, acceleration, as_json):
+def solve_fclib(problem, tol, max_sweeps, laws, start, natural_tol, acceleration, as_json):
     """Solve an FCLIB 2D problem with rockcd's NSGS and report sweeps, error and time."""
     from rockcd.core.fclib import format_report
     from rockcd.core.fclib import solve_fclib as solve
     from rockcd.core.files import json_text
 
     with fail_cleanly():
-        res = solve(problem, tol=tol, max_sweeps=max_sweeps, omega=omega, laws=laws, start=start,
+        res = solve(problem, tol=tol, max_sweeps=max_sweeps, laws=laws, start=start,
                     natural_tol=natural_tol, acceleration=acceleration)
     click.echo(json_text(res.report, sort_keys=True) if as_json else format_report(res.report))

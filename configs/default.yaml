@@ -72,50 +72,24 @@ loading:
   # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: force mode: 0.05 d per second, the platen running away (no quasi-static test is faster); velocity mode: none
   failure_speed: null
 
-# Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2).
+# Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2); its other settings are fixed (docs/solver.md, "Fixed settings").
 solver:
   # time step [s]. Allowed: float > 0.0 (provisional)
   h: 0.004
-  # Moreau-Jean theta: positions advance with (1-theta) v- + theta v+. Allowed: float in [0.5, 1.0]
-  theta: 0.5
   # NSGS convergence tolerance (Quad norm). Allowed: float > 0.0
   tol: 3.0e-05
   # cap on NSGS sweeps per step. Allowed: int >= 1
   max_sweeps: 5000
-  # NSGS sweeps done before convergence is tested. Allowed: int >= 1
-  min_sweeps: 1
   # cap on NSGS sweeps per step once the collapse is detected (F_c is known by then). Allowed: int >= 1, or null; null: max_sweeps
   post_failure_sweeps: 300
-  # relaxation of the local solutions. Allowed: float in (0.0, 2.0)
-  omega: 1.0
-  # start each step from the previous step's impulses. Allowed: true or false
-  warm_start: true
-  # warm start bond points from a linear extrapolation of the last two steps' impulses (needs warm_start). Allowed: true or false
-  extrapolate: true
-  # Jacobi (parallel) updates instead of Gauss-Seidel. Allowed: true or false
-  jacobi: false
-  # symmetric Gauss-Seidel: alternate forward and backward sweeps. Allowed: true or false
-  symmetric: false
   # visit the contacts in a seeded random order, drawn anew each step. Allowed: true or false
   shuffle: false
   # seed of the contact order when shuffle is on. Allowed: int in [0, 4294967295]
   order_seed: 0
-  # contact detection distance: gaps below it become contacts [m]. Allowed: float >= 0.0, or null; null: a fraction of the mean cell size
-  alert: null
-  # fraction of a penetration corrected per step. Allowed: float in [0.0, 1.0]
-  gap_correction: 0.2
-  # NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also below this share of C_n d. Allowed: float > 0.0, or null; null: off (the Quad norm alone)
-  balance_tol: null
-  # size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > tol_ref_cells cells stops at tol * (tol_ref_cells / N)^tol_exponent, so that the error it leaves does not grow with the disc (docs/accuracy.md, 'Stopping rule against sample size'). Allowed: int >= 1, or null; null: off (solver.tol at every size)
+  # size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > tol_ref_cells cells stops at tol * tol_ref_cells / N, so that the error it leaves does not grow with the disc (docs/accuracy.md, 'Stopping rule against sample size'). Allowed: int >= 1, or null; null: off (solver.tol at every size)
   tol_ref_cells: 400
-  # exponent of the size-aware stopping rule (with solver.tol_ref_cells). Allowed: float in (0.0, 2.0]
-  tol_exponent: 1.0
-  # method for each step's contact problem: 'nsgs' (nonsmooth Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md). Allowed: one of 'nsgs', 'newton'
-  method: nsgs
-  # NSGS: acceleration of the sweeps: 'momentum' (Nesterov momentum, restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); docs/solver.md, 'Accelerated sweeps'. Allowed: one of 'none', 'momentum', 'anderson'
+  # acceleration of the NSGS sweeps: 'momentum' (Nesterov momentum, restarted when the Quad norm grows), 'none' (plain Gauss-Seidel); docs/solver.md. Allowed: one of 'none', 'momentum'
   acceleration: momentum
-  # NSGS: the memory m of acceleration 'anderson' (unused otherwise). Allowed: int in [1, 50]
-  anderson_memory: 5
 
 # What is recorded and shown.
 output:

@@ -63,9 +63,8 @@ THRESHOLDS = {
     "max_velocity": 0.05,            # fast_loading: platen speed above this many d per second (velocity mode)
     "max_h": 5e-3,                   # coarse_step: time step above this [s]...
     "max_travel_per_step": 0.02,     # ...or platen travel per step h v above this share of delta_c, or above
-                                     # the contact detection distance (solver.alert)
+                                     # the contact detection distance (0.02 cell)
     "max_delta_c": 1.0,              # ductile_bonds: delta_c above this many cell sizes
-    "min_omega": 0.7,                # under_relaxed: solver.omega below this
 }
 RELIABILITY_TEXT = {
     "loose_tolerance": "solver.tol above {max_tol:g}: the unconverged NSGS iterate acts as a compliance and the "
@@ -84,11 +83,6 @@ RELIABILITY_TEXT = {
                    "over contact orderings for a brittle delta_c at the default h; map parts a, c)",
     "ductile_bonds": "delta_c is larger than {max_delta_c:g} cell size: cells separate by more than their own size "
                      "before a bond breaks, the disc flows instead of splitting (the paper's delta_c is 0.23 cell)",
-    "jacobi_unstable": "solver.jacobi: Jacobi sweeps diverge (omega >= 0.4; plain NSGS: >= 0.6, stalls at 0.4) or, at "
-                       "omega 0.2, need 2.2 x the sweeps of Gauss-Seidel (plain NSGS: F_c -21 %); map part d",
-    "under_relaxed": "solver.omega below {min_omega:g}: smaller updates per sweep meet the tolerance earlier, "
-                     "the sample comes out weaker (Gauss-Seidel: -8 % at 0.2, within +3 % at 0.4-0.8; plain NSGS: -6 % "
-                     "at 0.6, -11 % at 0.2; map part d)",
 }
 
 
@@ -107,10 +101,8 @@ def reliability_flags(cfg, diameter: float | None = None, cell_size: float | Non
     - ``fast_loading``: velocity mode and v / d > max_velocity (0.05 per second);
     - ``coarse_step``: solver.h > max_h (5 ms), or velocity mode and a platen
       travel per step h v above max_travel_per_step delta_c or above the
-      contact detection distance (solver.alert, default 0.02 cell);
-    - ``ductile_bonds``: delta_c > max_delta_c cell sizes;
-    - ``jacobi_unstable``: solver.jacobi (any omega);
-    - ``under_relaxed``: solver.omega < min_omega (0.7).
+      contact detection distance (0.02 cell, rockcd.core.settings.ALERT_FRACTION);
+    - ``ductile_bonds``: delta_c > max_delta_c cell sizes.
 
     delta_c is material.delta_c or 2 gamma / C_n. An empty list means every
     setting lies inside the region the map trusts (the defaults do, at the
@@ -135,14 +127,10 @@ def reliability_flags(cfg, diameter: float | None = None, cell_size: float | Non
         flags.append("fast_loading")
     travel = S.h * L.velocity if velocity else 0.0
     if (S.h > T["max_h"] or travel > T["max_travel_per_step"] * dc
-            or travel > alert_distance(cfg, cell)):
+            or travel > alert_distance(cell)):
         flags.append("coarse_step")
     if dc > T["max_delta_c"] * cell:
         flags.append("ductile_bonds")
-    if S.jacobi:
-        flags.append("jacobi_unstable")
-    if S.omega < T["min_omega"]:
-        flags.append("under_relaxed")
     return flags
 
 

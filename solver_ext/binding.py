@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 6
+ABI_VERSION = 7
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -30,13 +30,12 @@ STATUS_INTERNAL_ERROR = 3
 BODY_FREE, BODY_FIXED, BODY_DRIVEN = 0, 1, 2
 DRIVE_FORCE, DRIVE_VELOCITY = 0, 1
 BOND_INTACT, BOND_BROKEN_TRACTION, BOND_BROKEN_SHEAR = 0, 1, 2
-METHOD_NSGS, METHOD_NEWTON = 0, 1
-METHODS = {"nsgs": METHOD_NSGS, "newton": METHOD_NEWTON}  # config name -> rcd_method
-ACCEL_NONE, ACCEL_MOMENTUM, ACCEL_ANDERSON = 0, 1, 2
+WARM_NONE, WARM_PREVIOUS, WARM_EXTRAPOLATED = 0, 1, 2   # rcd_settings.warm_start
+ACCEL_NONE, ACCEL_MOMENTUM = 0, 1
 # config name (solver.acceleration) -> rcd_acceleration
-ACCELERATIONS = {"none": ACCEL_NONE, "momentum": ACCEL_MOMENTUM, "anderson": ACCEL_ANDERSON}
+ACCELERATIONS = {"none": ACCEL_NONE, "momentum": ACCEL_MOMENTUM}
 ACCELERATION_NAMES = {v: k for k, v in ACCELERATIONS.items()}  # rcd_acceleration -> config name
-_NAMED = {"method": METHODS, "acceleration": ACCELERATIONS}  # settings given by name
+_NAMED = {"acceleration": ACCELERATIONS}  # settings given by name
 
 
 def _code(table: dict, value: str, what: str) -> int:
@@ -75,9 +74,8 @@ class Settings(C.Structure):
         ("tol", C.c_double),
         ("max_sweeps", C.c_int32),
         ("min_sweeps", C.c_int32),
-        ("omega", C.c_double),
+        ("acceleration", C.c_int32),
         ("warm_start", C.c_int32),
-        ("jacobi", C.c_int32),
         ("shuffle", C.c_int32),
         ("seed", C.c_uint32),
         ("gravity", C.c_double * 2),
@@ -93,14 +91,6 @@ class Settings(C.Structure):
         ("drive_rate", C.c_double),
         ("drive_ramp", C.c_double),
         ("drive_dir", C.c_double * 2),
-        ("record_every", C.c_int32),
-        ("symmetric", C.c_int32),
-        ("method", C.c_int32),
-        ("max_iterations", C.c_int32),
-        ("compliance", C.c_double),
-        ("balance_tol", C.c_double),
-        ("acceleration", C.c_int32),
-        ("anderson_memory", C.c_int32),
         ("drive_start", C.c_double),
     ]
 
@@ -128,7 +118,6 @@ class StepStats(C.Structure):
         ("error", C.c_double),
         ("n_contacts", C.c_int32),
         ("n_broken", C.c_int32),
-        ("fallback", C.c_int32),
         ("residual", C.c_double),
     ]
 
@@ -200,8 +189,8 @@ def lib():
     L.rcd_world_destroy.argtypes = [C.c_void_p]
     L.rcd_world_advance.restype = C.c_int
     L.rcd_world_advance.argtypes = [
-        C.c_void_p, C.c_int32, C.c_double, _stats, _f64, C.c_int32,
-        C.POINTER(C.c_int32), C.POINTER(C.c_int32), _err_t, C.c_size_t,
+        C.c_void_p, C.c_int32, _stats, _f64, C.c_int32, C.POINTER(C.c_int32), C.POINTER(C.c_int32), _err_t,
+        C.c_size_t,
     ]
     L.rcd_world_set_solver.restype = C.c_int
     L.rcd_world_set_solver.argtypes = [C.c_void_p, C.c_double, C.c_int32, _err_t, C.c_size_t]
@@ -217,20 +206,17 @@ def lib():
     L.rcd_world_step_count.argtypes = [C.c_void_p]
     L.rcd_world_time.restype = C.c_double
     L.rcd_world_time.argtypes = [C.c_void_p]
-    # the local problem of a step and NSGS on an assembled W (docs/fclib.md);
-    # declared only if present, so a library built before them still loads
-    if hasattr(L, "rcd_world_get_problem"):
-        L.rcd_world_get_problem.restype = C.c_int
-        L.rcd_world_get_problem.argtypes = [
-            C.c_void_p, C.c_int32, C.POINTER(ProblemRows), _f64, _f64, C.POINTER(C.c_int32), _err_t, C.c_size_t,
-        ]
-    if hasattr(L, "rcd_solve_local_problem"):
-        _opt_f64 = C.POINTER(C.c_double)
-        L.rcd_solve_local_problem.restype = C.c_int
-        L.rcd_solve_local_problem.argtypes = [
-            C.c_int32, _i32, _i32, _f64, _f64, _opt_f64, _opt_f64, _opt_f64, C.POINTER(LocalSettings),
-            _f64, _f64, C.POINTER(LocalStats), _err_t, C.c_size_t,
-        ]
+    # the local problem of a step and NSGS on an assembled W (docs/fclib.md)
+    L.rcd_world_get_problem.restype = C.c_int
+    L.rcd_world_get_problem.argtypes = [
+        C.c_void_p, C.c_int32, C.POINTER(ProblemRows), _f64, _f64, C.POINTER(C.c_int32), _err_t, C.c_size_t,
+    ]
+    _opt_f64 = C.POINTER(C.c_double)
+    L.rcd_solve_local_problem.restype = C.c_int
+    L.rcd_solve_local_problem.argtypes = [
+        C.c_int32, _i32, _i32, _f64, _f64, _opt_f64, _opt_f64, _opt_f64, C.POINTER(LocalSettings),
+        _f64, _f64, C.POINTER(LocalStats), _err_t, C.c_size_t,
+    ]
     _LIB = L
     return L
 
@@ -419,30 +405,24 @@ class World:
         return self._h
 
     # -- stepping -------------------------------------------------------------
-    def advance(self, n_steps: int, stop_speed: float = 0.0):
-        """Run up to n_steps steps in one call.
+    def advance(self, n_steps: int):
+        """Run n_steps steps in one call.
 
-        Returns (series, stats): series is an (n_rows, n_columns) float array
-        with columns `self.columns`; stats a structured array of per-step
-        solver statistics (sweeps, converged, error, n_contacts, n_broken).
-        Stops early after a step whose driven-body speed exceeds stop_speed
-        (if > 0). Raises NumericalError if a step diverged, carrying the
-        rows and statistics of the steps before it.
+        Returns (series, stats): series is an (n_steps, n_columns) float array,
+        one row per step, with columns `self.columns`; stats a structured array
+        of per-step solver statistics (sweeps, converged, error, n_contacts,
+        n_broken, residual). Raises NumericalError if a step diverged, carrying
+        the rows and statistics of the steps before it.
         """
         n_steps = int(n_steps)
         if n_steps < 0:
             raise ValueError(f"n_steps must be >= 0, got {n_steps}")
-        if not np.isfinite(stop_speed):
-            raise ValueError("stop_speed must be finite")
-        every = max(1, int(self.settings.record_every))
-        cap = n_steps // every + 1
-        series = np.zeros((cap, len(self.columns)), dtype=np.float64)
+        series = np.zeros((max(n_steps, 1), len(self.columns)), dtype=np.float64)
         stats = np.zeros(max(n_steps, 1), dtype=STEP_STATS_DTYPE)
         rows, done = C.c_int32(0), C.c_int32(0)
         err = C.create_string_buffer(_ERR_LEN)
         status = self._lib.rcd_world_advance(
-            self._handle(), n_steps, float(stop_speed), stats, series, cap,
-            C.byref(rows), C.byref(done), err, _ERR_LEN,
+            self._handle(), n_steps, stats, series, n_steps, C.byref(rows), C.byref(done), err, _ERR_LEN,
         )
         try:
             _check(status, err)
@@ -453,7 +433,7 @@ class World:
         return series[: rows.value], stats[: done.value]
 
     def set_solver(self, tol: float, max_sweeps: int) -> None:
-        """Change the NSGS tolerance and sweep cap (also those of the Newton method's fallback) from the next step on."""
+        """Change the NSGS tolerance and sweep cap from the next step on."""
         err = C.create_string_buffer(_ERR_LEN)
         _check(self._lib.rcd_world_set_solver(self._handle(), float(tol), int(max_sweeps), err, _ERR_LEN), err)
         self.settings.tol = float(tol)
@@ -523,8 +503,6 @@ class World:
         axy, ayy, inv_i; v_free (n_bodies, 3). See rcd_world_get_problem.
         """
         L = self._lib
-        if not hasattr(L, "rcd_world_get_problem"):
-            raise OSError("this build of rockcd's solver library has no rcd_world_get_problem: rebuild it")
         err = C.create_string_buffer(_ERR_LEN)
         n = C.c_int32(0)
         inv_mass = np.zeros((self.n_bodies, 4))
@@ -574,7 +552,6 @@ class LocalSettings(C.Structure):
         ("tol", C.c_double),
         ("max_sweeps", C.c_int32),
         ("min_sweeps", C.c_int32),
-        ("omega", C.c_double),
         ("acceleration", C.c_int32),
     ]
 
@@ -588,8 +565,7 @@ class LocalStats(C.Structure):
 
 
 def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: float = 1e-8,
-                        max_sweeps: int = 10000, min_sweeps: int = 1, omega: float = 1.0,
-                        acceleration: str | int = "none"):
+                        max_sweeps: int = 10000, min_sweeps: int = 1, acceleration: str | int = "none"):
     """NSGS on an assembled local problem u = W r + q (rcd_solve_local_problem).
 
     W: a (2n, 2n) scipy sparse matrix (or anything scipy.sparse.csr_matrix
@@ -607,8 +583,6 @@ def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: f
         acceleration = _code(ACCELERATIONS, acceleration, "acceleration")
 
     L = lib()
-    if not hasattr(L, "rcd_solve_local_problem"):
-        raise OSError("this build of rockcd's solver library has no rcd_solve_local_problem: rebuild it")
     Wc = csr_matrix(W)
     m = Wc.shape[0]
     if Wc.shape != (m, m) or m % 2:
@@ -625,7 +599,7 @@ def solve_local_problem(W, q, *, law=None, target=None, mu=None, r0=None, tol: f
     mu_a = None if mu is None else _array("mu", mu, np.float64, (n,))
     r = np.zeros(m) if r0 is None else _array("r0", r0, np.float64, (m,)).copy()
     u = np.zeros(m)
-    cfg = LocalSettings(float(tol), int(max_sweeps), int(min_sweeps), float(omega), int(acceleration))
+    cfg = LocalSettings(float(tol), int(max_sweeps), int(min_sweeps), int(acceleration))
     st = LocalStats()
     err = C.create_string_buffer(_ERR_LEN)
 

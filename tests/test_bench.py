@@ -69,8 +69,8 @@ def test_log_axis_inside_one_decade_is_labelled():
 
 
 def test_grid_option_parsing():
-    g = B.parse_grid_option(["solver.h=*2,0.001", "solver.warm_start=false", "solver.max_sweeps=100"])
-    assert g == {"solver.h": ["*2", 0.001], "solver.warm_start": [False], "solver.max_sweeps": [100]}
+    g = B.parse_grid_option(["solver.h=*2,0.001", "solver.shuffle=false", "solver.max_sweeps=100"])
+    assert g == {"solver.h": ["*2", 0.001], "solver.shuffle": [False], "solver.max_sweeps": [100]}
     for bad in ("solver.h", "=1", "solver.h=", "solver.h=*x"):
         with pytest.raises(ValueError):
             B.parse_grid_option([bad])
@@ -95,8 +95,8 @@ def test_bench_accuracy_on_a_tiny_grid(tmp_path, tiny_case_file):
     assert res.exit_code == 0, res.output
     rows = _rows(tmp_path / "accuracy.csv")
     assert [r["kind"] for r in rows] == ["default", "variant", "noise", "reference"]
-    for col in ("variant", "solver.h", "loading.velocity", "solver.tol", "solver.max_sweeps", "solver.omega",
-                "solver.warm_start", "solver.extrapolate", "F_c", "Ec_over_2gamma_d", "Z_star", "wall_s", "sweeps",
+    for col in ("variant", "solver.h", "loading.velocity", "solver.tol", "solver.max_sweeps", "solver.acceleration",
+                "solver.shuffle", "F_c", "Ec_over_2gamma_d", "Z_star", "wall_s", "sweeps",
                 "contact_updates", "dF_c", "dE_c", "dZ_star", "err_F_c", "F_LA", "F_c_over_F_LA", "pareto", "flags"):
         assert col in rows[0], col
     ref = rows[-1]
@@ -121,8 +121,7 @@ def test_bench_accuracy_on_a_tiny_grid(tmp_path, tiny_case_file):
 
 def test_bench_stability_on_a_tiny_map(tmp_path):
     grid = ["h=0.008", "velocity=0.04,0.08", "force_rate=3e4", "tol=1e-4,2e-3", "max_sweeps=2000",
-            "delta_c=0.01,0.003", "orderings=1", "seeds=1", "omega=0.5", "methods=nsgs,solver.method=newton",
-            "sizes=20,40"]
+            "delta_c=0.01,0.003", "orderings=1", "seeds=1", "sizes=20,40"]
     args = ["stability", *TINY, "--n-jobs", "1", "--out", str(tmp_path), "--no-progress"]
     for g in grid:
         args += ["--grid", g]
@@ -131,10 +130,8 @@ def test_bench_stability_on_a_tiny_map(tmp_path):
     rows = _rows(tmp_path / "stability.csv")
     parts = [r["part"] for r in rows]
     # a: 1 h x 2 speeds + 1 force ramp; b: 2 x 1; c: 2 delta_c x (fixed + 1 ordering + 1 seed) + the brittle
-    # one's fixed + 1 ordering again at the case's h; d: GS + Jacobi
-    assert parts.count("a") == 3 and parts.count("b") == 2 and parts.count("c") == 8 and parts.count("d") == 2
-    # e: 2 sizes x (the reference + 2 methods)
-    assert parts.count("e") == 6
+    # one's fixed + 1 ordering again at the case's h; d: 2 sizes x (the reference + the case)
+    assert parts.count("a") == 3 and parts.count("b") == 2 and parts.count("c") == 8 and parts.count("d") == 4
     for col in ("part", "variant", "F_c", "dF_c", "trusted", "kinetic_ratio_at_Fc", "nonconverged_fraction",
                 "sweeps_per_step", "median_error", "order_range", "seed_range", "travel_per_step_over_delta_c",
                 "reference", "diverged", "wall_s"):
@@ -144,40 +141,39 @@ def test_bench_stability_on_a_tiny_map(tmp_path):
     hs = [float(r["solver.h"]) for r in c if float(r["delta_c"]) == 0.003 and r["group"] != "order_case_h"]
     assert len(hs) == 3 and all(h == pytest.approx(0.0024) for h in hs)
     assert [float(r["solver.h"]) for r in c if r["group"] == "order_case_h"] == [0.008, 0.008]
-    e = [r for r in rows if r["part"] == "e"]
-    assert sorted({int(r["cells"]) for r in e}) == [20, 40]
+    d = [r for r in rows if r["part"] == "d"]
+    assert sorted({int(r["cells"]) for r in d}) == [20, 40]
     for n in (20, 40):
-        ref = next(r for r in e if int(r["cells"]) == n and r["method_spec"] == "reference")
-        nsgs = next(r for r in e if int(r["cells"]) == n and r["method_spec"] == "nsgs")
-        newton = next(r for r in e if int(r["cells"]) == n and r["method_spec"] == "solver.method=newton")
-        assert float(ref["solver.tol"]) == pytest.approx(0.1 * float(nsgs["solver.tol"]))
-        assert newton["solver.method"] == "newton" and nsgs["solver.method"] == "nsgs"
-        # NSGS never falls back; the Newton method's shares are fractions of its steps
-        assert float(nsgs["fallback_before_c"]) == 0.0 and float(nsgs["fallback_after_c"]) == 0.0
-        assert 0.0 <= float(newton["fallback_before_c"]) <= 1.0 and float(newton["cpu_s"]) > 0.0
+        ref = next(r for r in d if int(r["cells"]) == n and r["role"] == "reference")
+        case = next(r for r in d if int(r["cells"]) == n and r["role"] == "case")
+        # the reference: the case's solver at tol / 10 with 4 x the cap, on the same sample
+        assert float(ref["solver.tol"]) == pytest.approx(0.1 * float(case["solver.tol"]))
+        assert int(ref["solver.max_sweeps"]) == 4 * int(case["solver.max_sweeps"])
+        assert ref["sample.seed"] == case["sample.seed"] and case["reference"] == ref["variant"]
+        assert float(case["dF_c"]) == pytest.approx(float(case["F_c"]) / float(ref["F_c"]) - 1.0, abs=2e-5)
+        assert float(case["cpu_s"]) > 0.0
     bounds = _rows(tmp_path / "stability_boundaries.csv")
-    assert [b["part"] for b in bounds] == ["a", "b", "c", "d", "e"]
+    assert [b["part"] for b in bounds] == ["a", "b", "c", "d"]
     assert all(b["criterion"] and b["boundary"] for b in bounds)
     assert (tmp_path / "stability.png").stat().st_size > 10_000
     assert "criterion" in res.output
 
 
 def test_a_run_that_makes_energy_is_diverged():
-    # Jacobi at omega = 0.4 with momentum blows up on the 40-cell case without overflowing the poses:
-    # F_c comes out finite, ~10x a real one, with a kinetic energy thousands of times the work the
-    # platens did. A passive, dissipative assembly cannot hold more kinetic energy than the work put
-    # in, so the run is a divergence; the Gauss-Seidel run of the same case is not.
-    from rockcd.core.bench.variants import _run_one
+    # a passive, dissipative assembly cannot hold more kinetic energy than the work the platens put
+    # in: a run whose kinetic energy at F_c exceeds it is a divergence (Jacobi sweeps with momentum
+    # made such runs, F_c ~10x a real one with finite poses, until they were removed), and so is one
+    # that carried no load or whose poses overflowed. The real run of the 40-cell case is none of these.
+    from rockcd.core.bench.variants import _run_one, diverged
 
-    # (seed 2: on seed 1's sample the velocities grow past the solver's size bound, a NumericalError)
     base = CaseConfig().with_overrides({"sample.n_cells": 40, "sample.exact_cells": True, "solver.h": 0.008,
                                         "sample.seed": 2, "output.progress": False})
-    smp = load_or_generate_sample(base)
-    jac = _run_one({}, base.with_overrides({"solver.jacobi": True, "solver.omega": 0.4}).to_dict(), smp)
-    assert jac["error"] == "" and np.isfinite(jac["F_c"]) and "overflow" not in jac["warnings"]
-    assert jac["kinetic_ratio_at_Fc"] > 1.0 and jac["diverged"]
-    gs = _run_one({}, base.to_dict(), smp)
-    assert gs["kinetic_ratio_at_Fc"] < 0.05 and not gs["diverged"]
+    run = _run_one({}, base.to_dict(), load_or_generate_sample(base))
+    assert run["error"] == "" and run["kinetic_ratio_at_Fc"] < 0.05 and not run["diverged"]
+    assert diverged({**run, "kinetic_ratio_at_Fc": 1.5}, base)
+    assert diverged({**run, "F_c": 1e-4 * base.material.cn * base.sample.diameter}, base)
+    assert diverged({**run, "F_c": float("nan")}, base)
+    assert diverged({**run, "warnings": "RuntimeWarning: overflow encountered in multiply"}, base)
 
 
 def test_bench_stability_rejects_an_unknown_grid_key(tmp_path):
@@ -222,9 +218,6 @@ def test_bench_solver_on_two_sizes(tmp_path):
     ({"solver.h": 0.008, "loading.velocity": 0.01}, ["coarse_step"]),      # h itself
     ({"material.delta_c": 3e-4}, ["coarse_step"]),                         # brittle at the default h
     ({"material.delta_c": 3e-4, "solver.h": 1e-4}, []),
-    ({"solver.jacobi": True}, ["jacobi_unstable"]),
-    ({"solver.jacobi": True, "solver.omega": 0.2}, ["jacobi_unstable", "under_relaxed"]),
-    ({"solver.omega": 0.6}, ["under_relaxed"]),
     ({"loading.mode": "force", "solver.h": 0.016, "loading.velocity": 0.16}, ["force_ramp_inertia", "coarse_step"]),
     ({"method": "limit", "solver.tol": 1e-2}, []),
 ])

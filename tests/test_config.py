@@ -102,14 +102,16 @@ def test_schema_markdown_lists_every_field():
         ("material.mu=abc", "material.mu", "wrong type", ["'abc'", "float >= 0"]),
         ("material.mu=-0.1", "material.mu", "out of range", ["-0.1", ">= 0"]),
         ("sample.eta=11", "sample.eta", "out of range", ["[1.0, 10.0]"]),
-        ("solver.omega=2", "solver.omega", "out of range", ["(0.0, 2.0)"]),
+        ("solver.max_sweeps=0", "solver.max_sweeps", "out of range", [">= 1"]),
+        # a key measurement removed (docs/solver.md, "Measured and removed") is refused by name
+        ("solver.omega=1", "solver.omega", "unknown key", ["known keys in solver: h, tol, max_sweeps"]),
         ("sample.lloyd_tol=0", "sample.lloyd_tol", "out of range", ["(0.0, 0.1]"]),
         ("material.cn=.inf", "material.cn", "out of range", ["finite"]),
         ("loading.mode=forse", "loading.mode", "bad choice", ["'force'", "'velocity'", "did you mean 'force'"]),
         ("method=lmgc", "method", "bad choice", ["'cd'", "'limit'"]),
         ("material.cn=null", "material.cn", "wrong type", ["null", "float > 0"]),
         ("material=3", "material", "wrong type", ["mapping"]),
-        ("solver.min_sweeps=6000", "solver.min_sweeps", "invalid", ["solver.max_sweeps"]),
+        ("loading.failure_speed=0.01", "loading.failure_speed", "invalid", ["loading.velocity"]),
     ],
 )
 def test_errors_name_the_key_path(override, key, kind, words):
@@ -163,7 +165,7 @@ def test_sweep_section_in_case_config(tmp_path):
         ("replicates: 0", "grid.replicates", ["out of range"]),
         ("prodcut:\n    sample.eta: [1]", "grid.prodcut", ["did you mean 'grid.product'"]),
         ("product: [1, 2]", "grid.product", ["mapping"]),
-        ("product:\n    solver.min_sweeps: [1, 6000]", "solver.min_sweeps", ["grid case", "max_sweeps"]),
+        ("product:\n    loading.failure_speed: [0.01, 1.0]", "loading.failure_speed", ["grid case", "loading.velocity"]),
     ],
 )
 def test_grid_errors_name_the_key_path(tmp_path, grid, key, words):
@@ -243,7 +245,7 @@ def test_set_overrides_parse_types(tmp_path):
     case = load_case(None, [
         "material.mu=0.3", "material.cn=1e5", "material.gamma=100", "material.delta_c=0.02",
         "loading.gravity=true", "solver.max_sweeps=500", "sample.file=samples/s1.h5",
-        "loading.mode=velocity", "method=limit", "solver.alert=",
+        "loading.mode=velocity", "method=limit", "solver.tol_ref_cells=",
     ])
     assert case.material.mu == 0.3
     assert case.material.cn == 1e5 and isinstance(case.material.cn, float)
@@ -252,7 +254,7 @@ def test_set_overrides_parse_types(tmp_path):
     assert case.solver.max_sweeps == 500 and isinstance(case.solver.max_sweeps, int)
     assert case.sample.file == "samples/s1.h5"
     assert case.loading.mode == "velocity" and case.method == "limit"
-    assert case.solver.alert is None
+    assert case.solver.tol_ref_cells is None
     assert case.delta_c == 0.02
     back = load_case(None, ["material.delta_c=0.02", "material.delta_c=null"])
     assert back.material.delta_c is None
@@ -333,7 +335,7 @@ def test_cross_field_rule_exact_cells_vs_bond_length():
 
 # ----------------------------------------------------------- round trips
 def test_to_dict_from_dict_round_trip():
-    case = load_case(None, ["material.mu=0.3", "loading.theta=30", "sample.file=a.h5", "solver.jacobi=true"])
+    case = load_case(None, ["material.mu=0.3", "loading.theta=30", "sample.file=a.h5", "solver.shuffle=true"])
     d = case.to_dict()
     assert CaseConfig.from_dict(d) == case
     assert CaseConfig.from_dict(json.loads(json.dumps(d))) == case
@@ -445,11 +447,13 @@ grid:
     assert sweep.name == "study" and sweep.execution.out_dir == "results/study"
 
 
-def test_ambiguous_labels_and_seed_grid(tmp_path):
-    p = write(tmp_path, "grid:\n  product:\n    loading.theta: [0]\n    solver.theta: [0.5, 1]\n"
+def test_labels_and_seed_grid(tmp_path):
+    # every leaf name is unique in the schema since solver.theta went (it clashed with loading.theta,
+    # whose labels then took the section: "loading-theta0_solver-theta0.5_..."): leaf names alone
+    p = write(tmp_path, "grid:\n  product:\n    loading.theta: [0]\n    solver.tol: [1.0e-4, 3.0e-5]\n"
                         "    sample.seed: [3, 7]\n")
     ids = [cid for cid, _, _ in load_sweep(p).cases()]
-    assert ids[0].startswith("loading-theta0_solver-theta0.5_seed3-")
+    assert ids[0].startswith("theta0_tol0.0001_seed3-")
     assert len(ids) == 4
 
 

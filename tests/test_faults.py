@@ -522,21 +522,23 @@ def test_sweep_into_a_real_full_tmpfs_records_errors_without_a_crash(tiny_fs):
 
 
 def test_a_diverging_solver_is_a_clean_error_not_a_huge_strength(tmp_path):
-    """Over-relaxation at omega = 1.9 blows the default 400-cell disc up within
-    a few steps. Before, the run went on and reported F_c ~ 1e62-1e155 N/m
-    (flagged only 'inertial') wherever the velocities stayed finite numbers,
-    and was refused only where they overflowed, which depends on the machine
-    (an AMD EPYC kept 9.8e62 N/m finite and exited 0). Now a step is refused
-    by a physical bound, a body moving more than its own size, or by a
-    non-finite state, whichever comes first; both give the same error. The
-    test stays machine-independent by asserting that refusal and its cause,
-    never the step it comes at nor the size of the numbers."""
+    """Over-relaxation at omega = 1.9 (solver.omega, removed since: docs/solver.md)
+    blew the default 400-cell disc up within a few steps; so does a platen
+    driven at 100 m/s, 2,500 times the default speed. Before, such a run went
+    on and reported F_c ~ 1e62-1e155 N/m (flagged only 'inertial') wherever
+    the velocities stayed finite numbers, and was refused only where they
+    overflowed, which depends on the machine (an AMD EPYC kept 9.8e62 N/m
+    finite and exited 0). Now a step is refused by a physical bound, a body
+    moving more than its own size, or by a non-finite state, whichever comes
+    first; both give the same error. The test stays machine-independent by
+    asserting that refusal and its cause, never the step it comes at nor the
+    size of the numbers."""
     out = tmp_path / "case.h5"
     for accel in ("none", "momentum"):
-        r = cli("run", "--set", "output.progress=false", "--set", "solver.omega=1.9",
+        r = cli("run", "--set", "output.progress=false", "--set", "loading.velocity=100",
                 "--set", f"solver.acceleration={accel}", "--out", out)
         assert r.exit_code == 1
-        assert "solution diverged at step" in r.output and "solver.omega" in r.output, r.output
+        assert "solution diverged at step" in r.output and "loading rate is too large" in r.output, r.output
     assert no_traceback(r.output)
     assert not out.exists() and tmp_files(tmp_path) == []
 

@@ -241,12 +241,13 @@ def test_assembled_nsgs_with_momentum_repeats_a_default_run_step(tiny_case_file,
 
 def test_an_acceleration_the_assembled_nsgs_lacks_is_refused_by_name(exported_bonds):
     W, q = sparse.identity(2), [0.0, 0.0]
-    with pytest.raises(SolverInputError, match=r"settings.acceleration must be 0 \(none\) or 1 \(momentum\).*2 \(anderson\)"):
-        B.solve_local_problem(W, q, mu=[0.5], acceleration="anderson")
+    # the library's own check, the one of a run's settings (the struct field is a plain int32)
+    with pytest.raises(SolverInputError, match=r"settings.acceleration must be 0 \(none\) or 1 \(momentum\), got 2"):
+        B.solve_local_problem(W, q, mu=[0.5], acceleration=2)
     with pytest.raises(SolverInputError, match="settings.acceleration .* got 7"):
         B.solve_local_problem(W, q, mu=[0.5], acceleration=7)
-    with pytest.raises(ValueError, match="acceleration must be one of none, momentum, anderson, got 'nesterov'"):
-        B.solve_local_problem(W, q, mu=[0.5], acceleration="nesterov")
+    with pytest.raises(ValueError, match="acceleration must be one of none, momentum, got 'anderson'"):
+        B.solve_local_problem(W, q, mu=[0.5], acceleration="anderson")
     with pytest.raises(FclibError, match="acceleration must be one of none, momentum .* got 'anderson'"):
         solve_fclib(exported_bonds[0], acceleration="anderson")
 
@@ -389,8 +390,10 @@ def test_solve_local_problem_refuses_bad_input():
         B.solve_local_problem(sparse.csr_matrix((2, 2)), [0.0, 0.0], mu=[0.5])
     with pytest.raises(SolverInputError, match="mu"):
         B.solve_local_problem(sparse.identity(2), [0.0, 0.0], mu=[-1.0])
-    with pytest.raises(SolverInputError, match="omega"):
-        B.solve_local_problem(sparse.identity(2), [0.0, 0.0], mu=[0.5], omega=2.5)
+    with pytest.raises(SolverInputError, match=r"settings.min_sweeps must be in \[1, max_sweeps\]"):
+        B.solve_local_problem(sparse.identity(2), [0.0, 0.0], mu=[0.5], max_sweeps=3, min_sweeps=4)
+    with pytest.raises(SolverInputError, match="settings.tol must be > 0"):
+        B.solve_local_problem(sparse.identity(2), [0.0, 0.0], mu=[0.5], tol=0.0)
     with pytest.raises(ValueError, match="non-finite"):
         B.solve_local_problem(sparse.identity(2), [np.nan, 0.0], mu=[0.5])
 

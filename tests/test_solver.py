@@ -14,38 +14,16 @@ from rockcd.solver_ext import (
     DRIVE_VELOCITY,
     NumericalError,
     World,
+    make_settings,
     series_columns,
 )
-from rockcd.solver_ext import make_settings as _make_settings
 
 COL = {name: k for k, name in enumerate(series_columns())}
 
-# Every test here runs with both methods for the step's contact problem, and
-# with NSGS's two accelerations (Anderson mixing, momentum): the physics
-# asserted does not depend on the method.
-VARIANTS = {"nsgs": {"method": "nsgs", "acceleration": "none"},
-            "newton": {"method": "newton", "acceleration": "none"},
-            "nsgs+anderson": {"method": "nsgs", "acceleration": "anderson", "anderson_memory": 5},
-            "nsgs+momentum": {"method": "nsgs", "acceleration": "momentum"}}
-_METHOD = {"name": "nsgs"}
-
-
-@pytest.fixture(params=list(VARIANTS), autouse=True)
-def method(request):
-    _METHOD["name"] = request.param
-    yield request.param
-    _METHOD["name"] = "nsgs"
-
-
-def _is_nsgs() -> bool:
-    """NSGS, plain or accelerated (the rigid-to-round-off bounds); not the compliant Newton method."""
-    return VARIANTS[_METHOD["name"]]["method"] == "nsgs"
-
-
-def make_settings(**kw):
-    for key, value in VARIANTS[kw.pop("method", _METHOD["name"])].items():
-        kw.setdefault(key, value)
-    return _make_settings(**kw)
+# Every test runs with the default solver, NSGS with momentum; the ones whose answer the
+# sweeps' path could reach differently run with plain NSGS too (acceleration "none"): the
+# physics asserted does not depend on the acceleration (tests/test_solver_momentum.py).
+BOTH = pytest.mark.parametrize("acceleration", ["none", "momentum"])
 
 CN, CT, DC = 1.0e4, 2.0e4, 0.01  # cohesions [Pa] and debonding distance [m]
 
@@ -61,9 +39,10 @@ def _bonded_pair(drive_dir, l=0.1, mode=DRIVE_VELOCITY, rate=0.05, h=1e-3, **kw)
     return World(s, b.arrays())
 
 
+@BOTH
 @pytest.mark.parametrize("l", [0.1, 0.37])
-def test_bond_in_pure_tension_breaks_at_cn_l_and_dissipates_cn_dc_l(l):
-    w = _bonded_pair((0.0, 1.0), l=l)
+def test_bond_in_pure_tension_breaks_at_cn_l_and_dissipates_cn_dc_l(l, acceleration):
+    w = _bonded_pair((0.0, 1.0), l=l, acceleration=acceleration)
     series, _ = w.advance(400)
     f = series[:, COL["F_driven"]]
     # F_driven is the contact force resisting the drive: here the bond's tension
@@ -94,15 +73,12 @@ def test_bond_below_its_limit_holds_without_motion():
     w = _bonded_pair((0.0, 1.0), l=l, mode=DRIVE_FORCE, rate=0.9 * CN * l / 0.2)
     series, _ = w.advance(200)
     assert np.all(w.bonds()["state"] == 0)
-    # NSGS: rigid to round-off; Newton: its compliance (kappa = 1e-8 of the
-    # contact's own response) may leave a drift far below 1e-6 delta_c
-    assert np.abs(series[:, COL["disp"]]).max() < (1e-12 if _is_nsgs() else 1e-6 * DC)
-    # Newton: the compliance's tiny motion carries the platen's inertia (1e-7 of the load)
-    rtol = 1e-9 if _is_nsgs() else 1e-6
-    np.testing.assert_allclose(series[:, COL["F_driven"]], series[:, COL["F_applied"]], rtol=rtol, atol=1e-9)
+    # rigid to round-off: the platen does not move, and the bond carries the applied force
+    assert np.abs(series[:, COL["disp"]]).max() < 1e-12
+    np.testing.assert_allclose(series[:, COL["F_driven"]], series[:, COL["F_applied"]], rtol=1e-9, atol=1e-9)
 
 
-def _block_on_floor(alpha_deg, mu, h=1e-3):
+def _block_on_floor(alpha_deg, mu, h=1e-3, **kw):
     """A block on a horizontal floor under gravity tilted by alpha: an incline."""
     a = math.radians(alpha_deg)
     b = SceneBuilder()
@@ -110,7 +86,7 @@ def _block_on_floor(alpha_deg, mu, h=1e-3):
     b.add_box((0.0, 0.1), 0.4, 0.2, density=1000.0)
     g = 9.81
     s = make_settings(h=h, gravity=(g * math.sin(a), -g * math.cos(a)), mu=mu, mu_wall=mu, tol=1e-12,
-                      max_sweeps=500, alert=0.01)
+                      max_sweeps=500, alert=0.01, **kw)
     return World(s, b.arrays()), g * (math.sin(a) - mu * math.cos(a))
 
 
@@ -130,18 +106,13 @@ def test_block_on_incline_slides_with_coulomb_acceleration(alpha):
     pose1, vel1 = w.bodies()
     a = (vel1[1, 0] - vel0[1, 0]) / (500 * 1e-3)
     assert a == pytest.approx(a_expected, rel=1e-6)
-    # no tipping of a flat block, stays on the floor (Newton: within what its
-    # compliance lets the two contact points move, kappa = 1e-8 of their response)
-    small = 1e-9 if _is_nsgs() else 1e-8
-    assert abs(vel1[1, 2]) < small
-    assert abs(vel1[1, 1]) < small
+    # no tipping of a flat block, stays on the floor
+    assert abs(vel1[1, 2]) < 1e-9
+    assert abs(vel1[1, 1]) < 1e-9
 
 
-def _column(method=None, n_blocks=4, rate=1e5, shuffle=0, tol=1e-10, max_sweeps=2000, **kw):
-    """A column of bonded square blocks between a fixed base and a force-driven platen
-    (method None: the method this module's tests are parametrized over)."""
-    if method is not None:
-        kw["method"] = method
+def _column(acceleration="momentum", n_blocks=4, rate=1e5, shuffle=0, tol=1e-10, max_sweeps=2000, **kw):
+    """A column of bonded square blocks between a fixed base and a force-driven platen."""
     b = SceneBuilder()
     size = 0.1
     b.add_box((0.0, -0.05), 1.0, 0.1, kind="fixed")
@@ -151,12 +122,14 @@ def _column(method=None, n_blocks=4, rate=1e5, shuffle=0, tol=1e-10, max_sweeps=
         y = size * (k + 1)
         b.add_bond(ids[k], ids[k + 1], (-size / 2, y), (size / 2, y))
     s = make_settings(h=1e-3, drive_mode=DRIVE_FORCE, drive_rate=rate, cn=CN, ct=CN, delta_c=DC,
-                      tol=tol, max_sweeps=max_sweeps, alert=1e-3, shuffle=shuffle, seed=7, **kw)
+                      tol=tol, max_sweeps=max_sweeps, alert=1e-3, shuffle=shuffle, seed=7,
+                      acceleration=acceleration, **kw)
     return World(s, b.arrays())
 
 
-def test_bonded_column_carries_the_load_without_motion_and_reactions_balance():
-    w = _column()
+@BOTH
+def test_bonded_column_carries_the_load_without_motion_and_reactions_balance(acceleration):
+    w = _column(acceleration)
     series, stats = w.advance(300)
     assert stats["converged"].all()
     applied = series[:, COL["F_applied"]]
@@ -185,8 +158,7 @@ def test_every_resting_block_is_held_whether_the_stacks_are_close_or_far_apart(s
     pose, vel = w.bodies()
     free = [2 * i + 1 for i in range(k)]
     assert np.abs(pose[free, 1] - 0.1).max() < 1e-6
-    # (Newton: within what its compliance lets the contacts move, as above)
-    assert np.abs(vel[free]).max() < (1e-9 if _is_nsgs() else 1e-8)
+    assert np.abs(vel[free]).max() < 1e-9
     assert series[-1, COL["F_fixed"]] == pytest.approx(k * rho * 0.2 * 0.2 * g, rel=1e-6)
 
 
@@ -228,39 +200,41 @@ def _residual(row):
     return row[COL["W_ext"]] - row[COL["kinetic"]] - row[COL["W_n"]] - row[COL["W_t"]] - row[COL["W_fric"]]
 
 
+@BOTH
 @pytest.mark.parametrize("case", ["bond", "friction"])
-def test_energy_balance_closes_for_theta_one_half(case):
+def test_energy_balance_closes_for_theta_one_half(case, acceleration):
     if case == "bond":  # drive work goes into opening a bond, then into nothing
-        w = _bonded_pair((0.0, 1.0), l=0.1)
+        w = _bonded_pair((0.0, 1.0), l=0.1, acceleration=acceleration)
         series, _ = w.advance(400)
         assert series[-1, COL["W_n"]] > 0.9 * CN * DC * 0.1
     else:  # gravity work goes into kinetic energy and Coulomb friction
-        w, _ = _block_on_floor(40.0, 0.5)
+        w, _ = _block_on_floor(40.0, 0.5, acceleration=acceleration)
         series, _ = w.advance(400)
         assert series[-1, COL["W_fric"]] > 0.1 * series[-1, COL["W_ext"]] > 0
     scale = np.abs(series[:, COL["W_ext"]]).max()
     assert np.abs([_residual(r) for r in series]).max() <= 1e-9 * scale
 
 
-def _run_twice(shuffle):
+def _run_twice(shuffle, acceleration):
     out = []
     for _ in range(2):
-        w = _column(rate=5e6, shuffle=shuffle)
+        w = _column(acceleration, rate=5e6, shuffle=shuffle)
         series, stats = w.advance(50)
         out.append((series.tobytes(), stats.tobytes(), w.bodies()[0].tobytes()))
     return out
 
 
+@BOTH
 @pytest.mark.parametrize("shuffle", [0, 1])
-def test_same_scene_gives_bit_identical_results(shuffle):
-    a, b = _run_twice(shuffle=shuffle)
+def test_same_scene_gives_bit_identical_results(shuffle, acceleration):
+    a, b = _run_twice(shuffle, acceleration)
     assert a == b
 
 
 def test_a_velocity_driven_platen_pressed_into_a_bonded_base_is_an_error_naming_the_bond():
     # neither body moves under the bond's impulse: in tension the law's cut-off decides it (the
-    # bonded-pair tests above), in compression no finite impulse does. NSGS divided by W_cc = 0 and
-    # reported a divergence, the Newton method returned a zero impulse; both now say what is wrong
+    # bonded-pair tests above), in compression no finite impulse does (NSGS divided by W_cc = 0
+    # and reported a divergence): the error says what is wrong
     w = _bonded_pair((0.0, -1.0))
     with pytest.raises(NumericalError, match=r"bond point 0 joins a fixed body and the velocity-driven platen, "
                                              r"which the drive presses together at step 0"):

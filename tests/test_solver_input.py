@@ -1,8 +1,8 @@
 """The C++ solver's input checks at its C boundary: bad arrays, shapes, types,
 polygons, masses, bonds and settings give a clear error naming what is wrong.
 
-They test the boundary, not a method of the step problem, so they run once
-(tests/test_solver.py runs its physics under every method and acceleration).
+They test the boundary, not the sweeps, so they run once, with the default
+solver (tests/test_solver.py runs the physics).
 """
 
 import numpy as np

@@ -1,6 +1,5 @@
-"""The two methods for a step's contact problem against each other and
-against hand-solved values; the settings' single source of defaults; the
-struct layouts; a golden hash of one small run."""
+"""The settings' Python tables against the library's defaults; the struct layouts the binding
+checks; a golden hash of one small run (plain NSGS and the default momentum)."""
 
 import ctypes as C
 import hashlib
@@ -8,95 +7,49 @@ import hashlib
 import numpy as np
 import pytest
 
+from rockcd.core import settings as S
 from rockcd.core.config import field_spec
+from rockcd.core.config.fields import ACCELERATION_CHOICES, SOLVER_DEFAULTS
+from rockcd.solver_ext import binding, default_settings
 from test_solver import _column
 
-from rockcd.core.scene import SceneBuilder
-from rockcd.solver_ext import DRIVE_FORCE, DRIVE_VELOCITY, World, binding, default_settings, make_settings, series_columns
 
-COL = {name: k for k, name in enumerate(series_columns())}
-CN, CT, DC = 1.0e4, 2.0e4, 0.01
-
-
-
-
-def test_both_methods_carry_a_centred_load_through_every_interface():
-    # a centred vertical load F on a column: every interface carries F in
-    # compression (unique, hand-solved); how its two points share it is not
-    # unique in a rigid assembly and differs between the methods (docs/solver.md)
-    totals = {}
-    for method in ("nsgs", "newton"):
-        w = _column(method)
-        series, stats = w.advance(100)
-        assert stats["converged"].all()
-        assert stats["fallback"].sum() == 0
-        F = series[-1, COL["F_applied"]]
-        totals[method] = w.bonds()["force"][:, :, 0].sum(axis=1)  # (n_bonds, 2 points, (r_n, r_t) / h)
-        np.testing.assert_allclose(np.abs(totals[method]), F, rtol=1e-6)
-        np.testing.assert_allclose(series[:, COL["F_fixed"]], series[:, COL["F_applied"]], rtol=1e-6)
-    np.testing.assert_allclose(totals["newton"], totals["nsgs"], rtol=1e-6)
-
-
-@pytest.mark.parametrize("drive_dir,limit", [((0.0, 1.0), CN), ((1.0, 0.0), CT)])
-def test_single_bond_breaks_at_the_same_load_and_energy_with_both_methods(drive_dir, limit):
-    # one bond of length l pulled (tension) or sheared: the peak force is the
-    # strength C l and the dissipated energy C delta_c l, whatever the method
-    out = {}
-    l = 0.1
-    for method in ("nsgs", "newton"):
-        b = SceneBuilder()
-        base = b.add_box((0.0, -0.05), l, 0.1, kind="fixed")
-        top = b.add_box((0.0, 0.05), l, 0.1, kind="driven", mass=1.0)
-        b.add_bond(base, top, (-l / 2, 0.0), (l / 2, 0.0))
-        s = make_settings(h=1e-3, drive_mode=DRIVE_VELOCITY, drive_rate=0.05, drive_ramp=0.0, drive_dir=drive_dir,
-                          cn=CN, ct=CT, delta_c=DC, tol=1e-10, method=method)
-        w = World(s, b.arrays())
-        series, _ = w.advance(400)
-        out[method] = series
-        assert np.abs(series[:, COL["F_driven"]]).max() == pytest.approx(limit * l, rel=1e-9)
-        energy = series[-1, COL["E_n"]] + series[-1, COL["E_t"]]
-        assert energy == pytest.approx(limit * DC * l, rel=1e-12)
-    np.testing.assert_allclose(out["newton"][:, COL["disp"]], out["nsgs"][:, COL["disp"]], rtol=0, atol=1e-9)
-
-
-def test_a_newton_step_that_does_not_terminate_is_finished_by_nsgs_and_counted():
-    # a cap of one iteration cannot settle the column's friction and bond states
-    w = _column("newton", max_iterations=1, tol=1e-8)
-    series, stats = w.advance(30)
-    assert stats["fallback"].sum() > 0
-    assert stats["converged"].all()  # the NSGS fallback converged
-    ref_series, _ = _column("nsgs", tol=1e-8).advance(30)
-    np.testing.assert_allclose(series[:, COL["F_fixed"]], ref_series[:, COL["F_fixed"]], rtol=1e-6)
-
-
-def test_unknown_method_is_refused_by_name():
-    with pytest.raises(ValueError, match="method"):
-        make_settings(method="apgd")
-    with pytest.raises(ValueError, match="method"):
-        World(make_settings(method=7), _column("nsgs")._scene)
-
-
-def test_solver_defaults_are_the_documented_ones():
-    # one source (rcd_default_settings, which the schema reads): the values docs/config.md and
-    # docs/run.md quote, chosen by the convergence study (h = 4 ms, tol 3e-5, cap 5,000)
+def test_the_python_tables_of_solver_defaults_are_the_librarys():
+    # the config imports without the library, so it writes the defaults of its solver keys out
+    # (SOLVER_DEFAULTS), and the settings it fixes (core/settings.py) are passed by name: both
+    # must be the values of rcd_default_settings(), which direct users of the library get
     d = default_settings()
-    assert (d["h"], d["tol"], d["max_sweeps"], d["theta"], d["omega"], d["gap_correction"]) == \
-        (4e-3, 3e-5, 5000, 0.5, 1.0, 0.2)
-    assert d["method"] == binding.METHODS["nsgs"] and d["warm_start"] == 2
-    assert (field_spec("solver.h").default, field_spec("solver.method").default) == (4e-3, "nsgs")
+    assert {k: d[k] for k in ("h", "tol", "max_sweeps")} == {k: SOLVER_DEFAULTS[k] for k in ("h", "tol", "max_sweeps")}
+    assert binding.ACCELERATION_NAMES[d["acceleration"]] == SOLVER_DEFAULTS["acceleration"]
+    assert (d["theta"], d["min_sweeps"], d["warm_start"], d["gap_correction"]) == \
+        (S.THETA, S.MIN_SWEEPS, S.WARM_START, S.GAP_CORRECTION)
+    # the values docs/config.md and docs/run.md quote, chosen by the convergence study
+    assert (d["h"], d["tol"], d["max_sweeps"], d["theta"], d["gap_correction"]) == (4e-3, 3e-5, 5000, 0.5, 0.2)
+    assert d["warm_start"] == binding.WARM_EXTRAPOLATED == 2
+    assert (field_spec("solver.h").default, field_spec("solver.acceleration").default) == (4e-3, "momentum")
+    assert field_spec("solver.acceleration").choices == ACCELERATION_CHOICES
 
 
-def test_ctypes_structs_have_the_c_sizes():
+def test_the_binding_checks_every_struct_of_the_header_and_refuses_a_layout_drift(monkeypatch):
+    # lib() has compared every size already (a mismatch would have raised): what can still fail is
+    # a struct of the header the binding does not check, or a check that lets a drift through
     L = binding.lib()
-    for k, (name, cls) in binding._struct_sizes().items():
-        assert L.rcd_sizeof(k) == C.sizeof(cls), name
-    assert L.rcd_sizeof(99) == -1
+    sizes = binding._struct_sizes()
+    assert sorted(sizes) == list(range(len(sizes)))
+    assert L.rcd_sizeof(len(sizes)) == -1 and L.rcd_sizeof(-1) == -1  # no struct left out
+
+    class Grown(C.Structure):
+        _fields_ = [*binding.LocalStats._fields_, ("extra", C.c_double)]
+
+    monkeypatch.setattr(binding, "_struct_sizes", lambda: {**sizes, 6: ("rcd_local_stats", Grown)})
+    with pytest.raises(OSError, match=r"disagree on struct layouts \(rcd_local_stats: C 16 bytes, ctypes 24\)"):
+        binding._check_sizes(L, "librockcd_solver.so")
 
 
 def _golden_run(variant="nsgs"):
-    """A fixed tiny run: 4-block column, shuffled order (seed 7), 60 steps, plain NSGS or
-    NSGS with momentum (the default)."""
-    w = _column(variant, rate=5e6, shuffle=1)
+    """A fixed tiny run: 4-block column, shuffled order (seed 7), 60 steps, plain NSGS ('nsgs') or
+    NSGS with momentum (the default, 'nsgs+momentum')."""
+    w = _column({"nsgs": "none", "nsgs+momentum": "momentum"}[variant], rate=5e6, shuffle=1)
     series, stats = w.advance(60)
     pose, vel = w.bodies()
     bonds = w.bonds()
@@ -125,28 +78,3 @@ def test_golden_hash_of_a_small_run(variant):
     from rockcd.core.config.case import RESULTS_VERSION
 
     assert _golden_run(variant) == GOLDEN[RESULTS_VERSION][variant]
-
-
-def test_balance_tol_stops_nsgs_only_once_the_platens_forces_balance():
-    # a loose Quad tolerance alone leaves the column's two platen reactions
-    # apart; with balance_tol every step goes on until they agree within it
-    loose = _column("nsgs", tol=1e-2, rate=1e6)
-    s_loose, st_loose = loose.advance(50)
-    gap_loose = np.abs(s_loose[:, COL["F_driven"]] - s_loose[:, COL["F_fixed"]])
-    tol_n = 0.05 * gap_loose.max()
-    tight = _column("nsgs", tol=1e-2, rate=1e6, balance_tol=tol_n)
-    s_tight, st_tight = tight.advance(50)
-    gap = np.abs(s_tight[:, COL["F_driven"]] - s_tight[:, COL["F_fixed"]])
-    # a step whose cells really accelerate (the gap correction moves them) has
-    # an imbalance no sweep removes: it hits the cap and counts as not converged
-    conv = st_tight["converged"] == 1
-    assert conv.mean() > 0.8
-    assert gap[conv].max() <= tol_n * (1 + 1e-9)
-    assert np.all(st_tight["sweeps"][~conv] == 2000)
-    np.testing.assert_allclose(st_tight["residual"], gap, rtol=1e-9, atol=1e-12 * tol_n)
-    assert st_tight["sweeps"].sum() > st_loose["sweeps"].sum()
-
-
-def test_negative_balance_tol_is_refused():
-    with pytest.raises(ValueError, match="balance_tol"):
-        World(make_settings(balance_tol=-1.0), _column("nsgs")._scene)

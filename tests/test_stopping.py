@@ -1,4 +1,4 @@
-"""The size-aware stopping rule (solver.tol_ref_cells, solver.tol_exponent): the
+"""The size-aware stopping rule (solver.tol_ref_cells; tol * tol_ref_cells / N): the
 mapping from a disc's cell count to its Quad tol, its validation, and that the
 scaled tol is the one the solver stops at (docs/accuracy.md, "Stopping rule
 against sample size")."""
@@ -13,17 +13,15 @@ from rockcd.core.settings import scaled_tol, solver_settings
 TINY = ["sample.n_cells=40", "sample.exact_cells=true", "output.progress=false"]
 
 
-@pytest.mark.parametrize("n, ref, p, want", [
-    (6400, 400, 1.0, 3e-5 / 16),   # 16 times the cells, 1/n: 16 times tighter
-    (1600, 400, 1.0, 3e-5 / 4),
-    (6400, 400, 0.5, 3e-5 / 4),    # 1/sqrt(n): the disc's width in cells, 4 times wider
-    (1600, 400, 0.5, 3e-5 / 2),
-    (400, 400, 1.0, 3e-5),         # the reference size keeps its tol
-    (100, 400, 1.0, 3e-5),         # a smaller disc is never loosened
-    (6400, None, 1.0, 3e-5),       # off
+@pytest.mark.parametrize("n, ref, want", [
+    (6400, 400, 3e-5 / 16),   # 16 times the cells, 1/n: 16 times tighter
+    (1600, 400, 3e-5 / 4),
+    (400, 400, 3e-5),         # the reference size keeps its tol
+    (100, 400, 3e-5),         # a smaller disc is never loosened
+    (6400, None, 3e-5),       # off
 ])
-def test_scaled_tol_maps_the_cell_count_to_the_tolerance(n, ref, p, want):
-    assert scaled_tol(3e-5, n, ref, p) == pytest.approx(want, rel=1e-14)
+def test_scaled_tol_maps_the_cell_count_to_the_tolerance(n, ref, want):
+    assert scaled_tol(3e-5, n, ref) == pytest.approx(want, rel=1e-14)
 
 
 def test_scaled_tol_needs_a_cell_count_when_on():
@@ -36,8 +34,7 @@ def test_scaled_tol_needs_a_cell_count_when_on():
 @pytest.mark.parametrize("override, words", [
     ("solver.tol_ref_cells=0", "solver.tol_ref_cells: out of range"),
     ("solver.tol_ref_cells=1.5", "solver.tol_ref_cells: wrong type"),
-    ("solver.tol_exponent=0", "solver.tol_exponent: out of range"),
-    ("solver.tol_exponent=3", "solver.tol_exponent: out of range"),
+    ("solver.tol_exponent=0.5", "solver.tol_exponent: unknown key"),   # fixed at 1 (docs/solver.md)
 ])
 def test_bad_rule_settings_are_refused_naming_the_key(override, words):
     with pytest.raises(ConfigError, match=words):
@@ -57,7 +54,7 @@ def test_the_rule_is_on_by_default_and_off_with_null():
 def test_the_settings_struct_carries_the_scaled_tol():
     cfg = load_case(None, ["solver.tol=1e-4", "solver.tol_ref_cells=400"])
     assert solver_settings(cfg, 0.05, 1.0, 1600).tol == pytest.approx(2.5e-5, rel=1e-14)
-    cfg = load_case(None, ["solver.tol=1e-4", "solver.tol_ref_cells=400", "solver.tol_exponent=0.5"])
+    cfg = load_case(None, ["solver.tol=1e-4", "solver.tol_ref_cells=800"])
     assert solver_settings(cfg, 0.05, 1.0, 1600).tol == pytest.approx(5e-5, rel=1e-14)
 
 

@@ -23,9 +23,6 @@ DEFAULT_ACCURACY_GRID: dict[str, list] = {
     RATE: ["*2", "*0.5"],
     "solver.tol": ["*10", "*3", "*0.1"],
     "solver.max_sweeps": [100, 300, 1000],
-    "solver.omega": [0.8, 1.2],
-    "solver.warm_start": [False],
-    "solver.extrapolate": [False],
 }
 # the most refined run every variant is measured against
 DEFAULT_REFERENCE: dict[str, Any] = {"solver.h": "*0.25", RATE: "*0.5", "solver.tol": "*0.1",

@@ -1,13 +1,12 @@
 """The stability map (docs/accuracy.md): where contact dynamics stops being trustworthy.
 
-Five parts: (a) time step x loading rate (inertia, the quasi-static limit),
+Four parts: (a) time step x loading rate (inertia, the quasi-static limit),
 (b) tolerance x sweep cap (a rigid assembly turning "elastic"), (c) bond
 ductility down to very brittle (the spread of F_c over contact orderings and
-sample seeds), (d) Jacobi against Gauss-Seidel with relaxation, (e) the step
-method against the sample size, and against the state of the run (intact up
-to t_c, fragmented after it: the share of steps a method hands to NSGS). Each part
-states its criterion of "trustworthy" (:data:`CRITERIA`) and where the
-boundary lies; rockcd.core.flags turns the boundaries into a-priori flags.
+sample seeds), (d) the sample size (the case's solver against its own
+tightened reference at each size). Each part states its criterion of
+"trustworthy" (:data:`CRITERIA`) and where the boundary lies;
+rockcd.core.flags turns the boundaries into a-priori flags.
 """
 
 from __future__ import annotations
@@ -38,18 +37,12 @@ STABILITY_GRID: dict[str, list] = {
     "delta_c": [0.01, 0.003, 0.001, 0.0003],
     "orderings": [4],   # shuffled contact orders (order_seed 0..k-1) besides the fixed one
     "seeds": [3],       # further sample seeds (sample.seed + 1 .. + k), fixed order
-    # (d) Jacobi against Gauss-Seidel
-    "omega": [1.0, 0.8, 0.6, 0.4, 0.2],
-    # (e) the step method x the sample size: a method is a solver.method value ('nsgs' has the
-    # default acceleration, momentum), or overrides KEY=V joined by '+' (plain NSGS:
-    # "solver.acceleration=none")
-    "methods": ["solver.acceleration=none", "nsgs", "newton"],
+    # (d) the sample size
     "sizes": [60, 150, 400],
 }
 PARTS = {"a": "time step x loading rate (inertia)", "b": "tolerance x sweep cap (early stop)",
-         "c": "bond ductility: spread over orderings and seeds", "d": "Jacobi vs Gauss-Seidel, relaxation",
-         "e": "step method x sample size (and intact / fragmented)"}
-REF_TOL = 0.1            # (e): the reference of a size is the base case's solver at this share of its tol...
+         "c": "bond ductility: spread over orderings and seeds", "d": "sample size"}
+REF_TOL = 0.1            # (d): the reference of a size is the base case's solver at this share of its tol...
 REF_CAP = 4              # ...with this many times its sweep cap
 TRUST_DF = 0.02          # |dF_c| below this vs the part's reference...
 TRUST_KINETIC = 0.05     # ...kinetic energy below this share of the external work at F_c...
@@ -62,20 +55,9 @@ CRITERIA = {
          "steps up to F_c at the sweep cap",
     "c": f"range of F_c over the contact orderings < {TRUST_SPREAD:.0%} of their mean (the seed spread is the "
          "sample's own scatter, reported beside it)",
-    "d": f"|F_c / F_c(Gauss-Seidel, omega = 1) - 1| < {TRUST_DF:.0%}, at most {TRUST_NONCONV:.0%} of the steps "
-         "at the sweep cap, no divergence",
-    "e": f"|F_c / F_c(the base solver at {REF_TOL:g} tol, {REF_CAP} x the cap, same sample) - 1| < {TRUST_DF:.0%} and at most "
-         f"{TRUST_NONCONV:.0%} of the steps up to F_c at the sweep cap; a method that hands most of its steps to "
-         "NSGS (fallback) is trusted only through NSGS, which the fallback shares say",
+    "d": f"|F_c / F_c(the base solver at {REF_TOL:g} tol, {REF_CAP} x the cap, same sample) - 1| < {TRUST_DF:.0%} "
+         f"and at most {TRUST_NONCONV:.0%} of the steps up to F_c at the sweep cap",
 }
-
-
-def method_overrides(spec: str) -> dict:
-    """A part (e) method: 'nsgs' / 'newton' (a solver.method value) or 'KEY=V+KEY=V' overrides (as --set)."""
-    from rockcd.core.config.overrides import parse_overrides
-
-    spec = str(spec).strip()
-    return dict(parse_overrides(spec.split("+"))) if "=" in spec else {"solver.method": spec}
 
 
 STABILITY_BASE = {"sample.n_cells": 150, "sample.exact_cells": True, "output.progress": False}
@@ -96,8 +78,7 @@ def _stability_jobs(base, sample, grid: Mapping[str, list], parts: str):
     if "b" in parts:
         for tol in g["tol"]:
             for ms in g["max_sweeps"]:
-                c = base.with_overrides({"solver.tol": tol, "solver.max_sweeps": int(ms),
-                                         "solver.min_sweeps": min(base.solver.min_sweeps, int(ms))})
+                c = base.with_overrides({"solver.tol": tol, "solver.max_sweeps": int(ms)})
                 jobs.append(({"part": "b", "variant": f"tol={tol:g} max_sweeps={int(ms)}"}, c, sample))
     if "c" in parts:
         k_ord = int(g["orderings"][0])
@@ -126,23 +107,14 @@ def _stability_jobs(base, sample, grid: Mapping[str, list], parts: str):
                     jobs.append(({"part": "c", "variant": f"delta_c={dc:g} h={base.solver.h:g} {name}",
                                   "group": "order_case_h", "replicate": j}, c, sample))
     if "d" in parts:
-        for jac in (False, True):
-            for om in g["omega"]:
-                c = base.with_overrides({"solver.jacobi": jac, "solver.omega": om})
-                name = "Jacobi" if jac else "Gauss-Seidel"
-                jobs.append(({"part": "d", "variant": f"{name} omega={om:g}"}, c, sample))
-    if "e" in parts:
-        specs = [(str(m), method_overrides(m)) for m in g["methods"]]   # bad specs refused before any run
         for n in g["sizes"]:
             cn = base.with_overrides({"sample.n_cells": int(n)})
             smp = sample if int(n) == sample.n_cells else load_or_generate_sample(cn)
             ref = cn.with_overrides({"solver.tol": REF_TOL * base.solver.tol,
                                      "solver.max_sweeps": REF_CAP * base.solver.max_sweeps})
-            jobs.append(({"part": "e", "variant": f"reference n={int(n)}", "cells": smp.n_cells,
-                          "method_spec": "reference"}, ref, smp))
-            for name, over in specs:
-                jobs.append(({"part": "e", "variant": f"{name} n={int(n)}", "cells": smp.n_cells,
-                              "method_spec": name}, cn.with_overrides(over), smp))
+            jobs.append(({"part": "d", "variant": f"reference n={int(n)}", "cells": smp.n_cells,
+                          "role": "reference"}, ref, smp))
+            jobs.append(({"part": "d", "variant": f"n={int(n)}", "cells": smp.n_cells, "role": "case"}, cn, smp))
     return jobs
 
 
@@ -204,21 +176,13 @@ def _finish_stability(rows: list[dict], grid: Mapping[str, list]) -> None:
             rng = rgh if r["group"] == "order_case_h" else rg
             r["trusted"] = bool(math.isfinite(rng) and rng < TRUST_SPREAD and not r.get("error"))
     d = [r for r in rows if r["part"] == "d"]
-    gs = [r for r in d if not r["solver.jacobi"] and r["solver.omega"] == 1.0 and math.isfinite(r["F_c"])]
-    if gs:
-        ref = gs[0]
-        for r in d:
-            r["reference"] = ref["variant"]
-            r["dF_c"] = math.nan if r.get("diverged") else _rel(r["F_c"], ref["F_c"])
-            r["trusted"] = _trusted(math.isfinite(r["dF_c"]) and abs(r["dF_c"]) < TRUST_DF, r, nonconv=True)
-    e = [r for r in rows if r["part"] == "e"]
-    for n in sorted({r["cells"] for r in e}):
-        grp = [r for r in e if r["cells"] == n]
-        ref = next((r for r in grp if r["method_spec"] == "reference" and math.isfinite(r["F_c"])), None)
+    for n in sorted({r["cells"] for r in d}):
+        grp = [r for r in d if r["cells"] == n]
+        ref = next((r for r in grp if r["role"] == "reference" and math.isfinite(r["F_c"])), None)
         for r in grp:
             r["reference"] = ref["variant"] if ref else ""
             r["dF_c"] = _rel(r["F_c"], ref["F_c"]) if ref and not r.get("diverged") else math.nan
-            r["trusted"] = (r["method_spec"] == "reference"
+            r["trusted"] = (r["role"] == "reference"
                             or _trusted(math.isfinite(r["dF_c"]) and abs(r["dF_c"]) < TRUST_DF, r, nonconv=True))
     for r in rows:
         r.setdefault("dF_c", math.nan)
@@ -276,25 +240,19 @@ def stability_boundaries(rows: Sequence[Mapping]) -> list[dict]:
             ok_dc = [r["delta_c"] for r in good if r["group"] == "order"]
             rec["boundary"] = (f"smallest trusted delta_c {min(ok_dc):g} m; " if ok_dc else "no delta_c trusted; ") + \
                 "; ".join(lines)
-        elif part == "e":
+        else:
             rec["boundary"] = "; ".join(
                 f"{r['variant']}: " + ("ERROR" if r.get("error") else
                                        f"dF_c={100 * r['dF_c']:+.1f}% cpu={r['cpu_s']:.1f}s "
-                                       f"sweeps/step={r['sweeps_per_step']:.0f} fallback up to t_c "
-                                       f"{100 * r['fallback_before_c']:.0f}% / after {100 * r['fallback_after_c']:.0f}%")
-                for r in rs if r["method_spec"] != "reference")
-        else:
-            rec["boundary"] = "; ".join(
-                f"{r['variant']}: " + ("DIVERGED" if r.get("diverged") else f"dF_c={100 * r['dF_c']:+.1f}%") + f" nonconv={100 * r['nonconverged_fraction']:.0f}% "
-                f"sweeps/step={r['sweeps_per_step']:.0f}" + (f" {r['error']}" if r.get("error") else "")
-                for r in rs)
+                                       f"sweeps/step={r['sweeps_per_step']:.0f}")
+                for r in rs if r["role"] != "reference")
         rec["trusted"] = names(good)
         rec["untrusted"] = names(bad)
         out.append(rec)
     return out
 
 
-def stability_study(base=None, grid: Mapping[str, list] | None = None, parts: str = "abcde", n_jobs: int = 2,
+def stability_study(base=None, grid: Mapping[str, list] | None = None, parts: str = "abcd", n_jobs: int = 2,
                     progress=True) -> tuple[list[dict], list[dict]]:
     """Run the stability map; (rows, boundaries). base: a CaseConfig (default: STABILITY_BASE)."""
 
@@ -381,46 +339,20 @@ def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
                         label="range over orderings, the case's h")
             ax.axhline(100 * TRUST_SPREAD, color="0.4", ls=":", lw=1, label="criterion")
             _loglog(ax, "δ_c [m]", "spread of F_c [% of mean]", f"(c) {PARTS['c']}")
-        elif p == "e":
-            for k, name in enumerate(dict.fromkeys(r["method_spec"] for r in rs)):
-                sel = sorted((r for r in rs if r["method_spec"] == name and not r.get("error")),
-                             key=lambda r: r["cells"])
+        else:
+            for role in ("reference", "case"):
+                sel = sorted((r for r in rs if r["role"] == role and not r.get("error")), key=lambda r: r["cells"])
                 if not sel:
                     continue
-                x = [r["cells"] for r in sel]
-                ref = name == "reference"
-                ax.plot(x, [r["cpu_s"] for r in sel], ":" if ref else "o-", color="k" if ref else f"C{k}",
-                        label=name)
+                ref = role == "reference"
+                ax.plot([r["cells"] for r in sel], [r["cpu_s"] for r in sel], ":" if ref else "o-",
+                        color="k" if ref else "C0", label="reference (tol / 10, 4 x the cap)" if ref else "the case")
                 for r in sel:
-                    if ref:
-                        continue
-                    ax.annotate(f"{100 * r['dF_c']:+.1f}%" + (f"\nfb {100 * r['fallback_before_c']:.0f}%"
-                                                             if r["fallback_before_c"] > 0 else "")
-                                + ("" if r["trusted"] else " ✗"), (r["cells"], r["cpu_s"]), fontsize=7,
-                                textcoords="offset points", xytext=(4, -10 - 8 * k))
-            _loglog(ax, "cells", "CPU time of the run [s]", f"(e) {PARTS['e']}\nlabels: ΔF_c vs the size's "
-                    "reference, fb = steps handed to NSGS up to t_c; ✗ untrusted")
-        else:
-            labels = [r["variant"].replace("Gauss-Seidel", "GS").replace(" omega=", "\nω=") for r in rs]
-            x = np.arange(len(rs))
-            df = [100 * r["dF_c"] if math.isfinite(r["dF_c"]) else 0.0 for r in rs]
-            colors = ["C0" if r["trusted"] else "C3" for r in rs]
-            ax.bar(x, df, color=colors)
-            ax.axhline(0, color="0.3", lw=0.6)
-            ax.set_xticks(x, labels, fontsize=7)
-            ax.set_ylabel("ΔF_c vs Gauss-Seidel ω=1 [%] (red: untrusted)")
-            lo_y = min(min(df), -5.0)
-            ax.set_ylim(1.15 * lo_y, max(5.0, max(df) * 1.2))
-            for k, r in enumerate(rs):
-                txt = "DIVERGED" if r.get("diverged") else f"{100 * r['nonconverged_fraction']:.0f}% at cap"
-                ax.text(k, 0.55 * lo_y if r.get("diverged") else min(df[k], 0) - 0.03 * abs(lo_y), txt,
-                        rotation=90, ha="center", va="top" if not r.get("diverged") else "center", fontsize=7)
-            ax2 = ax.twinx()
-            ax2.plot(x, [r["sweeps_per_step"] for r in rs], "k.-", label="sweeps / step (right)")
-            ax2.set_yscale("log")
-            ax2.set_ylabel("mean sweeps per step")
-            ax2.legend(fontsize=7, loc="lower right")
-            ax.set_title(f"(d) {PARTS['d']}", fontsize=9)
+                    if not ref:
+                        ax.annotate(f"{100 * r['dF_c']:+.1f}%" + ("" if r["trusted"] else " ✗"),
+                                    (r["cells"], r["cpu_s"]), fontsize=7, textcoords="offset points", xytext=(4, -10))
+            _loglog(ax, "cells", "CPU time of the run [s]", f"(d) {PARTS['d']}\nlabels: ΔF_c vs the size's "
+                    "reference; ✗ untrusted")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)

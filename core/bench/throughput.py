@@ -70,7 +70,7 @@ def measure_rate(n: int, steps: int, sweeps: int, repeats: int,
     points = 0
     for _ in range(repeats):
         s = make_settings(h=1e-3, drive_mode=DRIVE_FORCE, drive_rate=1e6, tol=1e-300, max_sweeps=sweeps,
-                          alert=1e-4, record_every=1000)
+                          alert=1e-4)
         with World(s, arrays) as w:
             w.advance(2)  # contacts detected, impulses warm
             t0 = clock()

@@ -29,8 +29,7 @@ RATE = "rate"   # grid alias: loading.velocity (velocity mode) or loading.force_
 RESULT_KEYS = ("F_c", "sigma_c_over_Cn", "Ec_over_2gamma_d", "Z_star", "t_c", "steps", "sweeps",
                "contact_updates", "wall_s", "nonconverged_fraction", "kinetic_ratio_at_Fc")
 SETTING_KEYS = ("solver.h", "loading.mode", "loading.velocity", "loading.force_rate", "solver.tol",
-                "solver.max_sweeps", "solver.omega", "solver.warm_start", "solver.extrapolate", "solver.jacobi",
-                "solver.shuffle", "solver.order_seed", "sample.seed", "solver.method")
+                "solver.max_sweeps", "solver.acceleration", "solver.shuffle", "solver.order_seed", "sample.seed")
 
 
 # ---------------------------------------------------------------------------
@@ -74,7 +73,7 @@ def _parse_scalar(text: str) -> Any:
 
 
 def parse_grid_option(items: Iterable[str]) -> dict[str, list]:
-    """``["solver.h=0.002,*2", "solver.warm_start=false"]`` -> {key: [values]} (raises ValueError)."""
+    """``["solver.h=0.002,*2", "solver.shuffle=true"]`` -> {key: [values]} (raises ValueError)."""
     out: dict[str, list] = {}
     for item in items:
         if "=" not in item:
@@ -109,7 +108,7 @@ def _run_one(meta: dict, cfg_dict: dict, sample) -> dict:
         row.update({k: math.nan for k in RESULT_KEYS})
         row.update(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0, flags="",
                    error=f"{type(exc).__name__}: {exc}", sweeps_per_step=math.nan, median_error=math.nan,
-                   max_error=math.nan, fallback_before_c=math.nan, fallback_after_c=math.nan, warnings="",
+                   max_error=math.nan, warnings="",
                    diverged=True)
         return row
     # numerical warnings (an overflow of the poses) are evidence of a diverging solver: kept, not shown
@@ -121,11 +120,6 @@ def _run_one(meta: dict, cfg_dict: dict, sample) -> dict:
     row["cpu_s"] = time.process_time() - c0   # this process's CPU time: robust to other jobs on the machine
     st = r.stats
     row["sweeps_per_step"] = float(np.mean(st["sweeps"])) if len(st) else math.nan
-    # the share of steps the Newton method handed to NSGS, up to t_c (intact) and after it (fragmented)
-    k_c = int(round(s["t_c"] / cfg.solver.h)) if s.get("t_c") is not None and len(st) else len(st)
-    fb = np.asarray(st["fallback"], float) if len(st) else np.zeros(0)
-    row["fallback_before_c"] = float(fb[:k_c].mean()) if k_c > 0 else 0.0
-    row["fallback_after_c"] = float(fb[k_c:].mean()) if len(fb) > k_c else 0.0
     err = np.asarray(st["error"], float) if len(st) else np.zeros(0)
     err = err[np.isfinite(err)]
     row["median_error"] = float(np.median(err)) if len(err) else math.nan
@@ -139,7 +133,7 @@ def _run_one(meta: dict, cfg_dict: dict, sample) -> dict:
 def diverged(row: Mapping, cfg) -> bool:
     """A blown-up run: the poses overflowed, the sample never carried a load, or the kinetic energy
     at F_c exceeds the work the platens did (energy a passive, dissipative assembly cannot have:
-    the solver made it; seen with Jacobi and momentum, F_c ~1e28 N/m in 6 steps)."""
+    the solver made it)."""
     d = cfg.sample.diameter
     k = row.get("kinetic_ratio_at_Fc", math.nan)
     return bool("overflow" in row.get("warnings", "") or not math.isfinite(row["F_c"])

@@ -173,13 +173,14 @@ Several keys accept `null`, meaning "derive it": `sample.file` (generate the
 sample), `sample.bond_length` (from the eta = 1 sample of `n_cells` cells),
 `material.delta_c` (2 gamma / C_n), `loading.platen_mass` (the sample's
 mass), `loading.max_time` (20 times the expected failure time), `loading.failure_speed` (the reaction-drop rule only),
-`solver.alert` (a fraction of the mean cell size), `execution.scheduler`
+`solver.post_failure_sweeps` (`solver.max_sweeps`), `solver.tol_ref_cells` (the same tol at every size), `execution.scheduler`
 (a local Dask cluster), `execution.out_dir` (`results/<name>`),
 `execution.name` (the config file's stem).
 
 ## Rules across keys
 
-- `solver.min_sweeps` must not exceed `solver.max_sweeps`.
+- In velocity mode `loading.failure_speed` must exceed `loading.velocity`.
+- `material.ct / material.cn` must lie in [1e-4, 1e4].
 - `sample.exact_cells: true` and a `sample.bond_length` exclude each other.
 
 ## All keys

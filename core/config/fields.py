@@ -17,17 +17,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 from rockcd.core.config.errors import ConfigError, Issue, _Bad, _fmt_num, _show, _suggest, _typename
-from rockcd.solver_ext.binding import ACCELERATION_NAMES as _SOLVER_ACCELERATION_NAMES
-from rockcd.solver_ext.binding import ACCELERATIONS as _SOLVER_ACCELERATIONS
-from rockcd.solver_ext.binding import METHODS as _SOLVER_METHODS
-from rockcd.solver_ext.binding import default_settings as _solver_defaults
 
-# The solver's defaults have one source, the C library's rcd_default_settings():
-# the solver section of the schema reads them from here.
-_C = _solver_defaults()
-_C_METHOD = {v: k for k, v in _SOLVER_METHODS.items()}[_C["method"]]
-_C_ACCEL = _SOLVER_ACCELERATION_NAMES[_C["acceleration"]]
-_METHOD_NAMES, _ACCEL_NAMES = tuple(_SOLVER_METHODS), tuple(_SOLVER_ACCELERATIONS)  # the binding's choices
+# The defaults of the solver keys, as the C library's rcd_default_settings() gives them. Written
+# out, so that the config imports without loading the compiled library; a test
+# (tests/test_solver_methods.py) holds this table against the library's.
+SOLVER_DEFAULTS: dict[str, Any] = {"h": 4e-3, "tol": 3e-5, "max_sweeps": 5000, "acceleration": "momentum"}
+ACCELERATION_CHOICES = ("none", "momentum")  # solver.acceleration: the C enum rcd_acceleration's names, in order
 
 
 # ---------------------------------------------------------------------------
@@ -41,7 +36,7 @@ PROVISIONAL_DEFAULTS: dict[str, Any] = {
     "loading.velocity": 0.04,  # m/s
     "loading.velocity_ramp": 0.1,  # s
     "loading.platen_mass": None,  # kg/m; None = the sample's mass
-    "solver.h": _C["h"],  # s (the C library's default)
+    "solver.h": SOLVER_DEFAULTS["h"],  # s (the C library's default)
 }
 
 

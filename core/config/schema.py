@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 from rockcd.core.config.errors import Issue, _Bad, _show, _suggest, _typename
-from rockcd.core.config.fields import (_ACCEL_NAMES, _C, _C_ACCEL, _C_METHOD, _CASE_FIELDS, _METHOD_NAMES, _SWEEP_FIELDS, FieldSpec,
+from rockcd.core.config.fields import (_CASE_FIELDS, _SWEEP_FIELDS, ACCELERATION_CHOICES, SOLVER_DEFAULTS, FieldSpec,
                                       _gridmap_items, _prov, _register, _Section, _spec)
 
 
@@ -108,50 +108,24 @@ class LoadingConfig(_Section):
 
 @_register("solver", _CASE_FIELDS)
 class SolverConfig(_Section):
-    """Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2)."""
+    """Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2); its other settings are fixed (docs/solver.md, "Fixed settings")."""
 
     h: float = _spec("float", _prov("solver.h"), "time step", unit="s", lo=0.0, lo_open=True)
-    theta: float = _spec("float", _C["theta"], "Moreau-Jean theta: positions advance with (1-theta) v- + theta v+",
-                         lo=0.5, hi=1.0)
-    tol: float = _spec("float", _C["tol"], "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
-    max_sweeps: int = _spec("int", _C["max_sweeps"], "cap on NSGS sweeps per step", lo=1)
-    min_sweeps: int = _spec("int", _C["min_sweeps"], "NSGS sweeps done before convergence is tested", lo=1)
+    tol: float = _spec("float", SOLVER_DEFAULTS["tol"], "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
+    max_sweeps: int = _spec("int", SOLVER_DEFAULTS["max_sweeps"], "cap on NSGS sweeps per step", lo=1)
     post_failure_sweeps: int | None = _spec(
         "int", 300, "cap on NSGS sweeps per step once the collapse is detected (F_c is known by then)",
         lo=1, nullable=True, null_doc="max_sweeps")
-    omega: float = _spec("float", _C["omega"], "relaxation of the local solutions", lo=0.0, hi=2.0,
-                         lo_open=True, hi_open=True)
-    warm_start: bool = _spec("bool", _C["warm_start"] > 0, "start each step from the previous step's impulses")
-    extrapolate: bool = _spec("bool", _C["warm_start"] == 2, "warm start bond points from a linear extrapolation of the last two "
-                              "steps' impulses (needs warm_start)")
-    jacobi: bool = _spec("bool", False, "Jacobi (parallel) updates instead of Gauss-Seidel")
-    symmetric: bool = _spec("bool", False, "symmetric Gauss-Seidel: alternate forward and backward sweeps")
     shuffle: bool = _spec("bool", False, "visit the contacts in a seeded random order, drawn anew each step")
     order_seed: int = _spec("int", 0, "seed of the contact order when shuffle is on", lo=0, hi=_SEED_MAX)
-    alert: float | None = _spec(
-        "float", None, "contact detection distance: gaps below it become contacts", unit="m", lo=0.0,
-        nullable=True, null_doc="a fraction of the mean cell size")
-    gap_correction: float = _spec("float", _C["gap_correction"], "fraction of a penetration corrected per step",
-                                  lo=0.0, hi=1.0)
-    balance_tol: float | None = _spec(
-        "float", None, "NSGS: a step converges only once the platens' force balance |F_top - F_bottom| is also "
-        "below this share of C_n d", lo=0.0, lo_open=True, nullable=True, null_doc="off (the Quad norm alone)")
     tol_ref_cells: int | None = _spec(
         "int", 400, "size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > "
-        "tol_ref_cells cells stops at tol * (tol_ref_cells / N)^tol_exponent, so that the error it leaves does not "
-        "grow with the disc (docs/accuracy.md, 'Stopping rule against sample size')", lo=1, nullable=True,
+        "tol_ref_cells cells stops at tol * tol_ref_cells / N, so that the error it leaves does not grow with the "
+        "disc (docs/accuracy.md, 'Stopping rule against sample size')", lo=1, nullable=True,
         null_doc="off (solver.tol at every size)")
-    tol_exponent: float = _spec("float", 1.0, "exponent of the size-aware stopping rule (with solver.tol_ref_cells)",
-                                lo=0.0, hi=2.0, lo_open=True)
-    method: str = _spec("choice", _C_METHOD, "method for each step's contact problem: 'nsgs' (nonsmooth "
-                        "Gauss-Seidel), 'newton' (semismooth Newton on the velocity form, docs/solver.md)",
-                        choices=_METHOD_NAMES)
-    acceleration: str = _spec("choice", _C_ACCEL, "NSGS: acceleration of the sweeps: 'momentum' (Nesterov momentum, "
-                              "restarted when the Quad norm grows), 'anderson' (each sweep starts from a least-squares "
-                              "mix of the last anderson_memory + 1 sweeps), 'none' (plain Gauss-Seidel); "
-                              "docs/solver.md, 'Accelerated sweeps'", choices=_ACCEL_NAMES)
-    anderson_memory: int = _spec("int", _C["anderson_memory"], "NSGS: the memory m of acceleration 'anderson' (unused otherwise)",
-                                 lo=1, hi=50)
+    acceleration: str = _spec("choice", SOLVER_DEFAULTS["acceleration"], "acceleration of the NSGS sweeps: 'momentum' (Nesterov momentum, "
+                              "restarted when the Quad norm grows), 'none' (plain Gauss-Seidel); docs/solver.md",
+                              choices=ACCELERATION_CHOICES)
 
 
 @_register("output", _CASE_FIELDS)
@@ -277,8 +251,6 @@ _CASE_SCALARS: dict[str, FieldSpec] = {"method": _METHOD_SPEC}
 
 # Cross-field rules, as data: (key named in the error, broken(case) -> bool, message)
 _RULES: list[tuple[str, Any, str]] = [
-    ("solver.min_sweeps", lambda c: c.solver.min_sweeps > c.solver.max_sweeps,
-     "must be <= solver.max_sweeps"),
     ("loading.failure_speed", lambda c: c.loading.mode == "velocity" and c.loading.failure_speed is not None
      and c.loading.failure_speed <= c.loading.velocity,
      "must exceed loading.velocity in velocity mode: the platen moves at that imposed speed (after its start-up "

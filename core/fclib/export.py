@@ -266,8 +266,7 @@ def write_problem(rows: dict, n_bodies: int, out_path, *, include_bonds: bool = 
         x.attrs["time"] = float(time)
         x.attrs["include_bonds"] = bool(include_bonds)
         if settings is not None:
-            for k in ("h", "tol", "max_sweeps", "min_sweeps", "omega", "jacobi", "symmetric", "shuffle",
-                      "acceleration", "anderson_memory"):
+            for k in ("h", "tol", "max_sweeps", "min_sweeps", "shuffle", "acceleration"):
                 x.attrs[k] = getattr(settings, k)
         if stats is not None:
             x.attrs["sweeps"] = int(stats["sweeps"])

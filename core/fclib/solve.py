@@ -70,10 +70,10 @@ def _rel(a, b) -> float:
 NATURAL_CHUNK = 10  # sweeps between two tests of the natural-map error (natural_tol)
 
 
-ACCELERATIONS = ("none", "momentum")  # of the assembled NSGS (a run's solver.acceleration, Anderson aside)
+ACCELERATIONS = ("none", "momentum")  # of the assembled NSGS: a run's solver.acceleration
 
 
-def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float = 1.0, laws: str = "fclib",
+def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, laws: str = "fclib",
                 start: str = "zero", natural_tol: float | None = None, acceleration: str = "none") -> "SolveResult":
     """Solve an FCLIB file with rockcd's NSGS on the assembled W (rcd_solve_local_problem).
 
@@ -126,13 +126,13 @@ def solve_fclib(path, tol: float = 1e-8, max_sweeps: int = 10000, omega: float =
     t0 = time.perf_counter()
     nat = None
     if natural_tol is None:
-        r, u, st = B.solve_local_problem(W, q, r0=r0, tol=tol, max_sweeps=max_sweeps, omega=omega,
-                                         acceleration=acceleration, **kw)
+        r, u, st = B.solve_local_problem(W, q, r0=r0, tol=tol, max_sweeps=max_sweeps, acceleration=acceleration,
+                                         **kw)
     else:  # the same iterates in chunks (the sweep's state is r alone), tested between them
         r, done = (np.zeros(len(q)) if r0 is None else r0), 0
         while True:
             n = min(NATURAL_CHUNK, max_sweeps - done)
-            r, u, st = B.solve_local_problem(W, q, r0=r, tol=1e-300, max_sweeps=n, min_sweeps=n, omega=omega,
+            r, u, st = B.solve_local_problem(W, q, r0=r, tol=1e-300, max_sweeps=n, min_sweeps=n,
                                              acceleration=acceleration, **kw)
             done += n
             nat = natural_map_error(r, u, q, p.mu)

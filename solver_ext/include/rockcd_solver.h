@@ -24,8 +24,8 @@
  *
  * Physics (see the derivation at the top of solver.cpp and docs/solver.md):
  * Moreau–Jean theta-method, nonsmooth Gauss–Seidel with exact 2x2 local
- * solves (or a primal–dual active-set method on the velocity form,
- * settings.method), bonded-cell law (tension cut-off C_n s, Tresca C_t s, rectangular
+ * solves (plain, or with Nesterov momentum: settings.acceleration),
+ * bonded-cell law (tension cut-off C_n s, Tresca C_t s, rectangular
  * debonding to delta_c), Signorini–Coulomb for broken bonds, walls and new
  * contacts between cells.
  */
@@ -47,7 +47,7 @@ extern "C" {
 
 /* Bumped whenever a struct layout or a signature below changes; the ctypes
  * binding refuses a library whose version differs from its own. */
-#define RCD_ABI_VERSION 6
+#define RCD_ABI_VERSION 7
 
 typedef enum rcd_status {
     RCD_OK = 0,
@@ -67,19 +67,19 @@ typedef enum rcd_drive_mode {
     RCD_DRIVE_VELOCITY = 1 /* velocity: v(t) = drive_rate * min(1, (t - drive_start) / drive_ramp) */
 } rcd_drive_mode;
 
-/* Method for the one-step contact problem (rcd_settings.method). */
-typedef enum rcd_method {
-    RCD_METHOD_NSGS = 0,   /* nonsmooth Gauss–Seidel on the local form (the reference) */
-    RCD_METHOD_NEWTON = 1  /* semismooth Newton / active set on the global (velocity) form,
-                              with a tiny compliance; falls back to NSGS if it fails */
-} rcd_method;
-
-/* Acceleration of the NSGS sweeps (rcd_settings.acceleration). */
+/* Acceleration of the NSGS sweeps (rcd_settings.acceleration, rcd_local_settings.acceleration). */
 typedef enum rcd_acceleration {
-    RCD_ACCEL_NONE = 0,     /* plain NSGS: each sweep starts from the last one's output */
-    RCD_ACCEL_MOMENTUM = 1, /* Nesterov momentum, restarted when the Quad norm grows (the default) */
-    RCD_ACCEL_ANDERSON = 2  /* Anderson mixing of the last anderson_memory + 1 sweeps */
+    RCD_ACCEL_NONE = 0,    /* plain NSGS: each sweep starts from the last one's output */
+    RCD_ACCEL_MOMENTUM = 1 /* Nesterov momentum, restarted when the Quad norm grows (the default) */
 } rcd_acceleration;
+
+/* Where a step's impulses start from (rcd_settings.warm_start). */
+typedef enum rcd_warm_start {
+    RCD_WARM_NONE = 0,         /* zero impulses */
+    RCD_WARM_PREVIOUS = 1,     /* the previous step's impulses */
+    RCD_WARM_EXTRAPOLATED = 2  /* bond points: the linear extrapolation of the last two steps'
+                                  impulses; other contacts: the previous step's (the default) */
+} rcd_warm_start;
 
 /* Bond state of one contact point (rcd_get_bonds, state[]). */
 typedef enum rcd_bond_state {
@@ -93,13 +93,10 @@ typedef struct rcd_settings {
     double h;            /* time step [s] */
     double theta;        /* Moreau–Jean theta, in [0.5, 1] */
     double tol;          /* NSGS tolerance on the Quad norm [-] */
-    int32_t max_sweeps;  /* cap on NSGS sweeps per step */
-    int32_t min_sweeps;  /* sweeps always done before testing convergence */
-    double omega;        /* relaxation, in (0, 2); 1 = plain Gauss–Seidel */
-    int32_t warm_start;  /* 1: start each step from the previous impulses;
-                            2: from their linear extrapolation (bond points) */
-    int32_t jacobi;      /* 1: Jacobi sweep (all local solves from the same
-                            velocities) instead of Gauss–Seidel; for studies */
+    int32_t max_sweeps;  /* cap on NSGS sweeps per step, >= 1 */
+    int32_t min_sweeps;  /* sweeps always done before testing convergence, in [1, max_sweeps] */
+    int32_t acceleration;/* rcd_acceleration of the sweeps (RCD_ACCEL_MOMENTUM) */
+    int32_t warm_start;  /* rcd_warm_start (RCD_WARM_EXTRAPOLATED) */
     int32_t shuffle;     /* 1: visit contacts in a seeded random order each step */
     uint32_t seed;       /* seed of that order */
     double gravity[2];   /* [m/s^2] */
@@ -115,18 +112,6 @@ typedef struct rcd_settings {
     double drive_rate;   /* force mode [N/m/s]; velocity mode [m/s] */
     double drive_ramp;   /* velocity mode: time to reach full speed [s] */
     double drive_dir[2]; /* unit vector of the driven body's motion (0,-1) */
-    int32_t record_every;/* a series row every this many steps (>= 1) */
-    int32_t symmetric;   /* 1: alternate forward and backward sweeps */
-    int32_t method;      /* rcd_method */
-    int32_t max_iterations; /* Newton: cap on iterations (linear solves) per step */
-    double compliance;   /* Newton: relative compliance kappa of the equality rows,
-                            eps_c = kappa (w_nn + w_tt) / 2, in (0, 1e-2] */
-    double balance_tol;  /* NSGS: a step converges only once also the platens' force
-                            balance |F_driven - F_fixed + sum m g.d| <= balance_tol
-                            [N/m]; 0: off (the Quad norm alone) */
-    int32_t acceleration;    /* NSGS: rcd_acceleration of the sweeps (RCD_ACCEL_MOMENTUM) */
-    int32_t anderson_memory; /* NSGS: the memory m of RCD_ACCEL_ANDERSON, in [1, 50]
-                                (checked whatever the acceleration; unused by the others) */
     double drive_start;  /* the drive is off (no force, the platen at rest) before this time,
                             e.g. while a sample settles under gravity [s], >= 0 */
 } rcd_settings;
@@ -152,17 +137,13 @@ typedef struct rcd_scene {
 
 /* One step's solver statistics. */
 typedef struct rcd_step_stats {
-    int32_t sweeps;    /* NSGS sweeps done; Newton: iterations (+ the sweeps of a fallback) */
-    int32_t converged; /* 1 if error <= tol before max_sweeps (NSGS), or the Newton
-                          method terminated (or its NSGS fallback converged) */
-    double error;      /* final Quad norm (see docs/solver.md) [-]; Newton: 0 when it
-                          terminated, else the fallback's Quad norm */
+    int32_t sweeps;    /* NSGS sweeps done */
+    int32_t converged; /* 1 if error <= tol before max_sweeps */
+    double error;      /* final Quad norm (see docs/solver.md) [-] */
     int32_t n_contacts;/* contact points solved this step (bond + frictional) */
     int32_t n_broken;  /* bond points that broke this step */
-    int32_t fallback;  /* 1 if the Newton method failed and NSGS finished the step */
-    double residual;   /* Newton: max force-balance residual over the dofs,
-                          |M z - H r| / h [N/m]; NSGS: the platens' force balance
-                          |F_driven - F_fixed + sum m g.d| at the last sweep [N/m] */
+    double residual;   /* the platens' force balance |F_driven - F_fixed + sum m g.d|
+                          at the last sweep [N/m] (0 for a quasi-static step) */
 } rcd_step_stats;
 
 /* Columns of one time-series row (rcd_world_advance, series[]). */
@@ -222,14 +203,13 @@ RCD_API void rcd_world_destroy(rcd_world* world);
 
 /* Advance by n_steps steps.
  * stats:  [n_steps] filled with each step's statistics (may be NULL).
- * series: [series_cap x RCD_N_COLUMNS] rows recorded every record_every
- *         steps (global step count), row-major; *n_rows receives the count.
- * stop_speed: if > 0, stop early after the first step whose driven-body
- *         speed along drive_dir exceeds it (*n_done tells how many steps ran).
+ * series: [series_cap x RCD_N_COLUMNS] one row per step, row-major, for the
+ *         first series_cap steps; *n_rows receives the count.
+ * *n_done receives the steps done (n_steps unless a step failed).
  * On RCD_NUMERICAL_ERROR the world is left at the last good step. */
-RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double stop_speed,
-                                     rcd_step_stats* stats, double* series, int32_t series_cap,
-                                     int32_t* n_rows, int32_t* n_done, char* err, size_t err_len);
+RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, rcd_step_stats* stats, double* series,
+                                     int32_t series_cap, int32_t* n_rows, int32_t* n_done, char* err,
+                                     size_t err_len);
 
 /* Change the NSGS tolerance and sweep cap from the next step on (e.g. after
  * failure, where less accuracy is needed). Validated like rcd_settings. */
@@ -316,13 +296,12 @@ RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, co
                                          double* inv_mass, double* v_free, int32_t* n, char* err,
                                          size_t err_len);
 
+/* The NSGS settings of rcd_solve_local_problem: rcd_settings' own, checked the same way. */
 typedef struct rcd_local_settings {
     double tol;          /* tolerance on the Quad norm [-], > 0 */
     int32_t max_sweeps;  /* >= 1 */
     int32_t min_sweeps;  /* in [1, max_sweeps] */
-    double omega;        /* relaxation, in (0, 2) */
-    int32_t acceleration;/* RCD_ACCEL_NONE or RCD_ACCEL_MOMENTUM (the same rule as a run's
-                            momentum on forward sweeps); RCD_ACCEL_ANDERSON is refused */
+    int32_t acceleration;/* rcd_acceleration: the same rule as a run's */
 } rcd_local_settings;
 
 typedef struct rcd_local_stats {
@@ -335,8 +314,8 @@ typedef struct rcd_local_stats {
  * 0 .. n_contacts-1, each solved exactly by the same 2x2 local solve as the
  * body-based sweep (with the same 1e-12 relative diagonal shift of W_cc,
  * which acts as a proximal term and leaves the solution unchanged), the same
- * relaxation, the same Quad norm and, with settings.acceleration
- * RCD_ACCEL_MOMENTUM, the same momentum and restart rule as a run's, so that
+ * Quad norm and, with settings.acceleration RCD_ACCEL_MOMENTUM, the same
+ * momentum and restart rule as a run's (one NSGS driver serves both), so that
  * a step exported from a run repeats its iterations with the run's settings.
  * n_contacts: nc >= 0; W is 2nc x 2nc, rows 2c (normal) and 2c+1 (tangent).
  * row_ptr [2nc + 1], col_idx [row_ptr[2nc]], values [row_ptr[2nc]]: W in CSR

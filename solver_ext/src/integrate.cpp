@@ -37,8 +37,6 @@ int World::update_bonds_and_store(const StepContext& ctx, const std::vector<Body
         bp.rt_prev = bp.rt;
         bp.rn = c.rn;
         bp.rt = c.rt;
-        bp.set_n = c.set_n;
-        bp.set_t = c.set_t;
         if (bp.state != RCD_BOND_INTACT) {
             W_fric -= c.rn * un + c.rt * ut;
             if (c.rn > 0.0) ++n_active;
@@ -109,8 +107,7 @@ bool World::moved_too_far(const StepContext& ctx, const std::vector<BodyState>& 
         std::snprintf(buf, sizeof buf,
                       "the solution diverged at step %lld: body %zu (%s) moved %.3g m in one step, more than its "
                       "own size (%.3g m; speed %.3g m/s): contacts cannot follow that, and no quasi-static test "
-                      "moves so; the time step or the loading rate is too large for this scene, or the solver "
-                      "settings (solver.omega above 1) make it diverge",
+                      "moves so; the time step or the loading rate is too large for this scene",
                       static_cast<long long>(step + 1), i,
                       bodies[i].kind == RCD_BODY_DRIVEN ? "the driven platen" : "a cell", move, radius[i],
                       move / h);

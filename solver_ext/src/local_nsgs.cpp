@@ -5,11 +5,11 @@
 // with the body velocities replaced by W: contact c's velocity without its
 // own impulse is  q_c = (W r + q)_c - W_cc r_c  (two sparse row products),
 // the 2x2 problem is solved exactly by the same solve_local (local_law.h),
-// with the same 1e-12 relative shift of W_cc's diagonal, the same relaxation
-// and the same Quad norm  sqrt(sum_c dr_c.W_cc dr_c / sum_c r_c.W_cc r_c).
+// with the same 1e-12 relative shift of W_cc's diagonal and the same Quad norm
+// sqrt(sum_c dr_c.W_cc dr_c / sum_c r_c.W_cc r_c).
 // With momentum (settings.acceleration), each sweep after the second may start
 // from r = (1 + beta) G - beta G_prev, the last two sweeps' outputs, with the
-// beta and restart rule of a run's momentum (FusedMomentum, anderson.h): u is
+// beta and restart rule of a run's momentum (Momentum, momentum.h): u is
 // recomputed from r by the row products, where the body-based sweep
 // extrapolates the bodies' velocities the same way (equal by linearity).
 // The cost of a sweep is O(nnz(W)) instead of O(contacts); it exists to solve
@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "anderson.h"  // FusedMomentum: the run's momentum rule
+#include "momentum.h"  // the run's momentum rule
 #include "c_edge.h"
 #include "local_law.h"
 
@@ -58,10 +58,8 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
     check(cfg.max_sweeps >= 1, "settings.max_sweeps must be >= 1");
     check(cfg.min_sweeps >= 1 && cfg.min_sweeps <= cfg.max_sweeps,
             "settings.min_sweeps must be in [1, max_sweeps]");
-    check(std::isfinite(cfg.omega) && cfg.omega > 0.0 && cfg.omega < 2.0, "settings.omega must lie in (0, 2)");
     check(cfg.acceleration == RCD_ACCEL_NONE || cfg.acceleration == RCD_ACCEL_MOMENTUM,
-          "settings.acceleration must be 0 (none) or 1 (momentum) for the assembled NSGS, got " +
-              std::to_string(cfg.acceleration) + (cfg.acceleration == RCD_ACCEL_ANDERSON ? " (anderson)" : ""));
+          "settings.acceleration must be 0 (none) or 1 (momentum), got " + std::to_string(cfg.acceleration));
     const int m = 2 * nc;
     if (nc > 0) {
         check(row_ptr && col_idx && values && q && r, "row_ptr, col_idx, values, q and r must not be NULL");
@@ -120,10 +118,9 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
         L.bt = target ? target[2 * c + 1] : 0.0;
         check(std::isfinite(L.bn) && std::isfinite(L.bt), at("target", c) + " is not finite");
     }
-    // the sweeps, as in World::nsgs (Gauss–Seidel, relaxation omega, momentum)
-    const double omega = cfg.omega;
+    // the sweeps, as in World::nsgs (Gauss–Seidel, momentum)
     const bool momentum = cfg.acceleration == RCD_ACCEL_MOMENTUM;
-    FusedMomentum mom;
+    Momentum mom;
     mom.begin();
     std::vector<double> prev(momentum ? static_cast<size_t>(m) : 0);  // the last sweep's output
     double beta = 0.0;
@@ -151,7 +148,7 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
             const double qt = ut - L.wnt * rn_c - L.wtt * rt_c;
             double rn = rn_c, rt = rt_c;
             solve_local(L, qn, qt, rn, rt);
-            const double drn = omega * (rn - rn_c), drt = omega * (rt - rt_c);
+            const double drn = rn - rn_c, drt = rt - rt_c;
             rn_c += drn;
             rt_c += drt;
             num += drn * (L.wnn * drn + L.wnt * drt) + drt * (L.wnt * drn + L.wtt * drt);

@@ -95,13 +95,12 @@ void World::prepare_contacts(const StepContext& ctx) {
         } else {
             set_unilateral(c, g, cfg.mu, ctx);
         }
-        // warm start; 2 = linear extrapolation of the last two steps' impulses
-        c.rn = cfg.warm_start ? bp.rn + (cfg.warm_start == 2 ? bp.rn - bp.rn_prev : 0.0) : 0.0;
-        c.rt = cfg.warm_start ? bp.rt + (cfg.warm_start == 2 ? bp.rt - bp.rt_prev : 0.0) : 0.0;
+        // warm start; extrapolated: the linear extrapolation of the last two steps' impulses
+        const bool ex = cfg.warm_start == RCD_WARM_EXTRAPOLATED;
+        c.rn = cfg.warm_start ? bp.rn + (ex ? bp.rn - bp.rn_prev : 0.0) : 0.0;
+        c.rt = cfg.warm_start ? bp.rt + (ex ? bp.rt - bp.rt_prev : 0.0) : 0.0;
         c.key = 0;
         c.status = 0;
-        c.set_n = bp.set_n;
-        c.set_t = bp.set_t;
         contacts.push_back(c);
     }
     // detected contacts between bodies without a live interface
@@ -132,7 +131,6 @@ void World::prepare_contacts(const StepContext& ctx) {
                 }
             }
             c.status = 0;
-            c.set_n = c.set_t = 2;
             if (usable(c)) contacts.push_back(c);
         }
     }

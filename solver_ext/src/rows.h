@@ -1,8 +1,8 @@
 // rows.h: the records one step works on (internal to the solver).
 //
-// Shared by the step phases of solver.cpp and the active-set method of
-// active_set.cpp: the bodies' hot state, their cold data, the bond points and
-// the contact rows of a step. Not part of the C surface.
+// Shared by the step phases (prepare.cpp, step_solve.cpp, integrate.cpp):
+// the bodies' hot state, their cold data, the bond points and the contact
+// rows of a step. Not part of the C surface.
 #ifndef ROCKCD_ROWS_H
 #define ROCKCD_ROWS_H
 
@@ -45,7 +45,6 @@ struct BondPoint {
     int state = RCD_BOND_INTACT;
     int break_step = -1;
     double rn = 0.0, rt = 0.0;        // last impulses (warm start)
-    int8_t set_n = 2, set_t = 2;      // last step's active set (Newton; 2 = none yet)
     double rn_prev = 0.0, rt_prev = 0.0;  // the step before
 };
 
@@ -67,7 +66,6 @@ struct Contact {
     Vec2 p;                     // contact point at the start of the step [m]
     uint64_t key;               // warm-start key of a frictional contact
     int status;                 // 1 open (at tensile limit), 2 sliding
-    int8_t set_n, set_t;        // Newton active set: -1 at lo, 0 inside, 1 at hi; 2 unknown
     double rn0, rt0;            // impulse the sweep started from (warm start), for rcd_world_get_problem
 };
 
@@ -89,7 +87,7 @@ struct alignas(16) HotRow {
 };
 
 // v += M^-1 H_c (rn, rt): the velocity change of contact c's impulse on its two
-// bodies (the NSGS's preparation and the Newton method's reconstruction).
+// bodies (the warm start).
 inline void apply_impulse(BodyState* st, const Contact& c, double rn, double rt) {
     BodyState& sa = st[c.a];
     BodyState& sb = st[c.b];
@@ -102,7 +100,7 @@ inline void apply_impulse(BodyState* st, const Contact& c, double rn, double rt)
 }
 
 // (un, ut) = H_c^T v: the relative velocity of contact c's points in the
-// bodies' state st (World::rel_vel, and the Newton method's u at v_free)
+// bodies' state st (World::rel_vel)
 inline void rel_vel(const BodyState* st, const Contact& c, double& un, double& ut) {
     const BodyState& sa = st[c.a];
     const BodyState& sb = st[c.b];

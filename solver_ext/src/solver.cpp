@@ -84,7 +84,10 @@ void validate_settings(const rcd_settings& s) {
     check(finite(s.tol) && s.tol > 0.0, "settings.tol must be > 0");
     check(s.max_sweeps >= 1, "settings.max_sweeps must be >= 1");
     check(s.min_sweeps >= 1 && s.min_sweeps <= s.max_sweeps, "settings.min_sweeps must be in [1, max_sweeps]");
-    check(finite(s.omega) && s.omega > 0.0 && s.omega < 2.0, "settings.omega must lie in (0, 2)");
+    check(s.acceleration == RCD_ACCEL_NONE || s.acceleration == RCD_ACCEL_MOMENTUM,
+          "settings.acceleration must be 0 (none) or 1 (momentum), got " + std::to_string(s.acceleration));
+    check(s.warm_start >= RCD_WARM_NONE && s.warm_start <= RCD_WARM_EXTRAPOLATED,
+          "settings.warm_start must be 0 (none), 1 (previous) or 2 (extrapolated), got " + std::to_string(s.warm_start));
     check(finite(s.gravity[0]) && finite(s.gravity[1]), "settings.gravity must be finite");
     check(finite(s.mu) && s.mu >= 0.0, "settings.mu must be >= 0");
     check(finite(s.mu_wall) && s.mu_wall >= 0.0, "settings.mu_wall must be >= 0");
@@ -102,19 +105,6 @@ void validate_settings(const rcd_settings& s) {
     check(finite(s.drive_dir[0]) && finite(s.drive_dir[1]) &&
               std::hypot(s.drive_dir[0], s.drive_dir[1]) > 0.0,
           "settings.drive_dir must be a finite non-zero vector");
-    check(s.record_every >= 1, "settings.record_every must be >= 1");
-    check(s.method == RCD_METHOD_NSGS || s.method == RCD_METHOD_NEWTON,
-          "settings.method must be 0 (nsgs) or 1 (newton)");
-    check(s.max_iterations >= 1, "settings.max_iterations must be >= 1");
-    check(finite(s.compliance) && s.compliance > 0.0 && s.compliance <= 1e-2,
-          "settings.compliance must lie in (0, 1e-2]");
-    check(finite(s.balance_tol) && s.balance_tol >= 0.0, "settings.balance_tol must be >= 0 N/m (0: off)");
-    check(s.acceleration == RCD_ACCEL_NONE || s.acceleration == RCD_ACCEL_MOMENTUM ||
-              s.acceleration == RCD_ACCEL_ANDERSON,
-          "settings.acceleration must be 0 (none), 1 (momentum) or 2 (anderson), got " +
-              std::to_string(s.acceleration));
-    check(s.anderson_memory >= 1 && s.anderson_memory <= 50,
-          "settings.anderson_memory must be in [1, 50], got " + std::to_string(s.anderson_memory));
 }
 
 static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
@@ -196,21 +186,6 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
                       std::to_string((k + 1) % b.nv) + ")");
             check((p1 - p0).norm() > 1e-12 * size, at("polygon", i) + " has a zero-length edge");
         }
-    }
-    // the Newton method's unknowns: 3 dofs per free body, 1 for a force-driven platen
-    w.dofs.resize(n);
-    for (int i = 0; i < n; ++i) {
-        BodyDofs& d = w.dofs[i];
-        const Body& b = w.bodies[i];
-        d.first = w.n_dofs;
-        d.mass = b.mass;
-        d.inertia = b.inertia;
-        if (b.kind == RCD_BODY_FREE) d.n = 3;
-        else if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_FORCE) {
-            d.n = 1;
-            d.dir = w.drive_dir;
-        }
-        w.n_dofs += d.n;
     }
     for (int i = 0; i < n; ++i)
         if (w.bodies[i].kind == RCD_BODY_FREE)
@@ -320,9 +295,8 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.tol = 3e-5;
     s.max_sweeps = 5000;
     s.min_sweeps = 1;
-    s.omega = 1.0;
-    s.warm_start = 2;
-    s.jacobi = 0;
+    s.acceleration = RCD_ACCEL_MOMENTUM;  // measured: 5.6x fewer sweeps than plain NSGS on the default case (docs/solver.md)
+    s.warm_start = RCD_WARM_EXTRAPOLATED;  // measured: 40 % fewer sweeps before the peak, the same F_c
     s.shuffle = 0;
     s.seed = 0;
     s.gravity[0] = 0.0;
@@ -340,14 +314,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.drive_ramp = 0.0;
     s.drive_dir[0] = 0.0;
     s.drive_dir[1] = -1.0;
-    s.record_every = 1;
-    s.symmetric = 0;
-    s.method = RCD_METHOD_NSGS;
-    s.max_iterations = 25;
-    s.compliance = 1e-8;
-    s.balance_tol = 0.0;
-    s.anderson_memory = 5;
-    s.acceleration = RCD_ACCEL_MOMENTUM;  // measured: 5.6x fewer sweeps than plain NSGS on the default case (docs/solver.md)
+    s.drive_start = 0.0;
     return s;
 }
 
@@ -385,9 +352,9 @@ RCD_API rcd_status rcd_world_set_solver(rcd_world* world, double tol, int32_t ma
     });
 }
 
-RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double stop_speed,
-                                     rcd_step_stats* stats, double* series, int32_t series_cap,
-                                     int32_t* n_rows, int32_t* n_done, char* err, size_t err_len) {
+RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, rcd_step_stats* stats, double* series,
+                                     int32_t series_cap, int32_t* n_rows, int32_t* n_done, char* err,
+                                     size_t err_len) {
     return guarded(err, err_len, [&]() {
         rcd::check(world != nullptr, "world is NULL");
         rcd::check(n_steps >= 0, "n_steps must be >= 0");
@@ -404,19 +371,14 @@ RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double s
                     !w.failure.empty() ? w.failure
                                        : "the solution diverged at step " + std::to_string(w.step + 1) +
                                              ": a velocity or the kinetic energy is no longer finite; the time "
-                                             "step or the loading rate is too large for this scene, or the solver "
-                                             "settings (solver.omega above 1) make it diverge";
+                                             "step or the loading rate is too large for this scene";
                 write_err(err, err_len, why.c_str());
                 st = RCD_NUMERICAL_ERROR;
                 break;
             }
             if (stats) stats[k] = s;
             ++done;
-            if (w.step % w.cfg.record_every == 0 && rows < series_cap)
-                w.record(series + static_cast<size_t>(rows++) * RCD_N_COLUMNS);
-            if (stop_speed > 0.0 && w.driven >= 0 &&
-                w.state[w.driven].v.dot(w.drive_dir) > stop_speed)
-                break;
+            if (rows < series_cap) w.record(series + static_cast<size_t>(rows++) * RCD_N_COLUMNS);
         }
         if (n_rows) *n_rows = rows;
         if (n_done) *n_done = done;

@@ -1,6 +1,5 @@
 // step_solve.cpp: the contact problem of a step: the visiting order, NSGS
-// on compact hot rows, or the Newton method of active_set.cpp with its NSGS
-// fallback.
+// on compact hot rows, and its momentum.
 #include "world.h"
 #include "local_law.h"  // solve_local: the exact 2x2 solve
 
@@ -8,32 +7,10 @@
 
 namespace rcd {
 
-// ---- phase 4: the contact problem (NSGS or the Newton method) ------------
+// ---- phase 4: the contact problem (NSGS) ----------------------------------
 void World::solve(rcd_step_stats& st) {
     order_rows();
     st.n_contacts = static_cast<int>(contacts.size());
-    st.fallback = 0;
-    st.residual = 0.0;
-    if (cfg.method == RCD_METHOD_NEWTON) {
-        const ActiveSetResult r =
-            newton.solve(contacts, dofs, n_dofs, free_state, state, cfg.h, cfg.compliance, cfg.max_iterations);
-        st.residual = r.residual;
-        if (r.converged) {
-            st.sweeps = r.iterations;
-            st.converged = 1;
-            st.error = 0.0;
-            last_sweeps = r.iterations;
-            last_error = 0.0;
-            return;
-        }
-        // not terminated: NSGS does the step from the warm start
-        st.fallback = 1;
-        for (Contact& c : contacts) c.set_n = c.set_t = 2;  // no set to start the next step from
-        nsgs(st);
-        st.sweeps += r.iterations;
-        last_sweeps = st.sweeps;
-        return;
-    }
     nsgs(st);
 }
 
@@ -83,31 +60,25 @@ inline void hot_apply(BodyState* st, const HotRow& c, D2 dr) {
     sa.w -= jwa[0] + jwa[1];
 }
 
-// One sweep over the hot rows (forwards, or backwards for the symmetric
-// variant's odd sweeps): each row's exact local solve, its impulse change
-// (relaxed by omega) applied to the bodies at once (Gauss–Seidel) or stored
-// in dr for the end of the sweep (Jacobi), and the sums of the W-norms of
-// the changes (num) and of the impulses (den). A template per variant, so
-// that the row loop carries no branch on the settings; omega = 1 skips the
-// multiplication (1 * x == x exactly: the same numbers).
+// One sweep over the hot rows: each row's exact local solve, its impulse
+// change applied to the bodies at once (Gauss–Seidel), and the sums of the
+// W-norms of the changes (num) and of the impulses (den). A template per
+// momentum mode, so that the row loop carries no branch on the settings.
 //
-// Momentum (kMom, forward sweeps only; World::accel_after_sweep has already
-// extrapolated the bodies' velocities): each row's impulse G, the last
-// sweep's output, is kept in prev[2k..2k+1] as the next sweep's G_prev when
-// the row is visited, and for kMom == kMomMix first extrapolated to
-// r = (1 + beta) G - beta G_prev, the arithmetic a separate pass over the
-// rows between the sweeps would do (same operations, same bits), without
-// that pass's second walk over the rows.
+// Momentum (World::momentum_after_sweep has already extrapolated the bodies'
+// velocities): each row's impulse G, the last sweep's output, is kept in
+// prev[2k..2k+1] as the next sweep's G_prev when the row is visited, and for
+// kMom == kMomMix first extrapolated to r = (1 + beta) G - beta G_prev, the
+// arithmetic a separate pass over the rows between the sweeps would do (same
+// operations, same bits), without that pass's second walk over the rows.
 enum { kMomOff = 0, kMomKeep = 1, kMomMix = 2 };
 
-template <bool kBack, bool kJacobi, bool kRelax, int kMom>
-void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, double beta, double* prev,
-                double& num_out, double& den_out) {
-    static_assert(!(kBack && kMom != kMomOff), "momentum runs on forward sweeps");
+template <int kMom>
+void sweep_rows(HotRow* rows, int nc, BodyState* st, double beta, double* prev, double& num_out,
+                double& den_out) {
     D2 acc = splat(0.0);  // (num, den)
     const D2 mom_a = splat(1.0 + beta), mom_b = splat(beta);
-    for (int i = 0; i < nc; ++i) {
-        const int k = kBack ? nc - 1 - i : i;
+    for (int k = 0; k < nc; ++k) {
         HotRow& c = rows[k];
         D2 r0 = load2(&c.rn);  // the impulse the local solve starts from
         if (kMom != kMomOff) {
@@ -145,11 +116,8 @@ void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, d
             }
         }
         c.status = status;
-        const D2 dx = kRelax ? splat(omega) * (x - r0) : x - r0;
-        if (kJacobi)
-            store2(dr + 2 * k, dx);
-        else
-            hot_apply(st, c, dx);
+        const D2 dx = x - r0;
+        hot_apply(st, c, dx);
         const D2 r = r0 + dx;
         store2(&c.rn, r);
         // (drn (W dr)_n, drt (W dr)_t) and the same for r: num and den
@@ -157,30 +125,8 @@ void sweep_rows(HotRow* rows, int nc, BodyState* st, double omega, double* dr, d
         const D2 pd = r * (w1 * splat(r[0]) + w2 * splat(r[1]));
         acc = acc + (make2(pn[0], pd[0]) + make2(pn[1], pd[1]));
     }
-    if (kJacobi)
-        for (int k = 0; k < nc; ++k) hot_apply(st, rows[k], load2(dr + 2 * k));
     num_out = acc[0];
     den_out = acc[1];
-}
-
-using SweepFn = void (*)(HotRow*, int, BodyState*, double, double*, double, double*, double&, double&);
-
-template <bool kJacobi, bool kRelax>
-SweepFn pick_forward(int mom) {
-    return mom == kMomMix    ? sweep_rows<false, kJacobi, kRelax, kMomMix>
-           : mom == kMomKeep ? sweep_rows<false, kJacobi, kRelax, kMomKeep>
-                             : sweep_rows<false, kJacobi, kRelax, kMomOff>;
-}
-
-// the variant of a sweep; mom: kMomOff/kMomKeep/kMomMix (forward sweeps only)
-SweepFn pick_sweep(bool back, bool jacobi, bool relax, int mom = kMomOff) {
-    if (back) {
-        static const SweepFn table[4] = {sweep_rows<true, false, false, kMomOff>, sweep_rows<true, false, true, kMomOff>,
-                                         sweep_rows<true, true, false, kMomOff>, sweep_rows<true, true, true, kMomOff>};
-        return table[(jacobi ? 2 : 0) + (relax ? 1 : 0)];
-    }
-    if (jacobi) return relax ? pick_forward<true, true>(mom) : pick_forward<true, false>(mom);
-    return relax ? pick_forward<false, true>(mom) : pick_forward<false, false>(mom);
 }
 
 }  // namespace
@@ -223,9 +169,6 @@ void World::nsgs(rcd_step_stats& st) {
         r.jb_w[0] = c.jb_n[2];
         r.jb_w[1] = c.jb_t[2];
     }
-    const double omega = cfg.omega;
-    std::vector<double> dr;  // Jacobi: impulse changes of the sweep
-    if (cfg.jacobi) dr.assign(2 * static_cast<size_t>(nc), 0.0);
     // the platens' force balance: rows on a driven or fixed body, with the
     // sign of their share of F_driven - F_fixed (see update_bonds_and_store)
     platen_rows.clear();
@@ -246,34 +189,29 @@ void World::nsgs(rcd_step_stats& st) {
     int sweep = 0;
     double err = 0.0;
     bool conv = nc == 0;
-    // the sweep's variant, chosen once per step (templated: no per-row branch)
-    const bool jac = cfg.jacobi != 0, relax = omega != 1.0;
-    const SweepFn forward = pick_sweep(false, jac, relax);
-    const SweepFn backward = pick_sweep(true, jac, relax);
-    // fused momentum: the sweeps after the first keep each row's output, and extrapolate it
-    // when accel_after_sweep set mom_beta != 0 (it extrapolates the bodies itself)
-    const SweepFn fwd_keep = pick_sweep(false, jac, relax, kMomKeep);
-    const SweepFn fwd_mix = pick_sweep(false, jac, relax, kMomMix);
-    const bool accel_on = cfg.acceleration != RCD_ACCEL_NONE && nc > 0;
-    const bool fused = accel_on && fused_momentum();
+    // momentum: the sweeps after the first keep each row's output, and extrapolate it when
+    // momentum_after_sweep set mom_beta != 0 (it extrapolates the bodies itself)
+    const bool momentum = cfg.acceleration == RCD_ACCEL_MOMENTUM && nc > 0;
     mom_beta = 0.0;
-    if (accel_on) accel_begin();  // Anderson or momentum: anderson.cpp
+    if (momentum) {
+        mom.begin();
+        mom_prev.resize(2 * hot.size() + 3 * state.size());  // rows, then bodies
+    }
     while (!conv && sweep < cfg.max_sweeps) {
-        // symmetric Gauss–Seidel: every other sweep walks the rows backwards
-        const bool back = cfg.symmetric && (sweep & 1);
         double num = 0.0, den = 0.0;
-        SweepFn fn = back ? backward : forward;
-        // fused momentum: every sweep after the first (accel_after_sweep ran after each of
-        // them) keeps its rows' outputs, and mixes them when it set a beta
-        if (fused && sweep > 0) fn = mom_beta != 0.0 ? fwd_mix : fwd_keep;
-        fn(hot.data(), nc, state.data(), omega, dr.data(), mom_beta, mom_prev.data(), num, den);
+        if (momentum && sweep > 0) {
+            if (mom_beta != 0.0)
+                sweep_rows<kMomMix>(hot.data(), nc, state.data(), mom_beta, mom_prev.data(), num, den);
+            else
+                sweep_rows<kMomKeep>(hot.data(), nc, state.data(), mom_beta, mom_prev.data(), num, den);
+        } else {
+            sweep_rows<kMomOff>(hot.data(), nc, state.data(), mom_beta, mom_prev.data(), num, den);
+        }
         ++sweep;
         err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
         conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
-        if (conv && cfg.balance_tol > 0.0) conv = imbalance() <= cfg.balance_tol;
-        // the next sweep starts from the mixed iterate (symmetric: after each forward-backward pair)
-        if (accel_on && !conv && sweep < cfg.max_sweeps && !(cfg.symmetric && (sweep & 1)))
-            accel_after_sweep(num);
+        // the next sweep starts from the extrapolated iterate
+        if (momentum && !conv && sweep < cfg.max_sweeps) momentum_after_sweep(num);
     }
     for (int i = 0; i < nc; ++i) {
         Contact& c = contacts[order[i]];
@@ -284,9 +222,33 @@ void World::nsgs(rcd_step_stats& st) {
     st.sweeps = sweep;
     st.converged = conv ? 1 : 0;
     st.error = err;
-    st.residual = imbalance();  // also for a step stopped at the cap before the balance was tested
+    st.residual = imbalance();
     last_sweeps = sweep;
     last_error = err;
+}
+
+void World::momentum_after_sweep(double num) {
+    // x = (1 + beta) G_k - beta G_{k-1}, element by element, with the sweep's output kept as
+    // G_{k-1} of the next one (beta = 0: no extrapolation, output kept): here for the bodies'
+    // velocities, and for the rows' impulses by the next sweep as it visits each row
+    // (sweep_rows: one walk over the rows fewer)
+    const int nc = static_cast<int>(hot.size());
+    const int nb = static_cast<int>(state.size());
+    const double beta = mom.next(std::sqrt(num)), a = 1.0 + beta;
+    mom_beta = beta;
+    double* p = mom_prev.data() + 2 * static_cast<size_t>(nc);
+    for (int i = 0; i < nb; ++i, p += 3) {
+        BodyState& s = state[i];
+        const double vx = s.v.x(), vy = s.v.y(), w = s.w;
+        if (beta != 0.0) {
+            s.v.x() = a * vx - beta * p[0];
+            s.v.y() = a * vy - beta * p[1];
+            s.w = a * w - beta * p[2];
+        }
+        p[0] = vx;
+        p[1] = vy;
+        p[2] = w;
+    }
 }
 
 }  // namespace rcd

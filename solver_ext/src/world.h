@@ -3,8 +3,8 @@
 // A step (World::do_step, integrate.cpp) runs the phases in order, each in
 // its own file: geometry, detection (broad and narrow phase: collide.cpp) and
 // contact preparation with the free velocities (prepare.cpp); the contact
-// problem, NSGS or the Newton method (step_solve.cpp, active_set.cpp); bond
-// states, energies and positions (integrate.cpp). Validation, construction
+// problem by NSGS (step_solve.cpp); bond states, energies and positions
+// (integrate.cpp). Validation, construction
 // and the C edge are in solver.cpp. The physics is derived at the top of
 // solver.cpp.
 #ifndef ROCKCD_WORLD_H
@@ -19,10 +19,9 @@
 #include <utility>
 #include <vector>
 
-#include "active_set.h"
-#include "anderson.h"
 #include "c_edge.h"
 #include "collide.h"
+#include "momentum.h"
 #include "rockcd_solver.h"
 #include "rows.h"
 
@@ -58,7 +57,7 @@ struct SplitMix64 {
 // -P on body a, so the row adds driven * P.d / h to F_driven (the reaction on
 // the driven body, against d) and fixed * P.d / h to F_fixed (along d). One
 // table for the forces recorded after a step (update_bonds_and_store) and
-// the force balance NSGS may stop on (World::nsgs, F_driven - F_fixed).
+// the force balance NSGS reports (World::nsgs, F_driven - F_fixed).
 struct PlatenShare {
     double driven, fixed;  // -1, 0 or +1 each
     bool any() const { return driven != 0.0 || fixed != 0.0; }
@@ -91,14 +90,9 @@ struct World {
     std::vector<std::pair<int, int>> pairs;
     BroadPhase broad;
     SplitMix64 rng;
-    std::vector<BodyDofs> dofs;            // velocity unknowns per body (Newton method)
     std::vector<std::pair<int, double>> platen_rows;  // rows on a platen, sign in F_driven - F_fixed
     double weight_along_drive = 0.0;       // sum of m g.d over free bodies [N/m]
-    int n_dofs = 0;
-    ActiveSetSolver newton;
-    SweepAccelerator accel;                // settings.acceleration: NSGS accelerated (anderson.cpp)
-    std::vector<double> accel_buf;         // its start-of-step impulses and W_cc blocks
-    FusedMomentum mom;                     // momentum on plain sweeps (anderson.cpp)
+    Momentum mom;                          // settings.acceleration's restart rule and beta (momentum.h)
     std::vector<double> mom_prev;          // the last sweep's impulses (2 a row) and velocities (3 a body)
     double mom_beta = 0.0;                 // the next sweep extrapolates its rows with this beta (0: none)
     int driven = -1;
@@ -197,7 +191,7 @@ struct World {
     // ---- phase 3: free velocities and warm start --------------------------
     void free_velocities(const StepContext& ctx);
 
-    // ---- phase 4: the contact problem (NSGS or the Newton method) ------------
+    // ---- phase 4: the contact problem (NSGS) ----------------------------------
     void solve(rcd_step_stats& st);
 
     // the visiting order: a seeded shuffle, then the interleave (an index
@@ -210,11 +204,9 @@ struct World {
 
     void nsgs(rcd_step_stats& st);
 
-    // acceleration of the sweeps (anderson.cpp): start of a step, and after
-    // a sweep (the next sweep may start from a mixed iterate)
-    void accel_begin();
-    void accel_after_sweep(double num);  // num: the sweep's Quad numerator, |G(x) - x|^2 in the W_cc norm
-    bool fused_momentum() const { return cfg.acceleration == RCD_ACCEL_MOMENTUM && !cfg.symmetric; }
+    // momentum after a sweep whose Quad numerator (|G(x) - x|^2 in the W_cc norm) is num: the
+    // bodies' velocities extrapolated, and mom_beta set for the next sweep's rows
+    void momentum_after_sweep(double num);
 
     // ---- phase 5: energies, bond states, stored impulses ------------------
     int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before);
@@ -223,8 +215,8 @@ struct World {
     void integrate_positions(const StepContext& ctx, const std::vector<BodyState>& before);
 
     // false once a velocity, or the kinetic energy it carries, is no longer
-    // finite: a diverging iteration (e.g. over-relaxation) overflows the
-    // kinetic energy while the velocities are still finite numbers
+    // finite: a diverging iteration may overflow the kinetic energy while
+    // the velocities are still finite numbers
     bool finite_state() const {
         for (const BodyState& s : state)
             if (!std::isfinite(s.v.x()) || !std::isfinite(s.v.y()) || !std::isfinite(s.w)) return false;

@@ -1,7 +1,8 @@
-"""NSGS's two accelerations (solver.acceleration: momentum, the default, or anderson): the same
-answers as plain NSGS where the answer is unique, fewer sweeps where the
-plain sweep is slow, velocities consistent with the impulses, bad values
-refused. The verification scenes of test_solver.py also run with both."""
+"""NSGS with momentum (solver.acceleration: momentum, the default) against plain NSGS ('none'):
+the same answers where the answer is unique, fewer sweeps where the plain
+sweep is slow, velocities consistent with the impulses, bad values refused.
+The verification scenes of test_solver.py run with momentum, and those whose
+answer the sweeps' path could change with both."""
 
 import numpy as np
 import pytest
@@ -14,12 +15,11 @@ from test_solver import _column
 
 COL = {name: k for k, name in enumerate(series_columns())}
 PLAIN = {"acceleration": "none"}
-ACCELERATED = {"anderson": {"acceleration": "anderson", "anderson_memory": 5},
-               "momentum": {"acceleration": "momentum"}}
+MOMENTUM = {"acceleration": "momentum"}
 
 
-def _column_run(n_blocks=10, steps=50, tol=1e-10, **kw):
-    w = _column("nsgs", n_blocks=n_blocks, tol=tol, max_sweeps=50_000, rate=1e5, **kw)
+def _column_run(n_blocks=10, steps=50, tol=1e-10, acceleration="momentum"):
+    w = _column(acceleration, n_blocks=n_blocks, tol=tol, max_sweeps=50_000, rate=1e5)
     series, stats = w.advance(steps)
     return w, series, stats
 
@@ -28,9 +28,9 @@ def test_a_loaded_bonded_column_takes_far_fewer_sweeps_and_carries_the_same_load
     # a centred force F(t) on a 10-block bonded column: every interface carries
     # F in compression (unique, hand-solved) and the base reacts F. Plain NSGS
     # passes a load change down the column one sweep at a time; measured here:
-    # ~49,000 sweeps over 50 steps, Anderson (m = 5) ~3,000, momentum ~9,000
+    # ~49,000 sweeps over 50 steps, momentum ~9,000
     sweeps = {}
-    for name, kw in {"nsgs": PLAIN, **ACCELERATED}.items():
+    for name, kw in {"nsgs": PLAIN, "momentum": MOMENTUM}.items():
         w, series, stats = _column_run(**kw)
         assert stats["converged"].all(), name
         sweeps[name] = int(stats["sweeps"].sum())
@@ -41,16 +41,14 @@ def test_a_loaded_bonded_column_takes_far_fewer_sweeps_and_carries_the_same_load
                                    err_msg=name)
         _, vel = w.bodies()
         assert np.abs(vel[1:-1]).max() < 1e-6, name  # the cells do not move
-    assert sweeps["anderson"] < sweeps["nsgs"] / 4
     assert sweeps["momentum"] < sweeps["nsgs"] / 2
 
 
-@pytest.mark.parametrize("name", list(ACCELERATED))
-def test_velocities_after_an_accelerated_step_are_those_of_its_impulses(name):
-    # the mixed iterates carry their velocities by the same affine combination:
+def test_velocities_after_an_accelerated_step_are_those_of_its_impulses():
+    # the extrapolated iterates carry their velocities by the same affine combination:
     # at the end of a step, v+ = v_free + M^-1 H r must hold (recomputed here
     # from the step's rows, by hand) as for plain NSGS, with no drift
-    w, _, stats = _column_run(steps=20, **ACCELERATED[name])
+    w, _, stats = _column_run(steps=20)
     assert stats["sweeps"][-1] > 10  # the step did mix
     rows = w.problem()
     _, vel = w.bodies()
@@ -71,12 +69,11 @@ def _stack(n=6, **kw):
     return World(s, b.arrays())
 
 
-@pytest.mark.parametrize("name", list(ACCELERATED))
-def test_a_resting_stack_has_the_same_contact_forces_as_with_plain_nsgs(name):
+def test_a_resting_stack_has_the_same_contact_forces_as_with_plain_nsgs():
     # frictional contacts only (Signorini-Coulomb): the floor carries the
     # stack's weight n m g (hand-solved) and each box stays at rest
     out = {}
-    for key, kw in (("nsgs", PLAIN), (name, ACCELERATED[name])):
+    for key, kw in (("nsgs", PLAIN), ("momentum", MOMENTUM)):
         w = _stack(**kw)
         series, stats = w.advance(200)
         assert stats["converged"].all()
@@ -84,34 +81,26 @@ def test_a_resting_stack_has_the_same_contact_forces_as_with_plain_nsgs(name):
         np.testing.assert_allclose(series[-1, COL["F_fixed"]], 6 * 9.81, rtol=1e-6)
         _, vel = w.bodies()
         assert np.abs(vel).max() < 1e-6
-    np.testing.assert_allclose(out[name][:, COL["F_fixed"]], out["nsgs"][:, COL["F_fixed"]], rtol=1e-6)
+    np.testing.assert_allclose(out["momentum"][:, COL["F_fixed"]], out["nsgs"][:, COL["F_fixed"]], rtol=1e-6)
 
 
-@pytest.mark.parametrize("overrides,named", [
-    ({"acceleration": "anderson", "anderson_memory": 0}, r"settings.anderson_memory must be in \[1, 50\], got 0"),
-    ({"acceleration": "anderson", "anderson_memory": 51}, r"settings.anderson_memory must be in \[1, 50\], got 51"),
-    ({"acceleration": "none", "anderson_memory": -1}, "settings.anderson_memory"),
-    ({"acceleration": 3}, r"settings.acceleration must be 0 \(none\), 1 \(momentum\) or 2 \(anderson\), got 3"),
-    ({"acceleration": -1}, "settings.acceleration .* got -1"),
-])
-def test_bad_acceleration_settings_are_refused_by_the_solver(overrides, named):
+@pytest.mark.parametrize("code", [2, 3, -1])
+def test_an_acceleration_the_solver_lacks_is_refused_by_it(code):
     # the C boundary's own check (the struct field is a plain int32: any value can reach it)
     b = SceneBuilder()
     b.add_box((0.0, 0.0), 1.0, 1.0)
-    with pytest.raises(SolverInputError, match=named):
-        World(make_settings(**overrides), b.arrays())
+    with pytest.raises(SolverInputError, match=rf"settings.acceleration must be 0 \(none\) or 1 \(momentum\), got {code}"):
+        World(make_settings(acceleration=code), b.arrays())
 
 
 def test_an_unknown_acceleration_name_is_refused_by_the_binding_naming_the_choices():
-    with pytest.raises(ValueError, match="'acceleration' must be one of none, momentum, anderson, got 'nesterov'"):
-        make_settings(acceleration="nesterov")
+    with pytest.raises(ValueError, match="'acceleration' must be one of none, momentum, got 'anderson'"):
+        make_settings(acceleration="anderson")
 
 
 @pytest.mark.parametrize("sets,named", [
-    (["solver.anderson_memory=0"], "solver.anderson_memory"),
-    (["solver.anderson_memory=100"], "solver.anderson_memory"),
-    (["solver.anderson_memory=2.5"], "solver.anderson_memory"),
-    (["solver.acceleration=nesterov"], "solver.acceleration"),
+    (["solver.acceleration=anderson"], "solver.acceleration: bad choice"),
+    (["solver.anderson_memory=5"], "solver.anderson_memory: unknown key"),
 ])
 def test_bad_acceleration_config_is_refused_naming_the_key(sets, named):
     with pytest.raises(ConfigError, match=named):
@@ -123,8 +112,7 @@ def test_momentum_is_the_default_and_each_choice_reaches_the_solver():
 
     cfg = load_case(None, [])
     assert cfg.solver.acceleration == "momentum"
-    # the C enum values (rockcd_solver.h: RCD_ACCEL_NONE 0, MOMENTUM 1, ANDERSON 2), written out
-    for accel, code in (("momentum", 1), ("anderson", 2), ("none", 0)):
-        c = load_case(None, [f"solver.acceleration={accel}", "solver.anderson_memory=7"])
-        s = solver_settings(c, 0.05, 1.0, 400)
-        assert (s.acceleration, s.anderson_memory) == (code, 7), accel
+    # the C enum values (rockcd_solver.h: RCD_ACCEL_NONE 0, RCD_ACCEL_MOMENTUM 1), written out
+    for accel, code in (("momentum", 1), ("none", 0)):
+        s = solver_settings(load_case(None, [f"solver.acceleration={accel}"]), 0.05, 1.0, 400)
+        assert s.acceleration == code, accel
