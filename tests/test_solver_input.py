@@ -5,6 +5,10 @@ They test the boundary, not the sweeps, so they run once, with the default
 solver (tests/test_solver.py runs the physics).
 """
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -84,3 +88,31 @@ def test_closed_world_raises_instead_of_crashing():
     w.close()
     with pytest.raises(ValueError, match="closed"):
         w.advance(1)
+
+
+@pytest.mark.parametrize("code,named", [(3, r"settings.warm_start must be 0 \(none\), 1 \(previous\) or 2 "
+                                            r"\(extrapolated\), got 3"), (-1, "settings.warm_start .* got -1")])
+def test_a_warm_start_the_solver_lacks_is_refused_naming_it(code, named):
+    with pytest.raises(SolverInputError, match=named):
+        World(make_settings(warm_start=code), _good_arrays())
+
+
+def test_without_the_compiled_library_the_config_and_mesh_work_and_run_names_the_missing_build(tmp_path):
+    # the config's solver defaults are a Python table (the library is loaded on first use only): a
+    # config, a sample and `rockcd mesh` need no solver, `rockcd run` says what is missing and how
+    # to build it, not an internal error
+    env = dict(os.environ, ROCKCD_SOLVER_LIB=str(tmp_path / "nonexistent.so"))
+    code = ("import rockcd.core.config as c, rockcd.solver_ext.binding as b; "
+            "print(c.load_case(None, []).solver.h, b._LIB)")
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.split() == ["0.004", "None"], r.stderr
+    out = tmp_path / "s.h5"
+    r = subprocess.run([sys.executable, "-m", "rockcd", "mesh", "--cells", "20", "--out", str(out)], env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and out.exists(), r.stderr
+    r = subprocess.run([sys.executable, "-m", "rockcd", "run", "--sample", str(out), "--set", "output.progress=false"],
+                       env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    err = r.stdout + r.stderr
+    assert "compiled solver was not found at" in err and "nonexistent.so" in err and "pip install" in err, err
+    assert "internal error" not in err and "Traceback" not in err, err

@@ -1,20 +1,24 @@
-// integrate.cpp: the phases after the solve: energies, bond states and the
-// stored impulses, positions, and the step that runs every phase in order.
+// integrate.cpp: the phases after the solve (update_bonds: energies, bond
+// states and the stored impulses; integrate: positions), and the step that
+// runs every phase in order.
 #include <cstdio>
 
 #include "world.h"
 
 namespace rcd {
 
-// ---- phase 5: energies, bond states, stored impulses ------------------
-int World::update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before) {
+// ---- phase 4: update bonds: energies, bond states, stored impulses --------
+int World::update_bonds(StepContext& ctx) {
     const double h = ctx.h, th = ctx.theta;
+    const std::vector<BodyState>& before = ctx.before;
     int broken_now = 0;
     warm.clear();
+    double& f_driven = ctx.f_driven;
+    double& f_fixed = ctx.f_fixed;
     f_driven = f_fixed = 0.0;
-    n_active = 0;
-    for (const int idx : order) {  // in visiting order (the sums' order)
-        Contact& c = contacts[idx];
+    ctx.n_active = 0;
+    for (const int idx : ctx.order) {  // in visiting order (the sums' order)
+        Contact& c = ctx.contacts[idx];
         double un1, ut1;
         rel_vel(c, un1, ut1);
         const double un = (1.0 - th) * c.un0 + th * un1;  // u^theta
@@ -28,7 +32,7 @@ int World::update_bonds_and_store(const StepContext& ctx, const std::vector<Body
         }
         if (c.bond < 0) {
             W_fric -= c.rn * un + c.rt * ut;
-            if (c.rn > 0.0) ++n_active;
+            if (c.rn > 0.0) ++ctx.n_active;
             warm[c.key] = {c.rn, c.rt};
             continue;
         }
@@ -39,7 +43,7 @@ int World::update_bonds_and_store(const StepContext& ctx, const std::vector<Body
         bp.rt = c.rt;
         if (bp.state != RCD_BOND_INTACT) {
             W_fric -= c.rn * un + c.rt * ut;
-            if (c.rn > 0.0) ++n_active;
+            if (c.rn > 0.0) ++ctx.n_active;
             continue;
         }
         W_n -= c.rn * un;
@@ -83,9 +87,10 @@ int World::update_bonds_and_store(const StepContext& ctx, const std::vector<Body
     return broken_now;
 }
 
-// ---- phase 6: positions --------------------------------------------------
-void World::integrate_positions(const StepContext& ctx, const std::vector<BodyState>& before) {
+// ---- phase 5: integrate: positions ----------------------------------------
+void World::integrate(const StepContext& ctx) {
     const double h = ctx.h, th = ctx.theta;
+    const std::vector<BodyState>& before = ctx.before;
     for (size_t i = 0; i < bodies.size(); ++i) {
         Body& b = bodies[i];
         if (b.kind == RCD_BODY_FIXED) continue;
@@ -94,8 +99,9 @@ void World::integrate_positions(const StepContext& ctx, const std::vector<BodySt
     }
 }
 
-bool World::moved_too_far(const StepContext& ctx, const std::vector<BodyState>& before) {
+bool World::moved_too_far(StepContext& ctx) const {
     const double h = ctx.h, th = ctx.theta;
+    const std::vector<BodyState>& before = ctx.before;
     for (size_t i = 0; i < bodies.size(); ++i) {
         if (bodies[i].kind == RCD_BODY_FIXED) continue;
         const Vec2 vth = (1.0 - th) * before[i].v + th * state[i].v;
@@ -111,19 +117,19 @@ bool World::moved_too_far(const StepContext& ctx, const std::vector<BodyState>& 
                       static_cast<long long>(step + 1), i,
                       bodies[i].kind == RCD_BODY_DRIVEN ? "the driven platen" : "a cell", move, radius[i],
                       move / h);
-        failure = buf;
+        ctx.failure = buf;
         return true;
     }
     return false;
 }
 
-bool World::rigid_bond_compressed() {
-    for (const Contact& c : contacts) {
+bool World::rigid_bond_compressed(StepContext& ctx) const {
+    for (const Contact& c : ctx.contacts) {
         if (c.bond < 0 || usable(c)) continue;  // a bond row with no free body
         double un, ut;
         rel_vel(c, un, ut);  // what every impulse leaves it: neither body moves under one
         if (un < c.bn) {
-            failure = "bond point " + std::to_string(c.bond) + " joins a fixed body and the velocity-driven platen, "
+            ctx.failure = "bond point " + std::to_string(c.bond) + " joins a fixed body and the velocity-driven platen, "
                       "which the drive presses together at step " + std::to_string(step) +
                       ": no finite impulse stops a prescribed motion (bond a free body to the platen, or "
                       "use force drive)";
@@ -133,29 +139,30 @@ bool World::rigid_bond_compressed() {
     return false;
 }
 
-// one Moreau–Jean step; false on a numerical failure (state restored)
-bool World::do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved) {
-    const StepContext ctx{cfg.h, cfg.theta, time + cfg.theta * cfg.h};
-    f_applied = applied_force(ctx.t_mid);
-    before = state;
-    saved = bodies;
-    update_geometry();
-    prepare_contacts(ctx);
-    free_velocities(ctx);
-    failure.clear();
-    if (rigid_bond_compressed()) {
-        state = before;
-        bodies = saved;
+// one Moreau–Jean step, its phases in order; false on a numerical failure (the world
+// restored to the start of the step; ctx.failure may say why)
+bool World::do_step(StepContext& ctx, rcd_step_stats& st) {
+    ctx.h = cfg.h;
+    ctx.theta = cfg.theta;
+    ctx.t_mid = time + cfg.theta * cfg.h;
+    ctx.f_applied = applied_force(ctx.t_mid);
+    ctx.failure.clear();
+    ctx.before = state;
+    ctx.saved = bodies;
+    prepare(ctx);
+    warm_start(ctx);
+    bool failed = rigid_bond_compressed(ctx);
+    if (!failed) {
+        solve(ctx, st);
+        failed = !finite_state() || moved_too_far(ctx);
+    }
+    if (failed) {
+        state = ctx.before;
+        bodies = ctx.saved;
         return false;
     }
-    solve(st);
-    if (!finite_state() || moved_too_far(ctx, before)) {
-        state = before;
-        bodies = saved;
-        return false;
-    }
-    st.n_broken = update_bonds_and_store(ctx, before);
-    integrate_positions(ctx, before);
+    st.n_broken = update_bonds(ctx);
+    integrate(ctx);
     ++step;
     time += cfg.h;
     return true;

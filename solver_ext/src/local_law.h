@@ -1,13 +1,17 @@
 // local_law.h: the exact 2x2 local solve of every contact law (internal).
 //
-// Shared by the body-based NSGS sweep (solver.cpp) and the sweep on an
-// assembled Delassus matrix (local_nsgs.cpp, rcd_solve_local_problem), so
-// that both solve the very same local problem. Not part of the C surface.
+// The one implementation, called by the NSGS sweep (nsgs.h) for both of its
+// row sources: the time step's rows on the bodies (step_solve.cpp) and the
+// rows of an assembled Delassus matrix (local_nsgs.cpp,
+// rcd_solve_local_problem), so that both solve the very same local problem.
+// Not part of the C surface.
 #ifndef ROCKCD_LOCAL_LAW_H
 #define ROCKCD_LOCAL_LAW_H
 
 #include <algorithm>
 #include <cmath>
+
+#include "pair2.h"  // D2: two doubles, one per lane
 
 namespace rcd {
 
@@ -15,11 +19,12 @@ namespace rcd {
 // Returns the status bits (1: open, at the tensile limit; 2: sliding).
 //
 // Row is any type with the members the law reads: wnn, wnt, wtt (the local
-// Delassus block, symmetric positive definite), idet (1 / its determinant),
-// A, T0, muT (law parameters, impulses) and bn, bt (velocity targets).
-// Given q = u - W_cc r_c (the contact's velocity without its own impulse) it
-// writes the impulse (rn, rt) that satisfies the law; rn, rt also carry the
-// current impulse in (used only for the tolerance and the fallback step).
+// Delassus block, symmetric positive definite, with wnn, wnt and wnt, wtt
+// adjacent), idet (1 / its determinant), A, T0, muT (law parameters,
+// impulses) and bn, bt (velocity targets, adjacent).
+// Given q = u - W_cc r0 (the contact's velocity without its own impulse) and
+// the current impulse r0 (used only for the tolerance and the last-resort
+// step) it writes into x the impulse (rn, rt) that satisfies the law.
 //
 // The law's tolerance for a row and impulse (rn, rt): the cases below accept
 // a candidate that violates its conditions by no more than this.
@@ -31,35 +36,29 @@ inline double local_eps(const Row& c, double rn, double rt) {
 template <class Row>
 inline int solve_local_after_stick(const Row& c, double qn, double qt, double eps, double& rn, double& rt);
 
+// The first two cases, the commonest, in two lanes (the sweep's hot path), then the others.
 template <class Row>
-inline int solve_local(const Row& c, double qn, double qt, double& rn, double& rt) {
-    const double wnn = c.wnn, wnt = c.wnt, wtt = c.wtt;
-    const double A = c.A, T0 = c.T0, mu = c.muT, bn = c.bn, bt = c.bt;
-    const double eps = local_eps(c, rn, rt);
+inline int solve_local(const Row& c, D2 q, D2 r0, D2& x) {
     // a frictional contact that separates by itself: r = 0 (the commonest
     // case for detected contacts, tested first; it is the "open" case below)
-    if (A == 0.0 && T0 == 0.0 && qn >= bn) {
-        rn = 0.0;
-        rt = 0.0;
+    if (c.A == 0.0 && c.T0 == 0.0 && q[0] >= c.bn) {
+        x = splat(0.0);
         return 1;
     }
-    // closed, stick: u = b
-    {
-        const double en = bn - qn, et = bt - qt;
-        const double xn = (wtt * en - wnt * et) * c.idet;
-        const double xt = (wnn * et - wnt * en) * c.idet;
-        if (xn >= -A - eps && std::fabs(xt) <= T0 + mu * std::max(xn, 0.0) + eps) {
-            rn = xn;
-            rt = xt;
-            return 0;
-        }
-    }
-    return solve_local_after_stick(c, qn, qt, eps, rn, rt);
+    // closed, stick: u = b, x = W_cc^-1 (b - q) = (wtt en - wnt et, wnn et - wnt en) / det
+    const double eps = local_eps(c, r0[0], r0[1]);
+    const D2 e = load2(&c.bn) - q;  // (bn - qn, bt - qt)
+    x = (make2(c.wtt, c.wnn) * e - splat(c.wnt) * make2(e[1], e[0])) * splat(c.idet);
+    if (x[0] >= -c.A - eps && std::fabs(x[1]) <= c.T0 + c.muT * std::max(x[0], 0.0) + eps) return 0;
+    double rn = r0[0], rt = r0[1];
+    const int status = solve_local_after_stick(c, q[0], q[1], eps, rn, rt);
+    x = make2(rn, rt);
+    return status;
 }
 
-// The cases after the two above (sliding, open), in solve_local's order,
-// for a row that is neither a separating frictional contact nor in stick
-// (the NSGS sweep tests those two itself); eps = local_eps(c, rn, rt).
+// The cases after the two above (sliding, open), in order, for a row that is
+// neither a separating frictional contact nor in stick; eps = local_eps(c,
+// rn, rt), and (rn, rt) carry the current impulse in and the solution out.
 template <class Row>
 inline int solve_local_after_stick(const Row& c, double qn, double qt, double eps, double& rn, double& rt) {
     const double wnn = c.wnn, wnt = c.wnt, wtt = c.wtt;

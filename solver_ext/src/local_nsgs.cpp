@@ -1,19 +1,19 @@
 // local_nsgs.cpp: nonsmooth Gauss–Seidel on an assembled Delassus matrix.
 //
 // rcd_solve_local_problem solves  u = W r + q  with every contact's law
-// (A, T0, mu_T, b), W given in CSR. It is the body-based sweep of solver.cpp
-// with the body velocities replaced by W: contact c's velocity without its
-// own impulse is  q_c = (W r + q)_c - W_cc r_c  (two sparse row products),
-// the 2x2 problem is solved exactly by the same solve_local (local_law.h),
-// with the same 1e-12 relative shift of W_cc's diagonal and the same Quad norm
-// sqrt(sum_c dr_c.W_cc dr_c / sum_c r_c.W_cc r_c).
-// With momentum (settings.acceleration), each sweep after the second may start
-// from r = (1 + beta) G - beta G_prev, the last two sweeps' outputs, with the
-// beta and restart rule of a run's momentum (Momentum, momentum.h): u is
-// recomputed from r by the row products, where the body-based sweep
-// extrapolates the bodies' velocities the same way (equal by linearity).
-// The cost of a sweep is O(nnz(W)) instead of O(contacts); it exists to solve
-// problems read from FCLIB files (and to check the export), not for speed.
+// (A, T0, mu_T, b), W given in CSR, by the NSGS driver of a run (nsgs.h) on
+// a row source whose other rows act through W r instead of the bodies'
+// velocities: contact c's velocity is  u_c = (W r + q)_c  (two sparse row
+// products), and the driver solves the 2x2 law exactly (the same
+// solve_local, local_law.h), with the same 1e-12 relative shift of W_cc's
+// diagonal as a run's rows, the same Quad norm and the same momentum rule.
+// With momentum, each sweep after the second may start from
+// r = (1 + beta) G - beta G_prev, the last two sweeps' outputs, extrapolated
+// in a pass over r before the sweep (u follows from r by the row products),
+// where a run extrapolates the bodies' velocities the same way (equal by
+// linearity). The cost of a sweep is O(nnz(W)) instead of O(contacts); it
+// exists to solve problems read from FCLIB files (and to check the export),
+// not for speed.
 #include "rockcd_solver.h"
 
 #include <cmath>
@@ -25,18 +25,18 @@
 #include <string>
 #include <vector>
 
-#include "momentum.h"  // the run's momentum rule
 #include "c_edge.h"
-#include "local_law.h"
+#include "nsgs.h"
 
 namespace rcd {
 namespace {
 
-// What solve_local reads (see local_law.h).
+// What solve_local reads (see local_law.h): W_cc (wnn, wnt | wnt, wtt adjacent), the law, the targets.
 struct LocalRow {
     double wnn, wnt, wtt, idet;
     double A, T0, muT;
     double bn, bt;
+    int status;
 };
 
 
@@ -50,16 +50,37 @@ inline double row_dot(const int32_t* row_ptr, const int32_t* col_idx, const doub
     return s;
 }
 
+// The assembled problem's row source for the NSGS driver: the other rows seen through W r + q.
+// Momentum extrapolates every impulse in a pass before the sweep (u follows from r).
+struct LocalRows {
+    static constexpr bool kFusedRows = false;
+    LocalRow* rows;
+    int n;
+    const int32_t *row_ptr, *col_idx;
+    const double *values, *q;
+    double* r;      // [2n] the impulses
+    double* prev;   // [2n] momentum: the last sweep's output
+
+    int size() const { return n; }
+    LocalRow& row(int k) const { return rows[k]; }
+    double* impulse(int k) const { return r + 2 * k; }
+    D2 velocity(int k, const LocalRow&) const {
+        return make2(row_dot(row_ptr, col_idx, values, r, 2 * k) + q[2 * k],
+                     row_dot(row_ptr, col_idx, values, r, 2 * k + 1) + q[2 * k + 1]);
+    }
+    void apply(int, const LocalRow&, D2) const {}  // W r reads the new impulse itself
+    void extrapolate(double beta) const {
+        const double a = 1.0 + beta;
+        for (int i = 0; i < 2 * n; ++i) extrapolate_in_place(r[i], prev[i], a, beta);
+    }
+};
+
 void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const double* values, const double* q,
            const double* law, const double* target, const double* mu, const rcd_local_settings& cfg, double* r,
            double* u, rcd_local_stats* stats) {
     check(nc >= 0 && nc <= (INT32_MAX - 1) / 2, "n_contacts must be in [0, 2^30)");
-    check(std::isfinite(cfg.tol) && cfg.tol > 0.0, "settings.tol must be > 0");
-    check(cfg.max_sweeps >= 1, "settings.max_sweeps must be >= 1");
-    check(cfg.min_sweeps >= 1 && cfg.min_sweeps <= cfg.max_sweeps,
-            "settings.min_sweeps must be in [1, max_sweeps]");
-    check(cfg.acceleration == RCD_ACCEL_NONE || cfg.acceleration == RCD_ACCEL_MOMENTUM,
-          "settings.acceleration must be 0 (none) or 1 (momentum), got " + std::to_string(cfg.acceleration));
+    const NsgsSettings settings{cfg.tol, cfg.max_sweeps, cfg.min_sweeps, cfg.acceleration};
+    check_nsgs_settings(settings);
     const int m = 2 * nc;
     if (nc > 0) {
         check(row_ptr && col_idx && values && q && r, "row_ptr, col_idx, values, q and r must not be NULL");
@@ -117,58 +138,19 @@ void solve(int32_t nc, const int32_t* row_ptr, const int32_t* col_idx, const dou
         L.bn = target ? target[2 * c] : 0.0;
         L.bt = target ? target[2 * c + 1] : 0.0;
         check(std::isfinite(L.bn) && std::isfinite(L.bt), at("target", c) + " is not finite");
+        L.status = 0;
     }
-    // the sweeps, as in World::nsgs (Gauss–Seidel, momentum)
-    const bool momentum = cfg.acceleration == RCD_ACCEL_MOMENTUM;
-    Momentum mom;
-    mom.begin();
-    std::vector<double> prev(momentum ? static_cast<size_t>(m) : 0);  // the last sweep's output
-    double beta = 0.0;
-    int sweep = 0;
-    double err = 0.0;
-    bool conv = nc == 0;
-    while (!conv && sweep < cfg.max_sweeps) {
-        if (momentum && sweep > 0) {  // every sweep after the first keeps its output, mixed if beta != 0
-            // x = (1 + beta) G_k - beta G_{k-1}, element by element as World's momentum
-            const double a = 1.0 + beta;
-            for (int i = 0; i < m; ++i) {
-                const double g = r[i];
-                if (beta != 0.0) r[i] = a * g - beta * prev[i];
-                prev[i] = g;
-            }
-        }
-        double num = 0.0, den = 0.0;
-        for (int c = 0; c < nc; ++c) {
-            const LocalRow& L = rows[c];
-            double& rn_c = r[2 * c];
-            double& rt_c = r[2 * c + 1];
-            const double un = row_dot(row_ptr, col_idx, values, r, 2 * c) + q[2 * c];
-            const double ut = row_dot(row_ptr, col_idx, values, r, 2 * c + 1) + q[2 * c + 1];
-            const double qn = un - L.wnn * rn_c - L.wnt * rt_c;
-            const double qt = ut - L.wnt * rn_c - L.wtt * rt_c;
-            double rn = rn_c, rt = rt_c;
-            solve_local(L, qn, qt, rn, rt);
-            const double drn = rn - rn_c, drt = rt - rt_c;
-            rn_c += drn;
-            rt_c += drt;
-            num += drn * (L.wnn * drn + L.wnt * drt) + drt * (L.wnt * drn + L.wtt * drt);
-            den += rn_c * (L.wnn * rn_c + L.wnt * rt_c) + rt_c * (L.wnt * rn_c + L.wtt * rt_c);
-        }
-        ++sweep;
-        err = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
-        conv = sweep >= cfg.min_sweeps && err <= cfg.tol;
-        if (!std::isfinite(num) || !std::isfinite(den))
-            throw NumericalFailure("non-finite impulse at sweep " + std::to_string(sweep));
-        if (momentum && !conv && sweep < cfg.max_sweeps) {  // World::nsgs's condition
-            beta = mom.next(std::sqrt(num));
-        }
-    }
+    // the sweeps: a run's NSGS driver
+    std::vector<double> prev(cfg.acceleration == RCD_ACCEL_MOMENTUM ? static_cast<size_t>(m) : 0);
+    LocalRows src{rows.data(), nc, row_ptr, col_idx, values, q, r, prev.data()};
+    const NsgsResult res = nsgs(src, settings);
+    if (!res.finite) throw NumericalFailure("non-finite impulse at sweep " + std::to_string(res.sweeps));
     if (u)
         for (int i = 0; i < m; ++i) u[i] = row_dot(row_ptr, col_idx, values, r, i) + q[i];
     if (stats) {
-        stats->sweeps = sweep;
-        stats->converged = conv ? 1 : 0;
-        stats->error = err;
+        stats->sweeps = res.sweeps;
+        stats->converged = res.converged ? 1 : 0;
+        stats->error = res.error;
     }
 }
 

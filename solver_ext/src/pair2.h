@@ -9,7 +9,7 @@ namespace rcd {
 // Two doubles, one per lane, each lane the same IEEE operation as the scalar
 // code it replaces: SSE2 on x86-64 (GCC/Clang vector extension), a plain
 // pair elsewhere (or with -DROCKCD_SCALAR_PAIRS, to check that both give
-// the same numbers). The NSGS sweep (step_solve.cpp) does its 2-vectors
+// the same numbers). The NSGS sweep (nsgs.h) does its 2-vectors
 // (n and t components, x and y velocities, the (rn, rt) impulse) in one
 // instruction per operation; every lane keeps the scalar order of
 // operations, so the results are the same to the bit as the scalar code's.

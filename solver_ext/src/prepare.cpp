@@ -1,12 +1,15 @@
-// prepare.cpp: the phases before the solve: geometry at the start of the
-// step, contact rows (bond points, then the broad and narrow phase of
-// collide.cpp), the laws' targets, the free velocities and the warm start.
+// prepare.cpp: the phases before the solve. prepare: geometry at the start
+// of the step, contact rows (bond points, then the broad and narrow phase of
+// collide.cpp) and the laws' targets; warm_start: the free velocities and
+// the impulses the sweeps start from.
 #include "world.h"
 
 namespace rcd {
 
-// ---- phase 1: geometry at the start of the step -------------------------
-void World::update_geometry() {
+// geometry at the start of the step: world polygons, their boxes grown by the alert distance
+void World::update_geometry(StepContext& ctx) {
+    ctx.world_verts.resize(local_verts.size());
+    ctx.boxes.resize(bodies.size());
     for (size_t i = 0; i < bodies.size(); ++i) {
         const Body& b = bodies[i];
         double c, s;
@@ -14,13 +17,13 @@ void World::update_geometry() {
         Aabb box{Vec2(1e300, 1e300), Vec2(-1e300, -1e300)};
         for (int k = 0; k < b.nv; ++k) {
             const Vec2 p = b.x + rot(c, s, local_verts[b.v0 + k]);
-            world_verts[b.v0 + k] = p;
+            ctx.world_verts[b.v0 + k] = p;
             box.lo = box.lo.cwiseMin(p);
             box.hi = box.hi.cwiseMax(p);
         }
         box.lo.array() -= cfg.alert;
         box.hi.array() += cfg.alert;
-        boxes[i] = box;
+        ctx.boxes[i] = box;
     }
 }
 
@@ -62,8 +65,10 @@ void World::fill_row(Contact& c, const Vec2& p) const {
     c.idet = 1.0 / (c.wnn * c.wtt - c.wnt * c.wnt);
 }
 
-// ---- phase 2: prepare contacts (bond points, then detected contacts) -----
-void World::prepare_contacts(const StepContext& ctx) {
+// ---- phase 1: prepare: the rows (bond points, then detected contacts) ------
+void World::prepare(StepContext& ctx) {
+    update_geometry(ctx);
+    std::vector<Contact>& contacts = ctx.contacts;
     contacts.clear();
     const double h = ctx.h, beta = cfg.gap_correction;
     for (size_t k = 0; k < bonds.size(); ++k) {
@@ -104,12 +109,12 @@ void World::prepare_contacts(const StepContext& ctx) {
         contacts.push_back(c);
     }
     // detected contacts between bodies without a live interface
-    broad.find_pairs(boxes, movable, [this](int i, int j) { return is_bonded(i, j); }, pairs);
+    broad.find_pairs(ctx.boxes, movable, [this](int i, int j) { return is_bonded(i, j); }, ctx.pairs);
     Manifold m;
-    for (const auto& pr : pairs) {
+    for (const auto& pr : ctx.pairs) {
         const Body& A = bodies[pr.first];
         const Body& B = bodies[pr.second];
-        collide_polygons(PolyView{&world_verts[A.v0], A.nv}, PolyView{&world_verts[B.v0], B.nv},
+        collide_polygons(PolyView{&ctx.world_verts[A.v0], A.nv}, PolyView{&ctx.world_verts[B.v0], B.nv},
                          cfg.alert, m);
         const bool wall = A.kind != RCD_BODY_FREE || B.kind != RCD_BODY_FREE;
         for (int k = 0; k < m.n; ++k) {
@@ -148,8 +153,8 @@ void World::set_unilateral(Contact& c, double g, double mu, const StepContext& c
     c.bt = 0.0;
 }
 
-// ---- phase 3: free velocities and warm start --------------------------
-void World::free_velocities(const StepContext& ctx) {
+// ---- phase 2: warm start: free velocities, then the rows' starting impulses --
+void World::warm_start(StepContext& ctx) {
     const double h = ctx.h;
     for (size_t i = 0; i < bodies.size(); ++i) {
         const Body& b = bodies[i];
@@ -165,8 +170,8 @@ void World::free_velocities(const StepContext& ctx) {
         s.v.x() += h * (s.axx * f.x() + s.axy * f.y());
         s.v.y() += h * (s.axy * f.x() + s.ayy * f.y());
     }
-    free_state = state;  // v_free, for rcd_world_get_problem
-    for (Contact& c : contacts) {
+    ctx.free_state = state;  // v_free, for rcd_world_get_problem
+    for (Contact& c : ctx.contacts) {
         c.rn0 = c.rn;  // the warm start, for rcd_world_get_problem
         c.rt0 = c.rt;
         apply(c, c.rn, c.rt);

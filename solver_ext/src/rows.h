@@ -141,10 +141,6 @@ inline void cos_sin(double phi, double& c, double& s) {
     s += 0.0;
 }
 
-struct StepContext {
-    double h, theta, t_mid;
-};
-
 }  // namespace rcd
 
 #endif  // ROCKCD_ROWS_H

@@ -63,6 +63,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "nsgs.h"
 #include "world.h"
 
 namespace rcd {
@@ -81,11 +82,7 @@ std::string at(const char* what, int i) { return std::string(what) + "[" + std::
 void validate_settings(const rcd_settings& s) {
     check(finite(s.h) && s.h > 0.0, "settings.h must be a finite time step > 0 s");
     check(finite(s.theta) && s.theta >= 0.5 && s.theta <= 1.0, "settings.theta must lie in [0.5, 1]");
-    check(finite(s.tol) && s.tol > 0.0, "settings.tol must be > 0");
-    check(s.max_sweeps >= 1, "settings.max_sweeps must be >= 1");
-    check(s.min_sweeps >= 1 && s.min_sweeps <= s.max_sweeps, "settings.min_sweeps must be in [1, max_sweeps]");
-    check(s.acceleration == RCD_ACCEL_NONE || s.acceleration == RCD_ACCEL_MOMENTUM,
-          "settings.acceleration must be 0 (none) or 1 (momentum), got " + std::to_string(s.acceleration));
+    check_nsgs_settings(NsgsSettings{s.tol, s.max_sweeps, s.min_sweeps, s.acceleration});
     check(s.warm_start >= RCD_WARM_NONE && s.warm_start <= RCD_WARM_EXTRAPOLATED,
           "settings.warm_start must be 0 (none), 1 (previous) or 2 (extrapolated), got " + std::to_string(s.warm_start));
     check(finite(s.gravity[0]) && finite(s.gravity[1]), "settings.gravity must be finite");
@@ -165,7 +162,6 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
     }
     const int nv = sc.vert_offset[n];
     w.local_verts.resize(nv);
-    w.world_verts.resize(nv);
     w.radius.assign(n, 0.0);
     for (int i = 0; i < n; ++i) {
         const Body& b = w.bodies[i];
@@ -192,7 +188,6 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
             w.weight_along_drive += w.bodies[i].mass * Vec2(cfg.gravity[0], cfg.gravity[1]).dot(w.drive_dir);
     w.movable.resize(n);
     for (int i = 0; i < n; ++i) w.movable[i] = w.bodies[i].kind != RCD_BODY_FIXED;
-    w.boxes.resize(n);
     if (w.driven >= 0) w.driven_x0 = w.bodies[w.driven].x.dot(w.drive_dir);
 
     // bonds: two points per interface, material points in both bodies' frames
@@ -256,7 +251,8 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
 // the C edge: nothing unwinds past these functions
 
 struct rcd_world {
-    rcd::World impl;
+    rcd::World impl;        // what persists between steps
+    rcd::StepContext last;  // the last step's context: its rows, read by get_contacts and get_problem
 };
 
 namespace {
@@ -330,7 +326,7 @@ RCD_API rcd_world* rcd_world_create(const rcd_settings* settings, const rcd_scen
     guarded(err, err_len, [&]() {
         rcd::check(settings != nullptr && scene != nullptr, "settings and scene must not be NULL");
         rcd::World* w = rcd::build_world(*settings, *scene);
-        out = new rcd_world{std::move(*w)};
+        out = new rcd_world{std::move(*w), rcd::StepContext{}};
         delete w;
         return RCD_OK;
     });
@@ -360,15 +356,14 @@ RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, rcd_step
         rcd::check(n_steps >= 0, "n_steps must be >= 0");
         rcd::check(series_cap >= 0 && (series_cap == 0 || series != nullptr), "series buffer is NULL");
         rcd::World& w = world->impl;
-        std::vector<rcd::BodyState> before;
-        std::vector<rcd::Body> saved;
+        rcd::StepContext& ctx = world->last;
         int rows = 0, done = 0;
         rcd_status st = RCD_OK;
         for (int k = 0; k < n_steps; ++k) {
             rcd_step_stats s{};
-            if (!w.do_step(s, before, saved)) {
+            if (!w.do_step(ctx, s)) {
                 const std::string why =
-                    !w.failure.empty() ? w.failure
+                    !ctx.failure.empty() ? ctx.failure
                                        : "the solution diverged at step " + std::to_string(w.step + 1) +
                                              ": a velocity or the kinetic energy is no longer finite; the time "
                                              "step or the loading rate is too large for this scene";
@@ -378,7 +373,7 @@ RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, rcd_step
             }
             if (stats) stats[k] = s;
             ++done;
-            if (rows < series_cap) w.record(series + static_cast<size_t>(rows++) * RCD_N_COLUMNS);
+            if (rows < series_cap) w.record(ctx, series + static_cast<size_t>(rows++) * RCD_N_COLUMNS);
         }
         if (n_rows) *n_rows = rows;
         if (n_done) *n_done = done;
@@ -435,9 +430,10 @@ RCD_API rcd_status rcd_world_get_contacts(const rcd_world* world, int32_t cap, i
     return guarded(err, err_len, [&]() {
         rcd::check(world != nullptr, "world is NULL");
         const rcd::World& w = world->impl;
+        const rcd::StepContext& last = world->last;
         int m = 0;
-        for (const int idx : w.order) {  // in the last sweep's visiting order
-            const rcd::Contact& c = w.contacts[idx];
+        for (const int idx : last.order) {  // in the last sweep's visiting order
+            const rcd::Contact& c = last.contacts[idx];
             if (c.bond >= 0 && w.bonds[c.bond].state == RCD_BOND_INTACT) continue;
             if (m < cap) {
                 if (bodies) {
@@ -477,12 +473,13 @@ RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, co
         rcd::check(world != nullptr, "world is NULL");
         rcd::check(cap >= 0, "cap must be >= 0");
         const rcd::World& w = world->impl;
-        rcd::check(w.step > 0 && w.free_state.size() == w.state.size(),
+        const rcd::StepContext& last = world->last;
+        rcd::check(w.step > 0 && last.free_state.size() == w.state.size(),
                    "no step has been done yet: the world has no local problem");
-        const int m = static_cast<int>(w.contacts.size());
+        const int m = static_cast<int>(last.contacts.size());
         const int nw = std::min(m, static_cast<int>(cap));
         for (int k = 0; rows && k < nw; ++k) {
-            const rcd::Contact& c = w.contacts[w.order[k]];
+            const rcd::Contact& c = last.contacts[last.order[k]];
             if (rows->bodies) {
                 rows->bodies[2 * k] = c.a;
                 rows->bodies[2 * k + 1] = c.b;
@@ -534,7 +531,7 @@ RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, co
         }
         for (size_t i = 0; i < w.state.size(); ++i) {
             const rcd::BodyState& s = w.state[i];  // the inverse mass never changes
-            const rcd::BodyState& f = w.free_state[i];
+            const rcd::BodyState& f = last.free_state[i];
             if (inv_mass) {
                 inv_mass[4 * i] = s.axx;
                 inv_mass[4 * i + 1] = s.axy;

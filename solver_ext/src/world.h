@@ -1,12 +1,18 @@
-// world.h: the solver's world and the step context its phases share (internal).
+// world.h: the solver's world, what persists from one step to the next, and
+// the step context, what one step builds and its phases share (internal).
 //
-// A step (World::do_step, integrate.cpp) runs the phases in order, each in
-// its own file: geometry, detection (broad and narrow phase: collide.cpp) and
-// contact preparation with the free velocities (prepare.cpp); the contact
-// problem by NSGS (step_solve.cpp); bond states, energies and positions
-// (integrate.cpp). Validation, construction
-// and the C edge are in solver.cpp. The physics is derived at the top of
-// solver.cpp.
+// A step (do_step, integrate.cpp) runs its phases in order, Box2D's way,
+// each a World function taking the step context:
+//   prepare     geometry at the start of the step, bond points, detection
+//               (broad and narrow phase, collide.cpp), the laws' targets (prepare.cpp)
+//   warm_start  the free velocities, the impulses the sweeps start from (prepare.cpp)
+//   solve       the visiting order and NSGS on compact hot rows (step_solve.cpp,
+//               the one driver of nsgs.h)
+//   update_bonds  energies, bond states, the impulses kept for the next warm start (integrate.cpp)
+//   integrate   positions (integrate.cpp)
+// Validation, construction and the C edge are in solver.cpp; the physics is
+// derived at the top of solver.cpp. The C edge keeps the last step's context:
+// rcd_world_get_contacts and rcd_world_get_problem read it.
 #ifndef ROCKCD_WORLD_H
 #define ROCKCD_WORLD_H
 
@@ -21,7 +27,6 @@
 
 #include "c_edge.h"
 #include "collide.h"
-#include "momentum.h"
 #include "rockcd_solver.h"
 #include "rows.h"
 
@@ -56,8 +61,8 @@ struct SplitMix64 {
 // A row's share of the platens' forces: an impulse P acts +P on body b and
 // -P on body a, so the row adds driven * P.d / h to F_driven (the reaction on
 // the driven body, against d) and fixed * P.d / h to F_fixed (along d). One
-// table for the forces recorded after a step (update_bonds_and_store) and
-// the force balance NSGS reports (World::nsgs, F_driven - F_fixed).
+// table for the forces recorded after a step (World::update_bonds) and
+// the force balance a step reports (World::solve, F_driven - F_fixed).
 struct PlatenShare {
     double driven, fixed;  // -1, 0 or +1 each
     bool any() const { return driven != 0.0 || fixed != 0.0; }
@@ -67,34 +72,46 @@ inline PlatenShare platen_share(int kind_a, int kind_b) {
             (kind_b == RCD_BODY_FIXED ? 1.0 : 0.0) - (kind_a == RCD_BODY_FIXED ? 1.0 : 0.0)};
 }
 
+// What one step builds, and what the C edge reads after it (the last step's rows).
+// Its vectors keep their capacity from one step to the next.
+struct StepContext {
+    double h = 0.0, theta = 0.0, t_mid = 0.0;  // step [s], Moreau–Jean theta, time of the step's forces [s]
+    std::vector<BodyState> before;         // v- (and the state a failed step restores)
+    std::vector<Body> saved;               // the bodies' poses at the start (restored on failure)
+    std::vector<BodyState> free_state;     // v- + h M^-1 f, before the warm start (rcd_world_get_problem)
+    std::vector<Vec2> world_verts;         // polygons at the start of the step [m]
+    std::vector<Aabb> boxes;               // their boxes, grown by the alert distance
+    std::vector<std::pair<int, int>> pairs;  // candidate pairs of the broad phase
+    std::vector<Contact> contacts;         // the step's rows: bond points, then detected contacts
+    std::vector<int> order, scratch;       // the sweep's visiting order (indices into contacts)
+    std::vector<HotRow> hot;               // what the sweep reads and writes, in visiting order
+    std::vector<double> mom_prev;          // momentum: the last sweep's impulses (2 a row), velocities (3 a body)
+    // the step's results
+    double f_driven = 0.0, f_fixed = 0.0, f_applied = 0.0;  // [N/m]
+    int sweeps = 0;
+    double error = 0.0;
+    int n_active = 0;     // frictional contacts in compression
+    std::string failure;  // why the step failed, when it knows (else the caller's generic message)
+};
+
+// What persists between steps: settings, bodies, bonds, the frictional warm start, the
+// counters and energies.
 struct World {
     rcd_settings cfg;
     std::vector<Body> bodies;
     std::vector<BodyState> state;
-    // free velocities of the last step, v- + h M^-1 f, before the warm start
-    // is applied (filled in free_velocities; read by rcd_world_get_problem)
-    std::vector<BodyState> free_state;
-    std::vector<Vec2> local_verts, world_verts;
+    std::vector<Vec2> local_verts;         // polygons in the bodies' frames [m]
     std::vector<double> radius;            // per body: largest distance of a vertex from its centre of mass [m]
-    std::vector<Aabb> boxes;
     std::vector<uint8_t> movable;
     std::vector<BondPoint> bonds;
     std::vector<int> iface_alive;          // per interface: intact points left
     std::vector<std::pair<int, int>> iface_bodies;
     std::vector<uint64_t> bonded_pairs;    // sorted keys of pairs with a live interface
     std::vector<int> bonded_start, bonded_with;  // per body: its partners in bonded_pairs (CSR)
-    std::vector<Contact> contacts;         // this step's rows
-    std::vector<int> order, scratch;       // the sweep's visiting order (indices into contacts)
-    std::vector<HotRow> hot;               // what the sweep reads and writes, in visiting order
-    std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start
-    std::vector<std::pair<int, int>> pairs;
+    std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start, by contact key
     BroadPhase broad;
-    SplitMix64 rng;
-    std::vector<std::pair<int, double>> platen_rows;  // rows on a platen, sign in F_driven - F_fixed
+    SplitMix64 rng;                        // the seeded visiting order
     double weight_along_drive = 0.0;       // sum of m g.d over free bodies [N/m]
-    Momentum mom;                          // settings.acceleration's restart rule and beta (momentum.h)
-    std::vector<double> mom_prev;          // the last sweep's impulses (2 a row) and velocities (3 a body)
-    double mom_beta = 0.0;                 // the next sweep extrapolates its rows with this beta (0: none)
     int driven = -1;
     Vec2 drive_dir{0.0, -1.0};
     double driven_x0 = 0.0;  // initial position along drive_dir
@@ -103,12 +120,6 @@ struct World {
     // energies and counters [J/m]
     double E_n = 0.0, E_t = 0.0, W_n = 0.0, W_t = 0.0, W_fric = 0.0, W_ext = 0.0;
     int n_intact_ifaces = 0, n_intact_points = 0;
-    // last step's results
-    double f_driven = 0.0, f_fixed = 0.0, f_applied = 0.0;
-    int last_sweeps = 0;
-    double last_error = 0.0;
-    int n_active = 0;
-    std::string failure;  // why the last do_step failed, when it knows (else the caller's generic message)
 
     static uint64_t pair_key(int i, int j) {
         if (i > j) std::swap(i, j);
@@ -168,9 +179,6 @@ struct World {
         return k;
     }
 
-    // ---- phase 1: geometry at the start of the step -------------------------
-    void update_geometry();
-
     // fill the kinematic rows of a contact from its point, normal and bodies
     void fill_row(Contact& c, const Vec2& p) const;
 
@@ -183,36 +191,25 @@ struct World {
 
     inline void apply(const Contact& c, double drn, double drt) { apply_impulse(state.data(), c, drn, drt); }
 
-    // ---- phase 2: prepare contacts (bond points, then detected contacts) -----
-    void prepare_contacts(const StepContext& ctx);
-
+    // ---- the phases of a step -------------------------------------------------
+    // prepare: geometry at the start of the step, the rows (bond points, then detected contacts)
+    void prepare(StepContext& ctx);
+    void update_geometry(StepContext& ctx);
     void set_unilateral(Contact& c, double g, double mu, const StepContext& ctx) const;
 
-    // ---- phase 3: free velocities and warm start --------------------------
-    void free_velocities(const StepContext& ctx);
+    // warm start: the free velocities, then every row's starting impulse applied to the bodies
+    void warm_start(StepContext& ctx);
 
-    // ---- phase 4: the contact problem (NSGS) ----------------------------------
-    void solve(rcd_step_stats& st);
+    // solve: the visiting order (a seeded shuffle, then the interleave), then NSGS
+    void solve(StepContext& ctx, rcd_step_stats& st);
+    void order_rows(StepContext& ctx);
 
-    // the visiting order: a seeded shuffle, then the interleave (an index
-    // permutation: the records stay where prepare_contacts put them)
-    void order_rows();
+    // update bonds: energies, bond states, the impulses kept for the next warm start, the
+    // platens' forces; returns the bond points broken
+    int update_bonds(StepContext& ctx);
 
-    // Fisher–Yates on splitmix64: the same order on every platform and
-    // standard library (std::shuffle's algorithm is unspecified)
-    void shuffle_rows();
-
-    void nsgs(rcd_step_stats& st);
-
-    // momentum after a sweep whose Quad numerator (|G(x) - x|^2 in the W_cc norm) is num: the
-    // bodies' velocities extrapolated, and mom_beta set for the next sweep's rows
-    void momentum_after_sweep(double num);
-
-    // ---- phase 5: energies, bond states, stored impulses ------------------
-    int update_bonds_and_store(const StepContext& ctx, const std::vector<BodyState>& before);
-
-    // ---- phase 6: positions --------------------------------------------------
-    void integrate_positions(const StepContext& ctx, const std::vector<BodyState>& before);
+    // integrate: positions
+    void integrate(const StepContext& ctx);
 
     // false once a velocity, or the kinetic energy it carries, is no longer
     // finite: a diverging iteration may overflow the kinetic energy while
@@ -226,14 +223,19 @@ struct World {
     // the physical bound on a step (a clean error, the same on every machine, long before
     // anything overflows): no body may move by more than its own radius in one step. Contact
     // detection cannot follow such a motion, and a diverging iteration crosses it within a few
-    // steps of its onset, whatever the arithmetic. Sets failure and returns true if crossed.
-    bool moved_too_far(const StepContext& ctx, const std::vector<BodyState>& before);
+    // steps of its onset, whatever the arithmetic. Sets ctx.failure and returns true if crossed.
+    bool moved_too_far(StepContext& ctx) const;
 
-    void record(double* row) const {
+    // a bond row no impulse moves (between a fixed body and a velocity-driven platen: W_cc = 0)
+    // whose prescribed motion closes it: no finite impulse satisfies its law (sets ctx.failure)
+    bool rigid_bond_compressed(StepContext& ctx) const;
+
+    // one series row (rcd_series_column) after the step ctx
+    void record(const StepContext& ctx, double* row) const {
         row[RCD_COL_TIME] = time;
-        row[RCD_COL_F_APPLIED] = f_applied;
-        row[RCD_COL_F_DRIVEN] = f_driven;
-        row[RCD_COL_F_FIXED] = f_fixed;
+        row[RCD_COL_F_APPLIED] = ctx.f_applied;
+        row[RCD_COL_F_DRIVEN] = ctx.f_driven;
+        row[RCD_COL_F_FIXED] = ctx.f_fixed;
         row[RCD_COL_DISP] = driven >= 0 ? bodies[driven].x.dot(drive_dir) - driven_x0 : 0.0;
         row[RCD_COL_VEL] = driven >= 0 ? state[driven].v.dot(drive_dir) : 0.0;
         row[RCD_COL_E_N] = E_n;
@@ -245,17 +247,13 @@ struct World {
         row[RCD_COL_W_EXT] = W_ext;
         row[RCD_COL_N_INTACT_BONDS] = n_intact_ifaces;
         row[RCD_COL_N_INTACT_POINTS] = n_intact_points;
-        row[RCD_COL_N_CONTACTS] = n_active;
-        row[RCD_COL_SWEEPS] = last_sweeps;
-        row[RCD_COL_ERROR] = last_error;
+        row[RCD_COL_N_CONTACTS] = ctx.n_active;
+        row[RCD_COL_SWEEPS] = ctx.sweeps;
+        row[RCD_COL_ERROR] = ctx.error;
     }
 
-    // a bond row no impulse moves (between a fixed body and a velocity-driven platen: W_cc = 0)
-    // whose prescribed motion closes it: no finite impulse satisfies its law (sets failure)
-    bool rigid_bond_compressed();
-
-    // one Moreau–Jean step; false on a numerical failure (state restored; failure may say why)
-    bool do_step(rcd_step_stats& st, std::vector<BodyState>& before, std::vector<Body>& saved);
+    // one Moreau–Jean step; false on a numerical failure (state restored; ctx.failure may say why)
+    bool do_step(StepContext& ctx, rcd_step_stats& st);
 };
 
 void validate_settings(const rcd_settings& s);
