@@ -63,6 +63,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "nsgs.h"
 #include "world.h"
 
 namespace rcd {
@@ -81,10 +82,9 @@ std::string at(const char* what, int i) { return std::string(what) + "[" + std::
 void validate_settings(const rcd_settings& s) {
     check(finite(s.h) && s.h > 0.0, "settings.h must be a finite time step > 0 s");
     check(finite(s.theta) && s.theta >= 0.5 && s.theta <= 1.0, "settings.theta must lie in [0.5, 1]");
-    check(finite(s.tol) && s.tol > 0.0, "settings.tol must be > 0");
-    check(s.max_sweeps >= 1, "settings.max_sweeps must be >= 1");
-    check(s.min_sweeps >= 1 && s.min_sweeps <= s.max_sweeps, "settings.min_sweeps must be in [1, max_sweeps]");
-    check(finite(s.omega) && s.omega > 0.0 && s.omega < 2.0, "settings.omega must lie in (0, 2)");
+    check_nsgs_settings(NsgsSettings{s.tol, s.max_sweeps, s.min_sweeps, s.acceleration});
+    check(s.warm_start >= RCD_WARM_NONE && s.warm_start <= RCD_WARM_EXTRAPOLATED,
+          "settings.warm_start must be 0 (none), 1 (previous) or 2 (extrapolated), got " + std::to_string(s.warm_start));
     check(finite(s.gravity[0]) && finite(s.gravity[1]), "settings.gravity must be finite");
     check(finite(s.mu) && s.mu >= 0.0, "settings.mu must be >= 0");
     check(finite(s.mu_wall) && s.mu_wall >= 0.0, "settings.mu_wall must be >= 0");
@@ -102,19 +102,6 @@ void validate_settings(const rcd_settings& s) {
     check(finite(s.drive_dir[0]) && finite(s.drive_dir[1]) &&
               std::hypot(s.drive_dir[0], s.drive_dir[1]) > 0.0,
           "settings.drive_dir must be a finite non-zero vector");
-    check(s.record_every >= 1, "settings.record_every must be >= 1");
-    check(s.method == RCD_METHOD_NSGS || s.method == RCD_METHOD_NEWTON,
-          "settings.method must be 0 (nsgs) or 1 (newton)");
-    check(s.max_iterations >= 1, "settings.max_iterations must be >= 1");
-    check(finite(s.compliance) && s.compliance > 0.0 && s.compliance <= 1e-2,
-          "settings.compliance must lie in (0, 1e-2]");
-    check(finite(s.balance_tol) && s.balance_tol >= 0.0, "settings.balance_tol must be >= 0 N/m (0: off)");
-    check(s.acceleration == RCD_ACCEL_NONE || s.acceleration == RCD_ACCEL_MOMENTUM ||
-              s.acceleration == RCD_ACCEL_ANDERSON,
-          "settings.acceleration must be 0 (none), 1 (momentum) or 2 (anderson), got " +
-              std::to_string(s.acceleration));
-    check(s.anderson_memory >= 1 && s.anderson_memory <= 50,
-          "settings.anderson_memory must be in [1, 50], got " + std::to_string(s.anderson_memory));
 }
 
 static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
@@ -175,7 +162,6 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
     }
     const int nv = sc.vert_offset[n];
     w.local_verts.resize(nv);
-    w.world_verts.resize(nv);
     w.radius.assign(n, 0.0);
     for (int i = 0; i < n; ++i) {
         const Body& b = w.bodies[i];
@@ -197,27 +183,11 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
             check((p1 - p0).norm() > 1e-12 * size, at("polygon", i) + " has a zero-length edge");
         }
     }
-    // the Newton method's unknowns: 3 dofs per free body, 1 for a force-driven platen
-    w.dofs.resize(n);
-    for (int i = 0; i < n; ++i) {
-        BodyDofs& d = w.dofs[i];
-        const Body& b = w.bodies[i];
-        d.first = w.n_dofs;
-        d.mass = b.mass;
-        d.inertia = b.inertia;
-        if (b.kind == RCD_BODY_FREE) d.n = 3;
-        else if (b.kind == RCD_BODY_DRIVEN && cfg.drive_mode == RCD_DRIVE_FORCE) {
-            d.n = 1;
-            d.dir = w.drive_dir;
-        }
-        w.n_dofs += d.n;
-    }
     for (int i = 0; i < n; ++i)
         if (w.bodies[i].kind == RCD_BODY_FREE)
             w.weight_along_drive += w.bodies[i].mass * Vec2(cfg.gravity[0], cfg.gravity[1]).dot(w.drive_dir);
     w.movable.resize(n);
     for (int i = 0; i < n; ++i) w.movable[i] = w.bodies[i].kind != RCD_BODY_FIXED;
-    w.boxes.resize(n);
     if (w.driven >= 0) w.driven_x0 = w.bodies[w.driven].x.dot(w.drive_dir);
 
     // bonds: two points per interface, material points in both bodies' frames
@@ -281,7 +251,8 @@ static World* build_world(const rcd_settings& cfg, const rcd_scene& sc) {
 // the C edge: nothing unwinds past these functions
 
 struct rcd_world {
-    rcd::World impl;
+    rcd::World impl;        // what persists between steps
+    rcd::StepContext last;  // the last step's context: its rows, read by get_contacts and get_problem
 };
 
 namespace {
@@ -320,9 +291,8 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.tol = 3e-5;
     s.max_sweeps = 5000;
     s.min_sweeps = 1;
-    s.omega = 1.0;
-    s.warm_start = 2;
-    s.jacobi = 0;
+    s.acceleration = RCD_ACCEL_MOMENTUM;  // measured: 5.6x fewer sweeps than plain NSGS on the default case (docs/solver.md)
+    s.warm_start = RCD_WARM_EXTRAPOLATED;  // measured: 40 % fewer sweeps before the peak, the same F_c
     s.shuffle = 0;
     s.seed = 0;
     s.gravity[0] = 0.0;
@@ -340,14 +310,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.drive_ramp = 0.0;
     s.drive_dir[0] = 0.0;
     s.drive_dir[1] = -1.0;
-    s.record_every = 1;
-    s.symmetric = 0;
-    s.method = RCD_METHOD_NSGS;
-    s.max_iterations = 25;
-    s.compliance = 1e-8;
-    s.balance_tol = 0.0;
-    s.anderson_memory = 5;
-    s.acceleration = RCD_ACCEL_MOMENTUM;  // measured: 5.6x fewer sweeps than plain NSGS on the default case (docs/solver.md)
+    s.drive_start = 0.0;
     return s;
 }
 
@@ -363,7 +326,7 @@ RCD_API rcd_world* rcd_world_create(const rcd_settings* settings, const rcd_scen
     guarded(err, err_len, [&]() {
         rcd::check(settings != nullptr && scene != nullptr, "settings and scene must not be NULL");
         rcd::World* w = rcd::build_world(*settings, *scene);
-        out = new rcd_world{std::move(*w)};
+        out = new rcd_world{std::move(*w), rcd::StepContext{}};
         delete w;
         return RCD_OK;
     });
@@ -385,38 +348,32 @@ RCD_API rcd_status rcd_world_set_solver(rcd_world* world, double tol, int32_t ma
     });
 }
 
-RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, double stop_speed,
-                                     rcd_step_stats* stats, double* series, int32_t series_cap,
-                                     int32_t* n_rows, int32_t* n_done, char* err, size_t err_len) {
+RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, rcd_step_stats* stats, double* series,
+                                     int32_t series_cap, int32_t* n_rows, int32_t* n_done, char* err,
+                                     size_t err_len) {
     return guarded(err, err_len, [&]() {
         rcd::check(world != nullptr, "world is NULL");
         rcd::check(n_steps >= 0, "n_steps must be >= 0");
         rcd::check(series_cap >= 0 && (series_cap == 0 || series != nullptr), "series buffer is NULL");
         rcd::World& w = world->impl;
-        std::vector<rcd::BodyState> before;
-        std::vector<rcd::Body> saved;
+        rcd::StepContext& ctx = world->last;
         int rows = 0, done = 0;
         rcd_status st = RCD_OK;
         for (int k = 0; k < n_steps; ++k) {
             rcd_step_stats s{};
-            if (!w.do_step(s, before, saved)) {
+            if (!w.do_step(ctx, s)) {
                 const std::string why =
-                    !w.failure.empty() ? w.failure
+                    !ctx.failure.empty() ? ctx.failure
                                        : "the solution diverged at step " + std::to_string(w.step + 1) +
                                              ": a velocity or the kinetic energy is no longer finite; the time "
-                                             "step or the loading rate is too large for this scene, or the solver "
-                                             "settings (solver.omega above 1) make it diverge";
+                                             "step or the loading rate is too large for this scene";
                 write_err(err, err_len, why.c_str());
                 st = RCD_NUMERICAL_ERROR;
                 break;
             }
             if (stats) stats[k] = s;
             ++done;
-            if (w.step % w.cfg.record_every == 0 && rows < series_cap)
-                w.record(series + static_cast<size_t>(rows++) * RCD_N_COLUMNS);
-            if (stop_speed > 0.0 && w.driven >= 0 &&
-                w.state[w.driven].v.dot(w.drive_dir) > stop_speed)
-                break;
+            if (rows < series_cap) w.record(ctx, series + static_cast<size_t>(rows++) * RCD_N_COLUMNS);
         }
         if (n_rows) *n_rows = rows;
         if (n_done) *n_done = done;
@@ -473,9 +430,10 @@ RCD_API rcd_status rcd_world_get_contacts(const rcd_world* world, int32_t cap, i
     return guarded(err, err_len, [&]() {
         rcd::check(world != nullptr, "world is NULL");
         const rcd::World& w = world->impl;
+        const rcd::StepContext& last = world->last;
         int m = 0;
-        for (const int idx : w.order) {  // in the last sweep's visiting order
-            const rcd::Contact& c = w.contacts[idx];
+        for (const int idx : last.order) {  // in the last sweep's visiting order
+            const rcd::Contact& c = last.contacts[idx];
             if (c.bond >= 0 && w.bonds[c.bond].state == RCD_BOND_INTACT) continue;
             if (m < cap) {
                 if (bodies) {
@@ -515,12 +473,13 @@ RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, co
         rcd::check(world != nullptr, "world is NULL");
         rcd::check(cap >= 0, "cap must be >= 0");
         const rcd::World& w = world->impl;
-        rcd::check(w.step > 0 && w.free_state.size() == w.state.size(),
+        const rcd::StepContext& last = world->last;
+        rcd::check(w.step > 0 && last.free_state.size() == w.state.size(),
                    "no step has been done yet: the world has no local problem");
-        const int m = static_cast<int>(w.contacts.size());
+        const int m = static_cast<int>(last.contacts.size());
         const int nw = std::min(m, static_cast<int>(cap));
         for (int k = 0; rows && k < nw; ++k) {
-            const rcd::Contact& c = w.contacts[w.order[k]];
+            const rcd::Contact& c = last.contacts[last.order[k]];
             if (rows->bodies) {
                 rows->bodies[2 * k] = c.a;
                 rows->bodies[2 * k + 1] = c.b;
@@ -572,7 +531,7 @@ RCD_API rcd_status rcd_world_get_problem(const rcd_world* world, int32_t cap, co
         }
         for (size_t i = 0; i < w.state.size(); ++i) {
             const rcd::BodyState& s = w.state[i];  // the inverse mass never changes
-            const rcd::BodyState& f = w.free_state[i];
+            const rcd::BodyState& f = last.free_state[i];
             if (inv_mass) {
                 inv_mass[4 * i] = s.axx;
                 inv_mass[4 * i + 1] = s.axy;
