@@ -66,7 +66,7 @@ loading:
   # the run plan's limit: a case whose expected failure (or max_time) lies beyond this many steps is refused before it runs (docs/run.md, 'The run plan'). Allowed: int in [1, 1000000000]
   max_steps: 1000000
   # collapse at the latest after this platen travel, as a share of delta_c: a peak read there is a lower bound (flag travel_limit; docs/run.md, 'Failure'). Allowed: float in (0.0, 100.0]
-  max_travel: 3.0
+  max_travel: 10.0
   # yield strength sigma_y: the offset rule's platen-travel offset, as a share of delta_c (docs/run.md, 'Two strengths'). Allowed: float in (0.0, 3.0]
   yield_offset: 0.3
   # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: force mode: 0.05 d per second, the platen running away (no quasi-static test is faster); velocity mode: none
@@ -77,7 +77,7 @@ solver:
   # time step [s]. Allowed: float > 0.0 (provisional)
   h: 0.004
   # NSGS convergence tolerance (Quad norm). Allowed: float > 0.0
-  tol: 3.0e-05
+  tol: 1.5e-05
   # cap on NSGS sweeps per step. Allowed: int >= 1
   max_sweeps: 5000
   # cap on NSGS sweeps per step once the collapse is detected (F_c is known by then). Allowed: int >= 1, or null; null: max_sweeps
@@ -86,7 +86,7 @@ solver:
   shuffle: false
   # seed of the contact order when shuffle is on. Allowed: int in [0, 4294967295]
   order_seed: 0
-  # size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > tol_ref_cells cells stops at tol * tol_ref_cells / N, so that the error it leaves does not grow with the disc (docs/accuracy.md, 'Stopping rule against sample size'). Allowed: int >= 1, or null; null: off (solver.tol at every size)
+  # size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > tol_ref_cells cells stops at tol * (tol_ref_cells / N)^1.25, so that the error it leaves does not grow with the disc (docs/accuracy.md, 'The stopping rule'). Allowed: int >= 1, or null; null: off (solver.tol at every size)
   tol_ref_cells: 400
   # acceleration of the NSGS sweeps: 'momentum' (Nesterov momentum, restarted when the Quad norm grows), 'none' (plain Gauss-Seidel); docs/solver.md. Allowed: one of 'none', 'momentum'
   acceleration: momentum

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import math
+
 from rockcd.core.config import CaseConfig
 from rockcd.core.plan import settle_steps
 from rockcd.solver_ext import binding as B
 
 # The solver settings that are not config keys, fixed where measurement put them (docs/solver.md,
 # "Fixed settings"); solver_settings passes them, and a test holds the first four against the C
-# library's own defaults (rcd_default_settings). The size-aware stopping rule's exponent is 1:
-# tol * tol_ref_cells / N (scaled_tol).
+# library's own defaults (rcd_default_settings). The size-aware stopping rule stops a disc of N cells at
+# tol * (tol_ref_cells / N)^TOL_EXPONENT (scaled_tol).
 THETA = 0.5              # Moreau-Jean theta: the midpoint rule, whose energy balance closes to round-off
 MIN_SWEEPS = 1           # sweeps before the Quad test is read
 WARM_START = B.WARM_EXTRAPOLATED  # bond points start from the extrapolation of the last two steps' impulses
 GAP_CORRECTION = 0.2     # share of a penetration (or of a bond's drift) corrected per step
+TOL_EXPONENT = 1.25      # the size-aware stopping rule's exponent (scaled_tol), measured
 ALERT_FRACTION = 0.02    # contact detection distance / cell size
 
 
@@ -21,17 +24,21 @@ def scaled_tol(tol: float, n_cells: int | None, ref_cells: int | None) -> float:
     """The Quad tol of a disc of ``n_cells`` cells under the size-aware stopping rule.
 
     ``tol`` is meant for a disc of ``ref_cells`` cells; a larger disc stops
-    at tol * ref_cells / n_cells (the Quad norm is a relative change per
-    sweep, and Gauss-Seidel's per-sweep contraction weakens with the disc's
-    width, so the same tol leaves a larger error on a larger disc:
-    docs/accuracy.md, "Stopping rule against sample size"). A smaller disc
-    keeps ``tol`` (the rule only tightens). ``ref_cells`` None: off.
+    at tol * (ref_cells / n_cells)^TOL_EXPONENT (the Quad norm is a relative
+    change per sweep, and Gauss-Seidel's per-sweep contraction weakens with
+    the disc's width, so the same tol leaves a larger error on a larger
+    disc; measured, an exponent of 1 still let sigma_y's error grow from
+    0.46 % at 400 cells to 0.84 % at 6,400: docs/accuracy.md, "The stopping
+    rule"). A smaller disc keeps ``tol`` (the rule only tightens).
+    ``ref_cells`` None: off.
     """
     if ref_cells is None:
         return float(tol)
     if n_cells is None or n_cells < 1:
         raise ValueError(f"solver.tol_ref_cells: the size-aware tol needs the sample's cell count, got {n_cells!r}")
-    return float(tol) * min(1.0, ref_cells / n_cells)
+    r = min(1.0, ref_cells / n_cells)
+    # r^1.25 with sqrt alone (correctly rounded, where libm's pow may round otherwise on another CPU)
+    return float(tol) * (r * math.sqrt(math.sqrt(r)))
 
 
 def alert_distance(cell_size: float) -> float:

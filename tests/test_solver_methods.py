@@ -24,7 +24,7 @@ def test_the_python_tables_of_solver_defaults_are_the_librarys():
     assert (d["theta"], d["min_sweeps"], d["warm_start"], d["gap_correction"]) == \
         (S.THETA, S.MIN_SWEEPS, S.WARM_START, S.GAP_CORRECTION)
     # the values docs/config.md and docs/run.md quote, chosen by the convergence study
-    assert (d["h"], d["tol"], d["max_sweeps"], d["theta"], d["gap_correction"]) == (4e-3, 3e-5, 5000, 0.5, 0.2)
+    assert (d["h"], d["tol"], d["max_sweeps"], d["theta"], d["gap_correction"]) == (4e-3, 1.5e-5, 5000, 0.5, 0.2)
     assert d["warm_start"] == binding.WARM_EXTRAPOLATED == 2
     assert (field_spec("solver.h").default, field_spec("solver.acceleration").default) == (4e-3, "momentum")
     assert field_spec("solver.acceleration").choices == ACCELERATION_CHOICES

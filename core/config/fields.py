@@ -21,7 +21,7 @@ from rockcd.core.config.errors import ConfigError, Issue, _Bad, _fmt_num, _show,
 # The defaults of the solver keys, as the C library's rcd_default_settings() gives them. Written
 # out, so that the config imports without loading the compiled library; a test
 # (tests/test_solver_methods.py) holds this table against the library's.
-SOLVER_DEFAULTS: dict[str, Any] = {"h": 4e-3, "tol": 3e-5, "max_sweeps": 5000, "acceleration": "momentum"}
+SOLVER_DEFAULTS: dict[str, Any] = {"h": 4e-3, "tol": 1.5e-5, "max_sweeps": 5000, "acceleration": "momentum"}
 ACCELERATION_CHOICES = ("none", "momentum")  # solver.acceleration: the C enum rcd_acceleration's names, in order
 
 

@@ -94,7 +94,7 @@ class LoadingConfig(_Section):
                            "lies beyond this many steps is refused before it runs (docs/run.md, 'The run plan')",
                            lo=1, hi=10**9)
     max_travel: float = _spec(
-        "float", 3.0, "collapse at the latest after this platen travel, as a share of delta_c: a peak read there "
+        "float", 10.0, "collapse at the latest after this platen travel, as a share of delta_c: a peak read there "
         "is a lower bound (flag travel_limit; docs/run.md, 'Failure')", lo=0.0, hi=100.0, lo_open=True)
     yield_offset: float = _spec(
         "float", 0.3, "yield strength sigma_y: the offset rule's platen-travel offset, as a share of delta_c "
@@ -120,8 +120,8 @@ class SolverConfig(_Section):
     order_seed: int = _spec("int", 0, "seed of the contact order when shuffle is on", lo=0, hi=_SEED_MAX)
     tol_ref_cells: int | None = _spec(
         "int", 400, "size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > "
-        "tol_ref_cells cells stops at tol * tol_ref_cells / N, so that the error it leaves does not grow with the "
-        "disc (docs/accuracy.md, 'Stopping rule against sample size')", lo=1, nullable=True,
+        "tol_ref_cells cells stops at tol * (tol_ref_cells / N)^1.25, so that the error it leaves does not grow "
+        "with the disc (docs/accuracy.md, 'The stopping rule')", lo=1, nullable=True,
         null_doc="off (solver.tol at every size)")
     acceleration: str = _spec("choice", SOLVER_DEFAULTS["acceleration"], "acceleration of the NSGS sweeps: 'momentum' (Nesterov momentum, "
                               "restarted when the Quad norm grows), 'none' (plain Gauss-Seidel); docs/solver.md",

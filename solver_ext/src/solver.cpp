@@ -288,7 +288,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     std::memset(&s, 0, sizeof s);
     s.h = 4e-3;
     s.theta = 0.5;
-    s.tol = 3e-5;
+    s.tol = 1.5e-5;
     s.max_sweeps = 5000;
     s.min_sweeps = 1;
     s.acceleration = RCD_ACCEL_MOMENTUM;  // measured: 5.6x fewer sweeps than plain NSGS on the default case (docs/solver.md)
