@@ -26,7 +26,7 @@ sample:
   # cell density rho (1 to 1e5: beyond, the masses make the contact problems ill-conditioned) [kg/m^3]. Allowed: float in [1.0, 100000.0]
   density: 2700.0
 
-# The bonded-cell law (MODEL.md section 3).
+# The bonded-cell law (docs/model.md section 2).
 material:
   # normal (tensile) cohesion C_n: threshold F_n* = C_n s [Pa]. Allowed: float > 0.0
   cn: 10000.0
@@ -43,7 +43,7 @@ material:
   # intact bonds in compression also get friction: |r_t| <= F_t* h + mu max(r_n, 0). Allowed: true or false
   mohr_coulomb: false
 
-# The Brazilian test: platens, loading mode and when to stop (MODEL.md section 4).
+# The Brazilian test: platens, loading mode and when to stop (docs/model.md section 4).
 loading:
   # angle between the loading axis (vertical) and the layering [deg]. Allowed: float in [0.0, 90.0]
   theta: 0.0
@@ -72,7 +72,7 @@ loading:
   # top-platen speed that also counts as collapse (besides the reaction drop) [m/s]. Allowed: float > 0.0, or null; null: force mode: 0.05 d per second, the platen running away (no quasi-static test is faster); velocity mode: none
   failure_speed: null
 
-# Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2); its other settings are fixed (docs/solver.md, "Fixed settings").
+# Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (docs/model.md section 3); its other settings are fixed (docs/solver.md, "Fixed settings").
 solver:
   # time step [s]. Allowed: float > 0.0 (provisional)
   h: 0.004

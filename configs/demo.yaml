@@ -1,5 +1,5 @@
 # rockcd: a small study meant to show the paper's main result in a few minutes
-# (MODEL.md section 6): the isotropic sample (eta = 1) should keep sigma_c near
+# (docs/model.md section 6): the isotropic sample (eta = 1) should keep sigma_c near
 # C_n for every theta; the layered one (eta = 3) should be weaker at diagonal
 # theta and stronger near 90 deg.
 # 2 x 4 = 8 cases of 150 cells (for eta = 1; fewer for eta = 3, as the total

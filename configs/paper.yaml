@@ -1,6 +1,6 @@
 # rockcd: the study of the paper (Cantor, Ovalle, Azema, Powders & Grains 2021):
 # eta = 1..6 x theta = 0..90 deg, one sample per point: 60 cases.
-# The base case is the default case (MODEL.md defaults, see configs/default.yaml
+# The base case is the default case (docs/model.md defaults, see configs/default.yaml
 # and docs/config.md); only the grid is given here.
 #   rockcd sweep configs/paper.yaml [--dry-run] [--set execution.n_jobs=2]
 #   rockcd report results/paper

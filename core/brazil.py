@@ -22,7 +22,7 @@ PLATEN_THICKNESS = 0.1  # platen thickness / sample diameter
 
 def brazilian_stress(force, diameter):
     """sigma = 2 F / (pi d): the tensile stress at the centre of a disc of
-    diameter d [m] under a diametral line load F [N/m] (MODEL.md, the paper's
+    diameter d [m] under a diametral line load F [N/m] (docs/model.md, the paper's
     failure strength when F = F_c)."""
     return 2.0 * force / (math.pi * diameter)
 

@@ -15,7 +15,7 @@ the detector its chunks of per-step rows; the output intervals play no part):
   from the steps at which the bonds broke), or where the top platen moves
   faster than ``loading.failure_speed`` (under a force ramp by default
   RUNAWAY_SPEED d per second, the speed above which no test is
-  quasi-static: the platen runs away, MODEL.md §4); at the latest where the
+  quasi-static: the platen runs away, docs/model.md §4); at the latest where the
   platen has travelled ``loading.max_travel`` delta_c (or MAX_TRAVEL_D d, if
   less: a disc flattened further is no longer the disc the Brazilian
   formula is about): by then every bond on a mechanism has had room to open

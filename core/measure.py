@@ -1,4 +1,4 @@
-"""Measurements of one Brazilian test (MODEL.md §5): the summary of a run, with its flags
+"""Measurements of one Brazilian test (docs/model.md §5): the summary of a run, with its flags
 (rockcd.core.flags), and its text for the terminal."""
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ between the platens, drives the solver in chunks of steps (one C++ call per
 chunk), detects failure (rockcd.core.failure, the rules of docs/run.md),
 keeps running a little past it, and returns a
 :class:`~rockcd.core.result.CaseResult` holding the time series, the solver
-statistics, the snapshots and the summary of MODEL.md §5
+statistics, the snapshots and the summary of docs/model.md §5
 (rockcd.core.measure).
 """
 

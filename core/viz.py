@@ -15,7 +15,7 @@ pose (x, y, phi). :func:`displaced_points` applies this to any points
 
 Fragments are the connected components of the cells over the interfaces
 that still hold (at least one of their two bond points intact), the same
-rule as the run's "sample has split" test and the N_c count of MODEL.md §5.
+rule as the run's "sample has split" test and the N_c count of docs/model.md §5.
 """
 
 from __future__ import annotations

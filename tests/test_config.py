@@ -61,7 +61,7 @@ CASE_FIELDS = [k for k, _ in C.iter_fields()]
 # ---------------------------------------------------------------- defaults
 def test_defaults_are_the_papers_material_and_an_empty_config_is_the_default_case():
     case = CaseConfig()
-    # MODEL.md section 3: C_n = C_t = 10 kPa, gamma = 50 J/m^2, delta_c = 2 gamma / C_n = 0.01 m
+    # docs/model.md section 2: C_n = C_t = 10 kPa, gamma = 50 J/m^2, delta_c = 2 gamma / C_n = 0.01 m
     m = case.material
     assert (m.cn, m.ct, m.gamma) == (1e4, 1e4, 50.0) and m.delta_c is None
     assert case.delta_c == pytest.approx(0.01)
@@ -434,7 +434,7 @@ def test_paper_yaml_yields_60_cases():
     assert etas == [1, 2, 3, 4, 5, 6]
     assert thetas == [0, 15, 30, 45, 60, 70, 75, 80, 85, 90]
     base = CaseConfig()
-    for _, case, values in cases:  # MODEL.md defaults apart from the grid
+    for _, case, values in cases:  # docs/model.md defaults apart from the grid
         assert case == base.with_overrides(values)
     cid, case, values = cases[7]
     assert values == {"sample.eta": 1.0, "loading.theta": 80.0, "sample.seed": 1}

@@ -59,7 +59,7 @@ def test_ci_sweep_then_report_end_to_end(ci_run):
         for ext in ("png", "pdf"):
             assert (rdir / f"{name}.{ext}").stat().st_size > 1000, f"{name}.{ext}"
     page = (rdir / "index.html").read_text(encoding="utf-8")
-    assert "Findings of the paper (MODEL.md §6)" in page
+    assert "Findings of the paper (docs/model.md §6)" in page
     for k in range(1, 9):
         assert f"Finding {k}." in page
     assert page.count("data:image/png;base64,") == len(FIGURES)

@@ -51,7 +51,7 @@ class SampleConfig(_Section):
 
 @_register("material", _CASE_FIELDS)
 class MaterialConfig(_Section):
-    """The bonded-cell law (MODEL.md section 3)."""
+    """The bonded-cell law (docs/model.md section 2)."""
 
     cn: float = _spec("float", 1e4, "normal (tensile) cohesion C_n: threshold F_n* = C_n s", unit="Pa",
                       lo=0.0, lo_open=True)
@@ -69,7 +69,7 @@ class MaterialConfig(_Section):
 
 @_register("loading", _CASE_FIELDS)
 class LoadingConfig(_Section):
-    """The Brazilian test: platens, loading mode and when to stop (MODEL.md section 4)."""
+    """The Brazilian test: platens, loading mode and when to stop (docs/model.md section 4)."""
 
     theta: float = _spec("float", 0.0, "angle between the loading axis (vertical) and the layering", unit="deg",
                          lo=0.0, hi=90.0)
@@ -108,7 +108,7 @@ class LoadingConfig(_Section):
 
 @_register("solver", _CASE_FIELDS)
 class SolverConfig(_Section):
-    """Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (MODEL.md section 2); its other settings are fixed (docs/solver.md, "Fixed settings")."""
+    """Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (docs/model.md section 3); its other settings are fixed (docs/solver.md, "Fixed settings")."""
 
     h: float = _spec("float", _prov("solver.h"), "time step", unit="s", lo=0.0, lo_open=True)
     tol: float = _spec("float", SOLVER_DEFAULTS["tol"], "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)

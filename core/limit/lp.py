@@ -421,7 +421,7 @@ def limit_load_for(sample, cfg, platen_tol: float | None = None) -> LimitResult:
     """limit_load with a case config's material and loading: C_n, C_t, mu_wall, theta, and the bond law.
 
     With ``material.mohr_coulomb`` the intact bonds in compression carry
-    |f_t| <= C_t s + mu max(f_n, 0) (MODEL.md section 3). That set is not
+    |f_t| <= C_t s + mu max(f_n, 0) (docs/model.md section 2). That set is not
     convex; the LP uses its convex hull, |f_t| <= C_t s + mu (f_n + C_n s)
     (``mu_bond = material.mu``), so F_LA is then the load of the hull: an
     upper reference for the Mohr-Coulomb sample (docs/limit.md).

@@ -11,7 +11,7 @@ directory (docs/sweeps.md) and writes ``results_dir/report/``:
   ``energy_evolution``, ``energy_totals``, ``coordination``;
 - ``findings.json`` and ``index.html``: everything above in one
   self-contained page (images embedded), with the section "Findings of the
-  paper (MODEL.md §6)" that judges each finding from these data.
+  paper (docs/model.md §6)" that judges each finding from these data.
 
 Each finding is decided by one small function ``finding1(df)`` ..
 ``finding8(df)`` on the per-case table, with its thresholds as module

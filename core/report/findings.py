@@ -1,4 +1,4 @@
-"""The paper's findings (MODEL.md §6), each decided by one small rule on the per-case table.
+"""The paper's findings (docs/model.md §6), each decided by one small rule on the per-case table.
 
 ``finding1(df)`` .. ``finding8(df)`` take the table of
 :func:`rockcd.core.report.load.load_results` (one row per case) and return a

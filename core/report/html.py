@@ -95,7 +95,7 @@ def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -
             f"stands only where at least {SURE:.0%} of the resamples agree with it; else it is undecided (the data's "
             "own verdict and the support are given). Beside each verdict: the 95 % interval of the deciding "
             "quantity's mean over the replicates.</p>")
-    return (head + "<table><tr><th>#</th><th class='l'>finding (MODEL.md §6)</th><th class='l'>on σ_y</th>"
+    return (head + "<table><tr><th>#</th><th class='l'>finding (docs/model.md §6)</th><th class='l'>on σ_y</th>"
             "<th class='l'>the numbers (yield)</th><th class='l'>on σ_c</th><th class='l'>the numbers (peak)</th>"
             "<th class='l'>rule and threshold</th></tr>" + "".join(rows) + "</table>")
 
@@ -125,7 +125,7 @@ def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -
            + (f"; {n_flagged} flagged (included, listed below)" if n_flagged else "") + ".</p>"]
     for note in res.notes:
         out.append(f"<p class='note'>{_e(note)}</p>")
-    out.append("<h2 id='findings'>Findings of the paper (MODEL.md §6)</h2>")
+    out.append("<h2 id='findings'>Findings of the paper (docs/model.md §6)</h2>")
     out.append(_findings_html(both, df, len(df), n_flagged))
     out.append("<h2>Figures</h2>")
     for name in FIGURES:

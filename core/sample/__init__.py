@@ -1,4 +1,4 @@
-"""Rock samples: convex-cell tessellations of a disc (MODEL.md section 1).
+"""Rock samples: convex-cell tessellations of a disc (docs/model.md section 1).
 
 Generated samples
 -----------------

@@ -188,7 +188,7 @@ RCD_API int32_t rcd_abi_version(void);
  * 4 rcd_problem_rows, 5 rcd_local_settings, 6 rcd_local_stats; -1 otherwise. */
 RCD_API int64_t rcd_sizeof(int32_t which);
 
-/* Defaults of MODEL.md (paper values where it gives them). */
+/* Defaults of docs/model.md (paper values where it gives them). */
 RCD_API rcd_settings rcd_default_settings(void);
 
 /* Copies the series column names, comma separated, into buf. */

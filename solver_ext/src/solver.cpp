@@ -32,7 +32,7 @@
 // exact solution is found by enumerating the cases (closed/open x stick/
 // slide+/slide-) and keeping the first whose inequalities hold.
 //
-// Bonds (MODEL.md §3): while a point is at its tensile limit its opening
+// Bonds (docs/model.md §2): while a point is at its tensile limit its opening
 // accumulates, g_n += h u_n^theta; at its shear limit its slip accumulates,
 // g_t += h |u_t^theta|. The point breaks when g_n >= delta_c (traction) or
 // g_t >= delta_c (shear), whichever first, and then behaves as a frictional
