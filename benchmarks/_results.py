@@ -25,15 +25,30 @@ def run_variants(machine: str, sets: list[str], variants: list[str], one, line, 
 
 
 def append_rows(path, rows: list[dict]) -> Path:
-    """Append rows (dicts with the same keys) to a CSV, writing the header if new."""
+    """Append rows to a CSV, writing the header if new. Rows whose keys differ from the file's header
+    (a script that gained a column) rewrite the file with the union of the columns, the old rows blank
+    in the new ones: a row is never written under another row's header."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    new = not path.exists()
-    with path.open("a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        if new:
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    old: list[dict] = []
+    header: list[str] = []
+    if path.exists():
+        with path.open(newline="") as f:
+            reader = csv.DictReader(f)
+            header = list(reader.fieldnames or [])
+            if set(keys) - set(header):
+                old = list(reader)
+    if not path.exists() or old or (header and set(keys) - set(header)):
+        fields = header + [k for k in keys if k not in header]
+        with path.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields, restval="")
             w.writeheader()
-        w.writerows(rows)
+            w.writerows(old)
+            w.writerows(rows)
+        return path
+    with path.open("a", newline="") as f:
+        csv.DictWriter(f, fieldnames=header, restval="").writerows(rows)
     return path
 
 

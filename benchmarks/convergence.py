@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from joblib import Parallel, delayed
 
-from _results import append_rows
+from _results import append_rows, machine
 from rockcd.core.config import load_case
 from rockcd.core.measure import yield_fields
 from rockcd.core.run import run_case
@@ -74,6 +75,7 @@ def main():
         r["dF_c_percent"] = 100 * (r["F_c"] / ref - 1)
         r["dF_y_percent"] = 100 * (r["F_y"] / ref_y - 1)
         r["case"] = " ".join(sets[:-1]) or "default"
+        r["machine"], r["date"] = machine(), time.strftime("%Y-%m-%d")
     append_rows(args.out, [{k: v for k, v in r.items() if not k.startswith("F_y@")} for r in rows])
     print("| variant | F_y [N/m] | dF_y | sigma_y/C_n | travel at F_y [mm] | F_c [N/m] | dF_c | sigma_c/C_n | "
           "E_c/2gd | Z* | steps | sweeps | wall [s] | flags |")

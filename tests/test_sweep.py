@@ -164,6 +164,24 @@ def test_a_failing_case_is_recorded_and_the_others_finish(tmp_path):
     assert summary["errors"][0]["case_id"] == bad["case_id"]
 
 
+def test_a_peak_read_at_the_travel_limit_is_a_lower_bound_in_the_index(tmp_path):
+    # loading.max_travel = 0.5 delta_c (5 mm) cuts every case off before it fails (the 40-cell disc
+    # peaks after about 10 mm): the index must carry those sigma_c as lower bounds, a full run as a peak
+    cfg = {"sample": {"n_cells": 40}, "output": {"progress": False},
+           "grid": {"product": {"loading.max_travel": [0.5, 10.0]}}, "execution": {"name": "cutoff"}}
+    path = tmp_path / "cutoff.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "results"
+    res = CliRunner().invoke(sweep_cmd, [str(path), "--out", str(out), "--n-jobs", "1"])
+    assert res.exit_code == 0, res.output
+    rows = {float(r["loading.max_travel"]): r for r in read_index(out)}
+    cut, full = rows[0.5], rows[10.0]
+    assert cut["sigma_c_censored"] in (True, "True") and "travel_limit" in cut["flags"]
+    assert full["sigma_c_censored"] in (False, "False") and "travel_limit" not in full["flags"]
+    assert float(cut["disp_c"]) <= 0.5 * 0.01 + 4e-3 * 0.04          # read at the limit (+ one step)
+    assert float(cut["sigma_c_over_Cn"]) < float(full["sigma_c_over_Cn"])
+
+
 @pytest.mark.parametrize("content, sets, key", [
     ({"grid": {"product": {"loading.theta": [0, 100]}}}, [], "grid.product.loading.theta[1]"),
     ({"grid": {"product": {"sample.etta": [1, 2]}}}, [], "grid.product.sample.etta"),

@@ -9,7 +9,7 @@ from typing import Any
 # summary values copied into index.csv (and kept in memory for the report)
 INDEX_SUMMARY_KEYS = (
     "F_y", "sigma_y_over_Cn", "t_y", "disp_y", "Z_y", "E_n_at_y", "E_t_at_y",
-    "F_c", "sigma_c_over_Cn", "t_c", "disp_c", "E_n", "E_t", "Ec_over_2gamma_d", "E_n_at_Fc", "E_t_at_Fc",
+    "F_c", "sigma_c_over_Cn", "sigma_c_censored", "t_c", "disp_c", "E_n", "E_t", "Ec_over_2gamma_d", "E_n_at_Fc", "E_t_at_Fc",
     "Z0", "Z_star", "n_cells", "n_bonds", "eta_measured", "steps", "sweeps", "wall_s",
 )
 EXIT_CAP = 100          # the exit status is the number of errored cases, capped here
