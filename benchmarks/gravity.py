@@ -3,9 +3,11 @@
 
 The default case (eta = 1, 400 cells, seed 1, velocity mode) with gravity off and on, at C_n = C_t from
 the paper's 1e4 Pa up to 1e7 Pa with delta_c held at 10 mm: the dead weight's share of F_c,
-rho g A / F_c, falls from about 0.8 to 0.001. One row per run to benchmarks/results/gravity.csv.
+rho g A / F_c, falls from about 0.8 to 0.001. ``--order-seeds`` also runs each case with the contacts
+visited in those shuffled orders (solver.shuffle), off and on: the run's own spread, against which
+the gravity's effect is read. One row per run to benchmarks/results/gravity.csv.
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/gravity.py [--cn 1e4 1e5 1e6 1e7] [--n-jobs 2]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/gravity.py [--cn 1e4 1e5 1e6 1e7] [--order-seeds 0 1 2] [--n-jobs 2]
 """
 
 from __future__ import annotations
@@ -20,11 +22,13 @@ from rockcd.core.config import load_case
 from rockcd.core.run import run_case
 
 
-def one(cn: float, gravity: bool, sets: list[str]) -> dict:
+def one(cn: float, gravity: bool, sets: list[str], order_seed: int | None = None) -> dict:
+    shuffle = [] if order_seed is None else ["solver.shuffle=true", f"solver.order_seed={order_seed}"]
     cfg = load_case(None, [f"material.cn={cn}", f"material.ct={cn}", "material.delta_c=0.01",
-                           f"loading.gravity={str(gravity).lower()}", "output.progress=false"] + sets)
+                           f"loading.gravity={str(gravity).lower()}", "output.progress=false"] + sets + shuffle)
     s = run_case(cfg).summary
-    return {"cn": cn, "gravity": gravity, "case": " ".join(sets) or "default", "F_c": s["F_c"],
+    return {"cn": cn, "gravity": gravity, "case": " ".join(sets) or "default",
+            "order_seed": "" if order_seed is None else order_seed, "F_c": s["F_c"],
             "sigma_c_over_Cn": s["sigma_c_over_Cn"], "sigma_y_over_Cn": s["sigma_y_over_Cn"],
             "F_dead": s["F_dead"], "flags": ",".join(s["flags"])}
 
@@ -32,12 +36,16 @@ def one(cn: float, gravity: bool, sets: list[str]) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--cn", type=float, nargs="+", default=[1e4, 1e5, 1e6, 1e7])
+    ap.add_argument("--order-seeds", type=int, nargs="*", default=[])
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--set", dest="sets", action="append", default=[])
     a = ap.parse_args()
-    rows = Parallel(n_jobs=a.n_jobs)(delayed(one)(cn, g, a.sets) for cn in a.cn for g in (False, True))
+    jobs = [(cn, g, None) for cn in a.cn for g in (False, True)]
+    extra = [(cn, g, k) for cn in a.cn for g in (False, True) for k in a.order_seeds]
+    rows = Parallel(n_jobs=a.n_jobs)(delayed(one)(cn, g, a.sets, k) for cn, g, k in jobs + extra)
+    rows, shuffled = rows[:len(jobs)], rows[len(jobs):]
     stamp = {"machine": machine(), "date": time.strftime("%Y-%m-%d")}
-    append_rows(RESULTS / "gravity.csv", [{**stamp, **r} for r in rows])
+    append_rows(RESULTS / "gravity.csv", [{**stamp, **r} for r in rows + shuffled])
     print("| C_n [Pa] | σ_c/C_n off | on | Δσ_c | σ_y/C_n off | on | Δσ_y | F_dead / F_c | flags (on) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for off, on in zip(rows[::2], rows[1::2]):

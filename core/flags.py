@@ -65,6 +65,8 @@ THRESHOLDS = {
     "max_travel_per_step": 0.02,     # ...or platen travel per step h v above this share of delta_c, or above
                                      # the contact detection distance (0.02 cell)
     "max_delta_c": 1.0,              # ductile_bonds: delta_c above this many cell sizes
+    "max_step_inertia": 0.03,        # order_dependent: h above this share of the disc's inertial time
+                                     # d sqrt(rho / C), C the larger cohesion (the default disc: 0.0077)
 }
 RELIABILITY_TEXT = {
     "loose_tolerance": "solver.tol above {max_tol:g}: the unconverged NSGS iterate acts as a compliance and the "
@@ -83,6 +85,12 @@ RELIABILITY_TEXT = {
                    "over contact orderings for a brittle delta_c at the default h; map parts a, c)",
     "ductile_bonds": "delta_c is larger than {max_delta_c:g} cell size: cells separate by more than their own size "
                      "before a bond breaks, the disc flows instead of splitting (the paper's delta_c is 0.23 cell)",
+    "order_dependent": "solver.h is above {max_step_inertia:g} of the disc's inertial time d sqrt(rho / C_n): inertia "
+                       "no longer picks one of the many force fields the rigid assembly admits, and the contact order "
+                       "moves the strengths by several % (default disc with C_n = C_t raised, delta_c 10 mm, three "
+                       "shuffled orders: sigma_y over 0.4 % at 0.024, 3.4 % at 0.077, 6.4 % at 0.24; "
+                       "benchmarks/gravity.py --order-seeds, docs/accuracy.md 'Gravity'); lower solver.h, or quote "
+                       "a mean over solver.order_seed",
 }
 
 
@@ -102,7 +110,8 @@ def reliability_flags(cfg, diameter: float | None = None, cell_size: float | Non
     - ``coarse_step``: solver.h > max_h (5 ms), or velocity mode and a platen
       travel per step h v above max_travel_per_step delta_c or above the
       contact detection distance (0.02 cell, rockcd.core.settings.ALERT_FRACTION);
-    - ``ductile_bonds``: delta_c > max_delta_c cell sizes.
+    - ``ductile_bonds``: delta_c > max_delta_c cell sizes;
+    - ``order_dependent``: h > max_step_inertia d sqrt(rho / C), C = max(C_n, C_t).
 
     delta_c is material.delta_c or 2 gamma / C_n. An empty list means every
     setting lies inside the region the map trusts (the defaults do, at the
@@ -131,6 +140,9 @@ def reliability_flags(cfg, diameter: float | None = None, cell_size: float | Non
         flags.append("coarse_step")
     if dc > T["max_delta_c"] * cell:
         flags.append("ductile_bonds")
+    strength = max(cfg.material.cn, cfg.material.ct)
+    if S.h > T["max_step_inertia"] * d * math.sqrt(cfg.sample.density / strength):
+        flags.append("order_dependent")
     return flags
 
 

@@ -218,8 +218,14 @@ def test_bench_solver_on_two_sizes(tmp_path):
     ({"solver.h": 0.008, "loading.velocity": 0.01}, ["coarse_step"]),      # h itself
     ({"material.delta_c": 3e-4}, ["coarse_step"]),                         # brittle at the default h
     ({"material.delta_c": 3e-4, "solver.h": 1e-4}, []),
-    ({"loading.mode": "force", "solver.h": 0.016, "loading.velocity": 0.16}, ["force_ramp_inertia", "coarse_step"]),
+    ({"loading.mode": "force", "solver.h": 0.016, "loading.velocity": 0.16},
+     ["force_ramp_inertia", "coarse_step", "order_dependent"]),                              # h: 0.031 of d sqrt(rho / C_n)
     ({"method": "limit", "solver.tol": 1e-2}, []),
+    # stronger bonds at the same delta_c: the step against the disc's inertial time d sqrt(rho / C_n)
+    ({"material.cn": 1e5, "material.ct": 1e5, "material.delta_c": 0.01}, []),                      # 0.024
+    ({"material.cn": 1e6, "material.ct": 1e6, "material.delta_c": 0.01}, ["order_dependent"]),     # 0.077
+    ({"material.cn": 1e6, "material.ct": 1e6, "material.delta_c": 0.01, "solver.h": 1e-3}, []),    # 0.019
+    ({"material.ct": 1e6, "material.delta_c": 0.01}, ["order_dependent"]),                        # the larger one
 ])
 def test_reliability_flags(sets, flags):
     cfg = CaseConfig().with_overrides(sets)

@@ -1,0 +1,418 @@
+"""The measured numbers of README and docs/, written from the CSVs in benchmarks/results/.
+
+Each measured table or sentence in README.md and docs/*.md that quotes a benchmark sits between two
+markers,
+
+    <!-- numbers: NAME -->
+    ...
+    <!-- /numbers -->
+
+and is rendered here from the newest rows of its CSV (the rows of one machine and one date), so a
+number has one source: the CSV row that measured it. README's "What to expect" is rendered from the
+same rows as the docs' tables, with the same formatting, so each of its numbers appears in docs/ with
+the same value (tests/test_docs_numbers.py checks both: every block as rendered, and every number of
+README's block in a docs/ block).
+
+    python benchmarks/doc_numbers.py            # list the blocks that are out of date (exit 1 if any)
+    python benchmarks/doc_numbers.py --write    # rewrite them
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import re
+import statistics
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+FILES = ("README.md", "docs/accuracy.md", "docs/benchmarks.md", "docs/paper_study.md")
+BLOCK = re.compile(r"(<!-- numbers: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /numbers -->)", re.S)
+
+
+# ------------------------------------------------------------------------------------------- reading
+
+def read(name: str) -> list[dict]:
+    """The rows of benchmarks/results/NAME, numbers as floats where they parse."""
+    with (RESULTS / name).open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k, v in r.items():
+            try:
+                r[k] = float(v)
+            except (TypeError, ValueError):
+                pass
+    return rows
+
+
+def newest(rows: list[dict], *keys: str) -> list[dict]:
+    """The rows of the newest date (and, on that date, the last machine) for each value of ``keys``:
+    a re-measurement replaces the rows it repeats, never mixes with them."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(tuple(r.get(k) for k in keys), []).append(r)
+    out = []
+    for g in groups.values():
+        dated = [r for r in g if r.get("date")]
+        if not dated:
+            continue
+        last = max(str(r["date"]) for r in dated)
+        on_day = [r for r in dated if str(r["date"]) == last]
+        m = on_day[-1].get("machine")
+        out += [r for r in on_day if r.get("machine") == m]
+    return out
+
+
+def one_run_per_key(rows: list[dict], *keys: str) -> list[dict]:
+    """The last row for each value of ``keys`` (a script appends one row per run)."""
+    seen: dict[tuple, dict] = {}
+    for r in rows:
+        seen[tuple(r.get(k) for k in keys)] = r
+    return list(seen.values())
+
+
+# ---------------------------------------------------------------------------------------- formatting
+
+def pct(x: float, signed: bool = True) -> str:
+    """A relative difference in percent, two decimals, with a true minus sign."""
+    if not math.isfinite(x):
+        return "–"
+    s = f"{100 * x:+.2f} %" if signed else f"{100 * abs(x):.2f} %"
+    return s.replace("-", "−")
+
+
+def num(x: float, digits: int = 0) -> str:
+    return f"{x:,.{digits}f}"
+
+
+def machine_of(rows: list[dict]) -> str:
+    ms = sorted({str(r.get("machine")) for r in rows})
+    return " / ".join(ms)
+
+
+def date_of(rows: list[dict]) -> str:
+    return max(str(r["date"]) for r in rows)
+
+
+def spread(values: list[float]) -> float:
+    """(max − min) / mean."""
+    return (max(values) - min(values)) / statistics.fmean(values)
+
+
+def growth(sizes: list[float], times: list[float]) -> float:
+    """The exponent of a power law through the first and last point."""
+    return math.log(times[-1] / times[0]) / math.log(sizes[-1] / sizes[0])
+
+
+MODE = {"velocity": "velocity (0.04 m/s)", "force": "force ramp (paper)"}
+
+
+# ----------------------------------------------------------------------------------------- the data
+
+def bounded() -> list[dict]:
+    return sorted(read("bounded_error.csv"), key=lambda r: (r["mode"] != "velocity", r["cells"]))
+
+
+def orderings() -> list[dict]:
+    """One row per case of order_spread.csv: runs, means and spreads over the contact orderings."""
+    rows = newest(read("order_spread.csv"), "case")
+    out = []
+    for case in dict.fromkeys(r["case"] for r in rows):
+        g = [r for r in rows if r["case"] == case]
+        row = {"case": case, "n_cells": g[0]["n_cells"], "runs": len(g), "machine": g[0]["machine"],
+               "date": g[0]["date"], "mode": "force" if "loading.mode=force" in case else "velocity"}
+        for k in ("F_c", "sigma_y_over_Cn", "Ec_over_2gamma_d"):
+            v = [r[k] for r in g if isinstance(r[k], float) and math.isfinite(r[k])]
+            row[k] = statistics.fmean(v)
+            row[f"{k}_range"] = spread(v)
+            row[f"{k}_std"] = statistics.stdev(v) / statistics.fmean(v)
+        out.append(row)
+    return sorted(out, key=lambda r: (r["mode"] != "velocity", r["n_cells"]))
+
+
+def runs() -> list[dict]:
+    return sorted(newest(read("run.csv"), "cells", "settings"), key=lambda r: r["cells"])
+
+
+def default_run() -> dict:
+    return next(r for r in runs() if r["cells"] == 400 and r["settings"] == "defaults")
+
+
+def studies() -> list[dict]:
+    return one_run_per_key(read("studies.csv"), "config")
+
+
+# ---------------------------------------------------------------------------------------- the blocks
+
+def block_stopping() -> str:
+    rows = bounded()
+    head = ("| cells | loading | tol used | F_c [N/m] | ΔF_c | σ_y/C_n | Δσ_y | E_c/2γd | ΔE_c | "
+            "sweeps (4× tighter) | CPU [s] (4× tighter) | flags |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+    body = "".join(
+        f"| {num(r['cells'])} | {MODE[r['mode']]} | {r['tol_used']:.3g} | {num(r['F_c'])} | {pct(r['d_F_c'])} | "
+        f"{r['sigma_y_over_Cn']:.4f} | {pct(r['d_sigma_y_over_Cn'])} | {r['Ec_over_2gamma_d']:.3f} | "
+        f"{pct(r['d_Ec_over_2gamma_d'])} | {num(r['sweeps'])} ({num(r['ref_sweeps'])}) | "
+        f"{r['cpu_s']:.0f} ({r['ref_cpu_s']:.0f}) | {r['flags'] or '–'} |\n" for r in rows)
+    return (head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}; CPU is the run's process time "
+            "(sample generation included), one process per run, two runs side by side on the 2 cores.\n")
+
+
+def block_orderings() -> str:
+    rows = orderings()
+    head = ("| cells | loading | orderings | F_c mean [N/m] | F_c range (std) | σ_y range (std) | "
+            "E_c range (std) |\n|---|---|---|---|---|---|---|\n")
+    body = "".join(
+        f"| {num(r['n_cells'])} | {MODE[r['mode']]} | {r['runs']} | {num(r['F_c'])} | "
+        f"{pct(r['F_c_range'], False)} ({pct(r['F_c_std'], False)}) | "
+        f"{pct(r['sigma_y_over_Cn_range'], False)} ({pct(r['sigma_y_over_Cn_std'], False)}) | "
+        f"{pct(r['Ec_over_2gamma_d_range'], False)} ({pct(r['Ec_over_2gamma_d_std'], False)}) |\n" for r in rows)
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}. Range: (max − min) / mean.\n"
+
+
+def block_convergence() -> str:
+    rows = newest(read("convergence_strengths.csv"), "case")
+    head = ("| loading | variant | F_c [N/m] | ΔF_c | σ_y/C_n | Δσ_y | E_c/2γd | Z* | steps | sweeps | flags |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|\n")
+    body = ""
+    for r in rows:
+        mode = "force" if "loading.mode=force" in str(r["case"]) else "velocity"
+        body += (f"| {MODE[mode]} | {r['variant']} {r['overrides'] or ''} | {num(r['F_c'])} | "
+                 f"{pct(r['dF_c_percent'] / 100)} | {r['sigma_y_over_Cn']:.4f} | {pct(r['dF_y_percent'] / 100)} | "
+                 f"{r['Ec_over_2gamma_d']:.3f} | {r['Z_star']:.3f} | {num(r['steps'])} | {num(r['sweeps'])} | "
+                 f"{r['flags'] or '–'} |\n")
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+def block_gravity() -> str:
+    rows = newest(read("gravity.csv"), "case")
+    natural = [r for r in rows if r.get("order_seed", "") == ""]
+    head = ("| C_n = C_t [Pa] | ρgA / F_c | σ_c/C_n off | on | Δσ_c | σ_y/C_n off | on | Δσ_y | flags (on) | "
+            "over shuffled orders: σ_c off, range | σ_y off, range | σ_y on, range | on, not settled |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+    body = ""
+    f = lambda x: "NaN" if not math.isfinite(x) else f"{x:.4f}"  # noqa: E731
+    for cn in dict.fromkeys(r["cn"] for r in natural):
+        off = next(r for r in natural if r["cn"] == cn and r["gravity"] == "False")
+        on = next(r for r in natural if r["cn"] == cn and r["gravity"] == "True")
+        weight = 2700 * 9.81 * math.pi / 4          # rho g A of the default 1 m disc [N/m]
+        d = {k: on[k] / off[k] - 1 for k in ("sigma_c_over_Cn", "sigma_y_over_Cn")}
+        body += (f"| {cn:.0e} | {weight / off['F_c']:.3g} | {f(off['sigma_c_over_Cn'])} | {f(on['sigma_c_over_Cn'])} | "
+                 f"{pct(d['sigma_c_over_Cn'])} | {f(off['sigma_y_over_Cn'])} | {f(on['sigma_y_over_Cn'])} | "
+                 f"{pct(d['sigma_y_over_Cn'])} | {on['flags'] or '–'} | ")
+        sh = {g: [r for r in rows if r["cn"] == cn and r["gravity"] == g and r.get("order_seed", "") != ""]
+              for g in ("False", "True")}
+        if sh["False"]:
+            def rng(g, k):
+                v = [r[k] for r in sh[g] if math.isfinite(r[k])]
+                return f"{min(v):.3f}–{max(v):.3f}" if v else "NaN"
+            unsettled = sum("not_settled" in str(r["flags"]) for r in sh["True"])
+            body += (f"{rng('False', 'sigma_c_over_Cn')} | {rng('False', 'sigma_y_over_Cn')} | "
+                     f"{rng('True', 'sigma_y_over_Cn')} | {unsettled} of {len(sh['True'])} |\n")
+        else:
+            body += "– | – | – | – |\n"
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+def block_travel() -> str:
+    rows = read("travel_limit.csv")
+    head = ("| η | θ | σ_c/C_n, limit 3 δ_c | cut off | σ_c/C_n, limit 10 δ_c | cut off | travel at F_c [mm] | "
+            "rule | Δσ_c |\n|---|---|---|---|---|---|---|---|---|\n")
+    body = ""
+    for key in dict.fromkeys((r["eta"], r["theta"], r["seed"]) for r in rows):
+        g = {r["max_travel"]: r for r in rows if (r["eta"], r["theta"], r["seed"]) == key}
+        if 3.0 not in g or 10.0 not in g:
+            continue
+        a, b = g[3.0], g[10.0]
+        yes = lambda r: "yes" if str(r["sigma_c_censored"]) == "True" else "no"  # noqa: E731
+        body += (f"| {key[0]:g} | {key[1]:g}° | {a['sigma_c_over_Cn']:.3f} | {yes(a)} | {b['sigma_c_over_Cn']:.3f} | "
+                 f"{yes(b)} | {1e3 * b['disp_c']:.1f} | {b['failure_rule']} | "
+                 f"{pct(b['sigma_c_over_Cn'] / a['sigma_c_over_Cn'] - 1)} |\n")
+    return head + body
+
+
+def block_runs() -> str:
+    rows = [r for r in runs() if r["settings"] == "defaults"]
+    head = ("| cells | bonds | sample [s] | run [s] | steps | sweeps | sweeps/step | M updates/s | σ_c/C_n | flags |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n")
+    body = "".join(
+        f"| {num(r['cells'])} | {num(r['bonds'])} | {r['mesh_s']:.2f} | **{r['run_s_median']:.2f}** (median of "
+        f"{r['repeats']:.0f}) | {num(r['steps'])} | {num(r['sweeps'])} | {r['sweeps'] / r['steps']:.0f} | "
+        f"{r['updates_per_s'] / 1e6:.1f} | {r['sigma_c_over_Cn']:.3f} | {r['flags'] or '–'} |\n" for r in rows)
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+def block_size_cost() -> str:
+    rows = [r for r in bounded() if r["tighten"] == 1]
+    out = "| loading | " + " | ".join(f"{num(r['cells'])} cells" for r in rows if r["mode"] == "velocity") + \
+        " | growth |\n|---|" + "---|" * (1 + sum(r["mode"] == "velocity" for r in rows)) + "\n"
+    for mode in ("velocity", "force"):
+        g = [r for r in rows if r["mode"] == mode]
+        if not g:
+            continue
+        cells = " | ".join(f"{r['cpu_s']:.0f} s ({num(r['sweeps'] / r['steps'])} sweeps/step)" for r in g)
+        out += f"| {MODE[mode]} | {cells} | N^{growth([r['cells'] for r in g], [r['cpu_s'] for r in g]):.2f} |\n"
+    return out + f"\nCPU time of one run, the stopping table's runs (docs/accuracy.md); machine: {machine_of(rows)}, " \
+        f"{date_of(rows)}.\n"
+
+
+def block_solver() -> str:
+    rows = sorted(newest(read("solver.csv"), "contact_points"), key=lambda r: r["contact_points"])
+    head = "| cells | contact points | M updates/s (median) | min – max | repeats |\n|---|---|---|---|---|\n"
+    body = "".join(f"| {num(r['cells'])} | {num(r['contact_points'])} | {r['updates_per_s_median'] / 1e6:.1f} | "
+                   f"{r['min'] / 1e6:.1f} – {r['max'] / 1e6:.1f} | {r['repeats']:.0f} |\n" for r in rows)
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+def block_studies() -> str:
+    rows = studies()
+    head = ("| study | cases | workers | wall time | ok | flagged | failed | σ_c read at a cut-off (lower bounds) |\n"
+            "|---|---|---|---|---|---|---|---|\n")
+    body = "".join(
+        f"| `{r['config']}` | {r['cases']:.0f} | {r['n_jobs']:.0f} | {minutes(r['wall_s'])} | {r['ok']:.0f} | "
+        f"{r['flagged']:.0f} | {r['failed']:.0f} | {r['censored']:.0f} |\n" for r in rows)
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}; load: {rows[-1]['load']}.\n"
+
+
+def block_yade() -> str:
+    rows = sorted(newest(read("peer_yade.csv"), "size"), key=lambda r: r["size"])
+    head = ("| size | YADE spheres / bonds | YADE σ_c/C_n | YADE run [s] | rockcd cells / bonds | rockcd σ_c/C_n | "
+            "rockcd run [s] | YADE / rockcd (run time) |\n|---|---|---|---|---|---|---|---|\n")
+    body = "".join(
+        f"| {num(r['size'])} | {num(r['yade_spheres'])} / {num(r['yade_bonds'])} | {r['yade_sigma_c_over_Cn']:.3f} | "
+        f"{r['yade_run_s']:.2f} | {num(r['rockcd_cells'])} / {num(r['rockcd_bonds'])} | "
+        f"{r['rockcd_sigma_c_over_Cn']:.3f} | {r['rockcd_run_s']:.2f} | {r['ratio_run_s']:.2f} |\n" for r in rows)
+    return head + body + (f"\nMedians of {rows[0]['repeats']:.0f} runs of each code, alternating; machine: "
+                          f"{machine_of(rows)}, {date_of(rows)}; load average {rows[0]['load_start']:.1f} at the start.\n")
+
+
+def block_mesh() -> str:
+    meta, lines = {}, []
+    for line in (RESULTS / "mesh.csv").read_text().splitlines():
+        if line.startswith("#"):
+            k, _, v = line[1:].partition(":")
+            meta[k.strip()] = v.strip()
+        else:
+            lines.append(line)
+    rows = list(csv.DictReader(lines))
+    head = "| η | cells | median [s] | repeats | CPU [s] |\n|---|---|---|---|---|\n"
+    body = "".join(f"| {float(r['eta']):g} | {num(float(r['n_cells']))} | {float(r['median_s']):.2f} | {r['repeats']} | "
+                   f"{float(r['cpu_median_s']):.2f} |\n" for r in rows)
+    exps = ", ".join(f"N^{float(v):.2f} at η = {k.rsplit('_', 1)[1]}" for k, v in meta.items() if k.startswith("growth"))
+    return head + body + f"\nGrowth: {exps}. Machine: {meta.get('cpu')}, {meta.get('date', '')[:10]}.\n"
+
+
+def block_verdicts() -> str:
+    """The paper's findings judged on each study: verdict and bootstrap support on both strengths."""
+    from rockcd.core.report.findings import FINDING_TEXT
+
+    rows = newest(read("verdicts.csv"), "config")
+    out = ""
+    for config in dict.fromkeys(r["config"] for r in rows):
+        g = [r for r in rows if r["config"] == config]
+        out += (f"`{config}`:\n\n| # | finding | on σ_y (support) | on σ_c (support) | σ_c lower bounds behind "
+                "the σ_c verdict |\n|---|---|---|---|---|\n")
+        for n in sorted({int(r["number"]) for r in g}):
+            y = next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_y")
+            c = next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_c")
+            sup = lambda r: "" if r["support"] in ("", None) else f" ({100 * r['support']:.0f} %)"  # noqa: E731
+            lb = f"{c['lower_bounds']:.0f} of {c['values']:.0f}" if c["values"] else "–"
+            out += f"| {n} | {FINDING_TEXT[n]} | {y['verdict']}{sup(y)} | {c['verdict']}{sup(c)} | {lb} |\n"
+        out += "\n"
+    return out + f"Machine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+def minutes(s: float) -> str:
+    return f"{s:.0f} s" if s < 90 else f"{int(s // 60)} min {s % 60:02.0f} s"
+
+
+def block_expect() -> str:
+    r = default_run()
+    b = bounded()
+    v400 = next(x for x in b if x["cells"] == 400 and x["mode"] == "velocity" and x["tighten"] == 1)
+    sizes = ", ".join(num(c) for c in sorted({x["cells"] for x in b}))
+    worst = lambda k: max(abs(x[k]) for x in b if math.isfinite(x[k]))  # noqa: E731
+    o = next(x for x in orderings() if x["n_cells"] == 400 and x["mode"] == "velocity")
+    st = {x["config"]: x for x in studies()}
+    p, q = st.get("configs/paper.yaml"), st.get("configs/paper_replicates.yaml")
+    text = (
+        f"- The default test (η = 1, 400 cells, velocity-driven at 0.04 m/s, h = 4 ms, tol = {v400['tol']:.2g}, "
+        f"NSGS with momentum) gives σ_c/C_n = {r['sigma_c_over_Cn']:.3f} and σ_y/C_n = "
+        f"{v400['sigma_y_over_Cn']:.4f} in {r['run_s_median']:.2f} s of run time on one core "
+        f"({num(r['steps'])} steps, {num(r['sweeps'])} sweeps; `benchmarks/bench_run.py`, {machine_of([r])}; "
+        "docs/benchmarks.md).\n"
+        f"- The stopping rule bounds the solver's error at every size: against a 4× tighter stopping test, "
+        f"F_c moves by at most {pct(worst('d_F_c'), False)} and σ_y by at most "
+        f"{pct(worst('d_sigma_y_over_Cn'), False)} at {sizes} cells, under the velocity test and the "
+        f"force ramp (docs/accuracy.md, \"The stopping rule\"). E_c, a count of the bonds broken up to the split, "
+        f"moves by up to {pct(worst('d_Ec_over_2gamma_d'), False)}: it is not resolved below its own spread over "
+        f"contact orderings ({pct(o['Ec_over_2gamma_d_range'], False)} at 400 cells).\n"
+        f"- The forces of a rigid hyperstatic assembly are not unique: visiting the contacts in another order "
+        f"moves F_c over a range of {pct(o['F_c_range'], False)} and σ_y over {pct(o['sigma_y_over_Cn_range'], False)} "
+        "on the default case; a difference between two runs below that is not resolved "
+        "(docs/accuracy.md, \"Contact order\"). Different samples of one η differ far more: quote a mean over "
+        "seeds (`grid.replicates`).\n")
+    if p and q:
+        text += (f"- The paper's whole study, `configs/paper.yaml` ({p['cases']:.0f} cases), runs in "
+                 f"{minutes(p['wall_s'])} on {p['n_jobs']:.0f} cores, {p['censored']:.0f} of its σ_c read at the "
+                 f"travel limit (lower bounds); with 5 sample seeds per point (`configs/paper_replicates.yaml`, "
+                 f"{q['cases']:.0f} cases) in {minutes(q['wall_s'])} (docs/paper_study.md, which gives the "
+                 "verdict on each of the paper's findings and the measured cause of each that fails).\n")
+    return text
+
+
+BLOCKS = {
+    "expect": block_expect,
+    "stopping": block_stopping,
+    "orderings": block_orderings,
+    "convergence": block_convergence,
+    "gravity": block_gravity,
+    "travel": block_travel,
+    "runs": block_runs,
+    "size-cost": block_size_cost,
+    "solver": block_solver,
+    "studies": block_studies,
+    "yade": block_yade,
+    "mesh": block_mesh,
+    "verdicts": block_verdicts,
+}
+
+
+# ------------------------------------------------------------------------------------------- files
+
+def render(text: str) -> str:
+    """``text`` with every numbers block rendered from the CSVs."""
+    def one(m: re.Match) -> str:
+        name = m.group("name")
+        if name not in BLOCKS:
+            raise KeyError(f"unknown numbers block {name!r} (known: {', '.join(BLOCKS)})")
+        return m.group(1) + BLOCKS[name]() + m.group(4)
+    return BLOCK.sub(one, text)
+
+
+def blocks(text: str) -> dict[str, str]:
+    return {m.group("name"): m.group("body") for m in BLOCK.finditer(text)}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--write", action="store_true", help="rewrite the out-of-date blocks")
+    a = ap.parse_args()
+    stale = []
+    for name in FILES:
+        path = ROOT / name
+        text = path.read_text()
+        new = render(text)
+        if new != text:
+            stale.append(name)
+            if a.write:
+                path.write_text(new)
+    for name in stale:
+        print(("rewrote " if a.write else "out of date: ") + name)
+    return 1 if stale and not a.write else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
