@@ -54,7 +54,10 @@ def test_the_cli_refuses_the_plan_before_computing_anything(tmp_path):
     (["sample.density=1e-20"], "sample.density"),     # before: a C++ 'vector larger than max_size()'
     (["material.ct=1e30"], "material.ct"),            # before: 9,405 C_n flagged only energy_balance
     (["material.cn=1e9"], "material.ct"),
+    (["material.cn=1e-10"], "material.ct"),           # before: "out of memory" from an unbounded plan
 ])
 def test_absurd_material_inputs_are_config_errors(sets, key):
-    with pytest.raises(ConfigError, match=key):
+    with pytest.raises(ConfigError, match=key) as e:
         load_case(None, sets)
+    if key == "material.ct":                          # the ratio is what is wrong: both values and it are named
+        assert "material.cn = " in str(e.value) and "C_t/C_n = " in str(e.value)

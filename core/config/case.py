@@ -58,7 +58,8 @@ class CaseConfig:
         if not issues:
             for key, broken, message in _RULES:
                 if broken(self):
-                    issues.append(Issue(key, "invalid", f"got {self.get(key)!r}; {message}"))
+                    text = message(self) if callable(message) else message
+                    issues.append(Issue(key, "invalid", f"got {self.get(key)!r}; {text}"))
         if issues:
             raise ConfigError(issues)
 

@@ -249,13 +249,14 @@ _CASE_FIELDS["method"] = _METHOD_SPEC
 _CASE_SCALARS: dict[str, FieldSpec] = {"method": _METHOD_SPEC}
 
 
-# Cross-field rules, as data: (key named in the error, broken(case) -> bool, message)
+# Cross-field rules, as data: (key named in the error, broken(case) -> bool, message or message(case))
 _RULES: list[tuple[str, Any, str]] = [
     ("loading.failure_speed", lambda c: c.loading.mode == "velocity" and c.loading.failure_speed is not None
      and c.loading.failure_speed <= c.loading.velocity,
      "must exceed loading.velocity in velocity mode: the platen moves at that imposed speed (after its start-up "
      "ramp), so a lower failure speed declares a collapse where there is none"),
     ("material.ct", lambda c: not 1e-4 <= c.material.ct / c.material.cn <= 1e4,
+     lambda c: f"with material.cn = {c.material.cn!r}, C_t/C_n = {c.material.ct / c.material.cn:.3g}; "
      "the ratio of C_t to C_n must lie in [1e-4, 1e4]: measured on the 40-cell disc, 1e4 runs clean, at 1e6 the "
      "larger limit's impulses swamp the smaller one's in rounding and the run stops on a divergence"),
     ("sample.exact_cells", lambda c: c.sample.exact_cells and c.sample.bond_length is not None,
