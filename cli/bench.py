@@ -48,6 +48,7 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
     max_sweeps x5) and against the limit-analysis load F_LA. Writes the CSV
     and a figure of error against wall time (defaults marked, Pareto front).
     """
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core import bench as B
     from rockcd.core.files import json_text, write_csv
     from rockcd.core.config import load_case
@@ -96,6 +97,7 @@ def accuracy(config, overrides, grid_items, ref_items, noise, no_limit, out_dir,
 @click.option("--progress/--no-progress", default=True, help="one line per finished run on stderr")
 def stability(config_path, overrides, grid_items, parts, out_dir, name, n_jobs, progress):
     """The stability map: where contact dynamics stops being trustworthy, and by what measure."""
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core import bench as B
     from rockcd.core.files import write_csv
     from rockcd.core.config import CaseConfig, load_case
@@ -128,6 +130,7 @@ def stability(config_path, overrides, grid_items, parts, out_dir, name, n_jobs, 
               help="CSV to write (the machine named in every row)")
 def solver(points, repeats, sweeps, updates, out_path):
     """NSGS contact updates per second against the number of contact points (one core)."""
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core import bench as B
     from rockcd.core.files import write_csv
 

@@ -12,10 +12,13 @@ from pathlib import Path
 
 import click
 
+from rockcd import __version__
+
 
 @contextlib.contextmanager
 def fail_cleanly():
     """Known errors become one-line messages and a non-zero exit, no traceback."""
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.files import OutputError
     from rockcd.core.case_io import CaseFileError
     from rockcd.core.config import ConfigError
@@ -44,8 +47,6 @@ def crash_log_dir() -> Path:
 
 def internal_error(exc: BaseException, ctx: click.Context | None = None) -> click.ClickException:
     """Write exc's traceback to a log file; the one-line ClickException that names it."""
-    from rockcd import __version__
-
     text = (f"rockcd {__version__}, python {sys.version.split()[0]}, "
             f"{time.strftime('%Y-%m-%dT%H:%M:%S%z')}\ncommand: {' '.join(sys.argv)}\n"
             f"{ctx.command_path if ctx else ''}\n\n"

@@ -22,6 +22,7 @@ def export_fclib(case, step, out, include_bonds):
     step's local problem u = W r + q is written in FCLIB's local and global
     forms, with rockcd's own laws and solution under /rockcd. See docs/fclib.md.
     """
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.fclib import export_fclib as export
 
     with fail_cleanly():
@@ -50,6 +51,7 @@ def export_fclib(case, step, out, include_bonds):
 @click.option("--json", "as_json", is_flag=True, help="print the report as one JSON line")
 def solve_fclib(problem, tol, max_sweeps, laws, start, natural_tol, acceleration, as_json):
     """Solve an FCLIB 2D problem with rockcd's NSGS and report sweeps, error and time."""
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.fclib import format_report
     from rockcd.core.fclib import solve_fclib as solve
     from rockcd.core.files import json_text

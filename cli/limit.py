@@ -23,6 +23,7 @@ def limit(config_path, overrides, platen_tol, png, as_json, **shortcuts):
     """
     import time
 
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.config import load_case
     from rockcd.core.files import json_text
     from rockcd.core.limit import limit_load_for, save_mechanism_png

@@ -12,6 +12,8 @@ import importlib.util
 
 import click
 
+from rockcd.cli.common import internal_error
+
 # command name -> (module, attribute)
 _COMMANDS = {
     "mesh": ("rockcd.cli.mesh", "mesh"),
@@ -47,8 +49,6 @@ class _LazyGroup(click.Group):
             raise click.ClickException("out of memory (the case or the input is too large for this machine)") \
                 from None
         except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback for the user
-            from rockcd.cli.common import internal_error
-
             raise internal_error(exc, ctx) from None
 
     def get_command(self, ctx, name):

@@ -47,6 +47,7 @@ def _fail(e: Exception, usage: bool):
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as one JSON line.")
 def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png, figure1, as_json):
     """Make a sample: a centroidal Voronoi disc with cells elongated along the vertical axis."""
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core import sample as core
     from rockcd.core.files import json_text
 

@@ -15,6 +15,7 @@ from rockcd.cli.common import case_options, case_overrides, fail_cleanly
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: config output.progress)")
 def run(config_path, overrides, out, as_json, progress, **shortcuts):
     """Run one Brazilian test (by the config's method: contact dynamics or limit analysis) and print its summary."""
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.case_io import write_case
     from rockcd.core.config import load_case
     from rockcd.core.files import json_text

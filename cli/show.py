@@ -34,6 +34,7 @@ def show(case, png, which, gif, fps, series, intact, dpi):
 
     First prints what made it: rockcd's version, the sample's sha256, the CPU and the numerical
     libraries (with the OpenBLAS core type) it ran on, so that two files can be told apart."""
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core import viz
     from rockcd.core.case_io import CaseFile
 
@@ -82,6 +83,7 @@ def _provenance(cf) -> list[str]:
 @click.option("--binary", is_flag=True, help="base64 binary arrays instead of ASCII")
 def export(case, vtk_dir, binary):
     """Write a case as a VTK time series (open DIR/case.pvd in ParaView)."""
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.vtk_export import export_vtk
 
     with fail_cleanly():

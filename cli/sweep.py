@@ -28,6 +28,7 @@ def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress)
     Exit status: the number of failed cases (capped at 100); 130 after Ctrl-C,
     101 when the run stopped early (a worker died); flagged cases count as done.
     """
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.config import load_sweep
     from rockcd.core.files import json_text
     from rockcd.core.sweep import run_sweep, with_execution
@@ -49,6 +50,7 @@ def report(results_dir):
     """Write RESULTS_DIR/report/: tables (CSV), figures (PNG, PDF), index.html with the findings."""
     import json
 
+    # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.report import make_report
 
     with fail_cleanly():

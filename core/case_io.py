@@ -14,6 +14,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pandas as pd
+import scipy
 
 from rockcd import __version__
 from rockcd.core.config.inputs import pinned_digests
@@ -98,8 +99,6 @@ def blas_runtime() -> list[dict]:
 def _numpy_blas() -> str | None:
     """numpy's BLAS as built (name and version), for when no loaded OpenBLAS could be asked."""
     try:
-        import numpy as np
-
         blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
         return f"{blas.get('name')} {blas.get('version')}"
     except (AttributeError, KeyError, TypeError, ValueError):   # an old numpy without mode="dicts", another layout
@@ -108,9 +107,6 @@ def _numpy_blas() -> str | None:
 
 def machine_info() -> dict:
     """The machine and numerical libraries of this process, as a case file records them (docs/case_format.md)."""
-    import numpy
-    import scipy
-
     info = _cpuinfo()
     flags = set(info.get("flags", "").split())
     flags |= {"sse3"} if "pni" in flags else set()
@@ -122,7 +118,7 @@ def machine_info() -> dict:
         "os": f"{platform.system()} {platform.release()}",
         "libc": libc or None,
         "python": platform.python_version(),
-        "numpy": numpy.__version__,
+        "numpy": np.__version__,
         "scipy": scipy.__version__,
         "blas": blas_runtime(),
         "numpy_blas_build": _numpy_blas(),

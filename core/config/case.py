@@ -11,6 +11,7 @@ from typing import Any
 
 from rockcd.core.config.errors import ConfigError, Issue, _Bad, _suggest, _typename
 from rockcd.core.config.fields import _CASE_FIELDS, _build_section, _unknown
+from rockcd.core.config.inputs import with_input_digests
 from rockcd.core.config.overrides import _apply_overrides, load_yaml
 from rockcd.core.config.schema import (_CASE_SCALARS, _METHOD_SPEC, _RULES, CASE_SECTIONS, SWEEP_SECTIONS, LoadingConfig,
                                        MaterialConfig, OutputConfig, SampleConfig, SolverConfig)
@@ -131,8 +132,6 @@ class CaseConfig:
         input files (``sample.file``) by the sha256 of their content, not their path;
         :data:`RESULTS_VERSION` in, so results of older numerics are not reused.
         """
-        from rockcd.core.config.inputs import with_input_digests
-
         d = with_input_digests(self.to_dict())
         d["results_version"] = RESULTS_VERSION
         for key, spec in _CASE_FIELDS.items():

@@ -18,6 +18,8 @@ import pandas as pd
 from joblib import Parallel, delayed
 from scipy.stats import rankdata
 
+from rockcd.core.report.stats import intervals
+
 SUPPORTED, NOT_SUPPORTED, NOT_ENOUGH = "supported", "not supported", "not enough data"
 UNDECIDED = "undecided"   # the data's verdict, but the resampled seeds do not agree on it
 
@@ -400,8 +402,6 @@ def spread_text(df: pd.DataFrame, number: int) -> str:
 
 def spread_texts(df: pd.DataFrame, numbers=tuple(SPREAD_OF)) -> dict[int, str]:
     """spread_text of each finding in ``numbers``, from one table of intervals."""
-    from rockcd.core.report.stats import intervals
-
     d = _energy_shares(df)
     cols = tuple(dict.fromkeys(SPREAD_OF[k] for k in numbers))
     iv = intervals(d, cols) if not d.empty else None

@@ -13,6 +13,7 @@ import yaml
 from rockcd.core.case_io import CaseFile, CaseFileError
 from rockcd.core.config import ConfigError, Issue, SweepConfig
 from rockcd.core.files import atomic_write_text, csv_text, json_safe
+from rockcd.core.sweep.guard import SweepError
 from rockcd.core.sweep.status import INDEX_SUMMARY_KEYS, CaseStatus
 
 
@@ -57,8 +58,6 @@ def sweep_yaml_text(sweep_cfg: SweepConfig) -> str:
 
 def read_index(out_dir: str | Path) -> list[dict[str, str]]:
     """The rows of out_dir/index.csv (strings), [] if there is none."""
-    from rockcd.core.sweep.guard import SweepError
-
     p = Path(out_dir) / "index.csv"
     if not p.exists():
         return []
