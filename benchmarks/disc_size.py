@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rockcd.core.figures import new_figure
 from rockcd.core.report.findings import _energy_shares
 from rockcd.core.report.load import load_results
 
@@ -57,9 +58,7 @@ def main():
               f"{r.sigma_y_over_Cn:.3f} | {r.sigma_c_over_Cn:.3f} | {r.sigma_c_over_Cn / r.sigma_y_over_Cn:.2f} | "
               f"{r.Ec_over_2gamma_d:.2f} | {r.share_before_tc:.0%} | {r.travel_c_over_d:.4f} | "
               f"{r.travel_c_over_dc:.2f} | {str(r.flags).replace(';', ', ') if isinstance(r.flags, str) and r.flags else '-'} |")
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(10.5, 3.6), layout="constrained")
+    fig = new_figure((10.5, 3.6))
     axes = fig.subplots(1, 3)
     colors = ("tab:blue", "tab:red", "tab:green", "tab:purple")
     for k, ((eta, theta), g) in enumerate(df.groupby(["eta", "theta"])):

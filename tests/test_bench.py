@@ -45,14 +45,11 @@ def test_pareto_front_on_a_synthetic_set():
 
 def test_log_axis_inside_one_decade_is_labelled():
     # wall times of 1.3-5.4 s hold no power of ten: matplotlib's default labels none of the ticks
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from rockcd.core.bench.accuracy import label_log_axis
+    from rockcd.core.figures import new_figure
 
-    fig, ax = plt.subplots()
+    fig = new_figure(layout=None)   # the default subplot geometry: which ticks show depends on the axis length
+    ax = fig.add_subplot()
     ax.plot([1.3, 5.4], [0.03, 0.25])
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -65,7 +62,6 @@ def test_log_axis_inside_one_decade_is_labelled():
     lo, hi = ax.get_ylim()
     shown = [t.get_text() for t in ax.get_yticklabels() if t.get_text() and lo <= t.get_position()[1] <= hi]
     assert shown == ["0.05", "0.1", "0.2"]
-    plt.close(fig)
 
 
 def test_grid_option_parsing():

@@ -14,6 +14,7 @@ from rockcd.cli.show import show
 from rockcd.core import viz
 from rockcd.core.brazil import PLATEN_THICKNESS, PLATEN_WIDTH
 from rockcd.core.case_io import CaseFile, CaseFileError
+from rockcd.core.figures import new_figure
 from rockcd.core.sample import generate_sample
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -188,9 +189,7 @@ def test_failure_png(case_path, tmp_path, which):
 
 
 def test_draw_failure_draws_every_broken_point(case):
-    from matplotlib.figure import Figure
-
-    ax = Figure().add_subplot()
+    ax = new_figure().add_subplot()
     art = viz.draw_failure(case, ax, which="end", intact_bonds=True)
     st = case.state("end")["bond_state"]
     assert len(art["cracks"].get_segments()) == int((st != 0).sum()) > 0
@@ -224,11 +223,9 @@ def test_gif_refuses_a_rate_of_zero(case_path, tmp_path):
 
 
 def test_series_png(case_path, case, tmp_path):
-    from matplotlib.figure import Figure
-
     out = viz.save_series_png(case_path, tmp_path / "s.png", dpi=60)
     assert out.read_bytes()[:8] == PNG_MAGIC
-    ax, ax_e = viz.plot_series(case, Figure().add_subplot())
+    ax, ax_e = viz.plot_series(case, new_figure().add_subplot())
     assert any("F_c" in t.get_text() for t in ax.get_legend().get_texts())
     e_c = ax_e.get_lines()[2].get_ydata()
     d, gamma = case.config["sample"]["diameter"], case.config["material"]["gamma"]

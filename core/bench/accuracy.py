@@ -11,6 +11,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from rockcd.core.bench.variants import RATE, _rel, _resolve_key, _resolve_value, label_log_axis, run_variants
+from rockcd.core.figures import new_figure
 from rockcd.core.limit import limit_load_for
 from rockcd.core.progress import say
 from rockcd.core.sample import load_or_generate_sample
@@ -143,12 +144,9 @@ def _floor(v, lo=1e-5):
 
 def plot_accuracy(rows: Sequence[Mapping], info: Mapping, path: str | Path, title: str = "") -> Path:
     """Error of F_c, E_c, Z* against wall time (log-log): defaults marked, Pareto front drawn."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     cands = [r for r in rows if r["kind"] != "reference" and math.isfinite(r["wall_s"])]
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), layout="constrained")
+    fig = new_figure((15, 5.2))
+    axes = fig.subplots(1, 3)
     lo = 1e-5
     for ax, q, name in zip(axes, ("F_c", "E_c", "Z_star"), ("F_c", "E_c / 2γd", "Z*")):
         x = np.array([r["wall_s"] for r in cands])
@@ -188,7 +186,6 @@ def plot_accuracy(rows: Sequence[Mapping], info: Mapping, path: str | Path, titl
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
-    plt.close(fig)
     return path
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from rockcd.core.bench.variants import _rel, label_log_axis, run_variants
 from rockcd.core.config import CaseConfig
+from rockcd.core.figures import new_figure
 from rockcd.core.progress import say
 from rockcd.core.sample import load_or_generate_sample
 
@@ -290,15 +291,11 @@ def _loglog(ax, xlabel: str, ylabel: str, title: str) -> None:
 
 def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
     """One panel per part; untrusted cells hatched / marked x."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     parts = [p for p in PARTS if any(r["part"] == p for r in rows)]
     ncol = 2 if len(parts) > 1 else 1
     nrow = max(1, math.ceil(len(parts) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(7.0 * ncol, 5.6 * nrow), layout="constrained", squeeze=False)
+    fig = new_figure((7.0 * ncol, 5.6 * nrow))
+    axes = fig.subplots(nrow, ncol, squeeze=False)
     for ax in axes.ravel()[len(parts):]:
         ax.set_axis_off()
     for ax, p in zip(axes.ravel(), parts):
@@ -356,7 +353,6 @@ def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
-    plt.close(fig)
     return path
 
 
