@@ -228,7 +228,7 @@ def test_assembled_nsgs_with_momentum_repeats_a_default_run_step(tiny_case_file,
     assert rep["dist_r"] < 1e-10 and rep["dist_u"] < 1e-10
     assert rep["acceleration"] == rep["rockcd_acceleration"] == "momentum"
     # the momentum is what repeats them: plain Gauss-Seidel from the same start needs more sweeps
-    # (measured: 516 against 78 at step 5, 108 against 28 at step 20) and stops elsewhere
+    # (measured: 2,370 against 182 at step 5, 138 against 33 at step 20) and stops elsewhere
     plain = solve_fclib(out, acceleration="none", **run).report
     assert plain["sweeps"] > 2 * a["sweeps"]
     assert plain["dist_r"] > 1e-6
