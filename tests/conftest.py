@@ -2,9 +2,12 @@
 
 - ``tiny_case_file``: a 40-cell isotropic case run to failure and written to a
   case file (show, export, fclib, the API read it; never modify it in place).
+- ``default_sample``: the default case's sample (eta 1, 400 cells, seed 1), generated once.
 - ``ci_sweep``: configs/ci.yaml (4 cases of 40 cells) swept once with two
   joblib workers; (SweepConfig, results dir, SweepReport). Tests that damage
   files work on a copy (``ci_sweep_copy``).
+- ``ci_report``: `rockcd report` run once on a copy of the ci sweep's results (the tests that read an
+  undamaged report share it; those that damage cases first make their own).
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import pytest
 from rockcd.core.case_io import write_case
 from rockcd.core.config import load_case, load_sweep
 from rockcd.core.run import run_case
+from rockcd.core.sample import load_or_generate_sample
 from rockcd.core.sweep import run_sweep, with_execution
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,6 +51,12 @@ def tiny_case_file(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def default_sample():
+    """The sample of the default case (``rockcd run``): eta 1, 400 cells, seed 1 (0.8 s to generate)."""
+    return load_or_generate_sample(load_case(None))
+
+
+@pytest.fixture(scope="session")
 def ci_sweep(tmp_path_factory):
     """configs/ci.yaml swept once (2 joblib workers) into a temporary results directory."""
     out = tmp_path_factory.mktemp("ci") / "results"
@@ -54,6 +64,24 @@ def ci_sweep(tmp_path_factory):
     rep = run_sweep(cfg, n_jobs=2, progress=False)
     assert rep.counts["done"] == 4, rep.text()
     return cfg, out, rep
+
+
+@pytest.fixture(scope="session")
+def ci_report(ci_sweep, tmp_path_factory):
+    """`rockcd report` of a copy of the ci sweep's results: (SweepConfig, results dir, CliRunner result)."""
+    from click.testing import CliRunner
+
+    from rockcd.cli.sweep import report
+    from rockcd.core.report import findings
+
+    cfg, out, _ = ci_sweep
+    dst = tmp_path_factory.mktemp("ci_report") / "results"
+    shutil.copytree(out, dst)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(findings, "BOOTSTRAP", 10)      # as few_bootstrap_resamples gives the tests (made before it)
+        res = CliRunner().invoke(report, [str(dst)])
+    assert res.exit_code == 0, res.output
+    return with_execution(cfg, out_dir=str(dst)), dst, res
 
 
 @pytest.fixture

@@ -116,9 +116,11 @@ def test_bench_accuracy_on_a_tiny_grid(tmp_path, tiny_case_file):
 
 
 def test_bench_stability_on_a_tiny_map(tmp_path):
-    grid = ["h=0.008", "velocity=0.04,0.08", "force_rate=3e4", "tol=1e-4,2e-3", "max_sweeps=2000",
+    # the platen at twice the default speed: each run takes half the steps (the map's plumbing is checked)
+    grid = ["h=0.008", "velocity=0.08,0.16", "force_rate=3e4", "tol=1e-4,2e-3", "max_sweeps=2000",
             "delta_c=0.01,0.003", "orderings=1", "seeds=1", "sizes=20,40"]
-    args = ["stability", *TINY, "--n-jobs", "1", "--out", str(tmp_path), "--no-progress"]
+    args = ["stability", *TINY, "--set", "loading.velocity=0.08", "--n-jobs", "1", "--out", str(tmp_path),
+            "--no-progress"]
     for g in grid:
         args += ["--grid", g]
     res = CliRunner().invoke(bench, args)

@@ -267,10 +267,13 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def _start_sweep(tmp_path, n_cases=6):
+N_CASES = 12   # 20-cell cases, 0.1-0.3 s each: the sweep is still running when the first case file appears
+
+
+def _start_sweep(tmp_path):
     cfg = tmp_path / "s.yaml"
-    thetas = [float(t) for t in np.linspace(0, 90, n_cases)]
-    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 40}, "output": {"progress": False},
+    thetas = [float(t) for t in np.linspace(0, 90, N_CASES)]
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
                                    "grid": {"product": {"loading.theta": thetas}},
                                    "execution": {"n_jobs": 2, "out_dir": str(tmp_path / "res")}}))
     proc = subprocess.Popen([*ROCKCD, "sweep", str(cfg), "--no-progress"], stdout=subprocess.PIPE,
@@ -304,7 +307,7 @@ def test_workers_stop_when_the_sweep_process_is_killed(tmp_path):
         assert left == [], f"workers {left} still running after their sweep was killed"
         n = len(list(cases.glob("*.h5")))
         time.sleep(1.0)
-        assert len(list(cases.glob("*.h5"))) == n < 6         # nobody goes on writing case files
+        assert len(list(cases.glob("*.h5"))) == n < N_CASES   # nobody goes on writing case files
         deadline = time.monotonic() + 5
         while time.monotonic() < deadline and list(Path("/dev/shm").glob(f"*loky-{proc.pid}-*")):
             time.sleep(0.1)

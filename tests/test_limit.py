@@ -185,13 +185,26 @@ def test_bad_arguments():
 
 
 @pytest.fixture(scope="module")
-def sample400():
-    return generate_sample(eta=1.0, n_cells=400, seed=1)
+def sample400(default_sample):
+    assert (default_sample.n_cells, default_sample.params["eta_target"]) == (400, 1.0)
+    return default_sample
 
 
 @pytest.fixture(scope="module")
 def base400(sample400):
     return limit_load(sample400, CN, CN, 0.5)
+
+
+# The properties of the limit load itself (homogeneity, monotonicity, the commands' plumbing) hold on any
+# sample: a 100-cell one, whose LP takes a tenth of the default's (0.07 s against 0.6 s)
+@pytest.fixture(scope="module")
+def sample100():
+    return generate_sample(eta=1.0, n_cells=100, seed=1)
+
+
+@pytest.fixture(scope="module")
+def base100(sample100):
+    return limit_load(sample100, CN, CN, 0.5)
 
 
 def _equilibrium_residual(r):
@@ -238,28 +251,28 @@ def test_default_sample_finite_admissible_and_dual(base400):
     assert r.velocities.shape == (r.n_cells, 3)
 
 
-def test_default_sample_scaling(sample400, base400):
+def test_sample_scaling(sample100, base100):
     """Homogeneous in the cohesions: F(2 C_n, 2 C_t) = 2 F; non-decreasing in each."""
-    f = base400.F_LA
-    f2 = limit_load(sample400, 2 * CN, 2 * CN, 0.5).F_LA
+    f = base100.F_LA
+    f2 = limit_load(sample100, 2 * CN, 2 * CN, 0.5).F_LA
     assert f2 == pytest.approx(2 * f, rel=1e-6)
-    assert limit_load(sample400, 2 * CN, CN, 0.5).F_LA >= f * (1 - 1e-7)
-    assert limit_load(sample400, CN, 2 * CN, 0.5).F_LA >= f * (1 - 1e-7)
-    assert limit_load(sample400, 3 * CN, 3 * CN, 0.5).F_LA >= f2
+    assert limit_load(sample100, 2 * CN, CN, 0.5).F_LA >= f * (1 - 1e-7)
+    assert limit_load(sample100, CN, 2 * CN, 0.5).F_LA >= f * (1 - 1e-7)
+    assert limit_load(sample100, 3 * CN, 3 * CN, 0.5).F_LA >= f2
 
 
-def test_bond_friction_hull_is_stronger(sample400, base400):
+def test_bond_friction_hull_is_stronger(sample100, base100):
     """mu_bond widens every point's admissible set, so F can only grow."""
-    r = limit_load(sample400, CN, CN, 0.5, mu_bond=0.5)
-    assert r.F_LA >= base400.F_LA
+    r = limit_load(sample100, CN, CN, 0.5, mu_bond=0.5)
+    assert r.F_LA >= base100.F_LA
     assert r.D_tension + r.D_shear == pytest.approx(r.F_LA, rel=1e-6)
 
 
-def test_limit_map(sample400, base400):
-    df = limit_map([1.0], [0.0, 90.0], samples={1.0: sample400})
+def test_limit_map(sample100, base100):
+    df = limit_map([1.0], [0.0, 90.0], samples={1.0: sample100})
     assert list(df.columns[:5]) == ["eta", "theta", "F_LA", "sigma_LA_over_Cn", "time_s"]
     assert len(df) == 2 and (df["F_LA"] > 0).all() and (df["status"] == "optimal").all()
-    assert df["F_LA"].iloc[0] == pytest.approx(base400.F_LA, rel=1e-9)
+    assert df["F_LA"].iloc[0] == pytest.approx(base100.F_LA, rel=1e-9)
     # generated as a case makes its sample: eta = 1 with n_cells cells, eta > 1 with the same total bond length
     small = limit_map([1.0, 2.0], [30.0], n_cells=30, seed=2)
     assert small["n_cells"].tolist() == [30, generate_sample(eta=2.0, n_ref_cells=30, seed=2).n_cells]
@@ -274,33 +287,33 @@ def test_limit_map(sample400, base400):
 # the command
 
 
-def test_cli_json_png_and_sample_file(tmp_path, sample400, base400):
+def test_cli_json_png_and_sample_file(tmp_path, sample100, base100):
     path = tmp_path / "s.h5"
-    save_sample(sample400, path)
+    save_sample(sample100, path)
     png = tmp_path / "mech.png"
     res = CliRunner().invoke(limit, ["--sample", str(path), "--theta", "30", "--json", "--png", str(png)])
     assert res.exit_code == 0, res.output
     d = json.loads(res.output.strip().splitlines()[-1])
     assert {"F_LA", "sigma_LA_over_Cn", "n_cells", "n_bonds", "time_s", "status"} <= set(d)
-    assert d["n_cells"] == 400 and d["status"] == "optimal"
-    assert d["F_LA"] == pytest.approx(limit_load(sample400, CN, CN, 0.5, theta_deg=30).F_LA, rel=1e-9)
+    assert d["n_cells"] == 100 and d["status"] == "optimal"
+    assert d["F_LA"] == pytest.approx(limit_load(sample100, CN, CN, 0.5, theta_deg=30).F_LA, rel=1e-9)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # --set goes through the case schema
     res2 = CliRunner().invoke(limit, ["--sample", str(path), "--set", "material.cn=2e4",
                                       "--set", "material.ct=2e4", "--json"])
     assert res2.exit_code == 0, res2.output
     d2 = json.loads(res2.output.strip().splitlines()[-1])
-    assert d2["F_LA"] == pytest.approx(2 * base400.F_LA, rel=1e-6)
+    assert d2["F_LA"] == pytest.approx(2 * base100.F_LA, rel=1e-6)
 
 
-def test_limit_load_for_is_limit_load_of_the_case_at_its_theta(sample400):
+def test_limit_load_for_is_limit_load_of_the_case_at_its_theta(sample100):
     from rockcd.core.config import CaseConfig
     from rockcd.core.limit import limit_load_for
 
     for theta in (0.0, 30.0):
         cfg = CaseConfig.from_dict({"material": {"cn": CN, "ct": CN, "mu_wall": 0.5}, "loading": {"theta": theta}})
-        r = limit_load_for(sample400, cfg)
-        ref = limit_load(sample400, CN, CN, 0.5, theta_deg=theta)
+        r = limit_load_for(sample100, cfg)
+        ref = limit_load(sample100, CN, CN, 0.5, theta_deg=theta)
         assert r.F_LA == ref.F_LA and r.theta_deg == ref.theta_deg == theta
         assert np.array_equal(r.sample.vertices, ref.sample.vertices)
 

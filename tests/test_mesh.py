@@ -147,8 +147,8 @@ def test_lbfgs_keeps_to_its_evaluation_budget():
     assert rosenbrock(x)[0] < rosenbrock(x0)[0]   # the best accepted point, not the start
 
 
-def test_isotropic_sample_is_hexagon_like():
-    s = generate_sample(1.0, n_cells=400, seed=1)
+def test_isotropic_sample_is_hexagon_like(default_sample):
+    s = default_sample                                   # generate_sample(1.0, n_cells=400, seed=1)
     inner = ~s.boundary_cells
     mean_nb = s.neighbour_counts[inner].mean()
     assert 5.5 <= mean_nb <= 6.5

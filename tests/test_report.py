@@ -174,12 +174,14 @@ def _replicated(mean: float, spread: float, n: int = 5) -> pd.DataFrame:
 @pytest.mark.full_bootstrap
 def test_a_verdict_the_resampled_seeds_do_not_agree_on_is_undecided():
     # finding 1 needs max |mean sigma_c/C_n - 1| <= 0.2: a mean of 1.19 with a +-0.15 seed spread passes on
-    # the data but fails in many resamples of the seeds; 1.05 with +-0.02 passes in every resample
+    # the data but fails in many resamples of the seeds (support 0.14 at the default count of 100); 1.05 with
+    # +-0.02 passes in every resample there can be (each point's mean stays within 1.03-1.07), so 30
+    # resamples (two chunks, 25 + 5) check it as well as 100, at a third of the cost (0.1-0.2 s a resample)
     from rockcd.core.report.findings import UNDECIDED, evaluate
 
     close = evaluate(_replicated(1.19, 0.15))["peak"][0]
     assert close.data_verdict == R.SUPPORTED and close.verdict == UNDECIDED and 0.1 < close.support < 0.9
-    clear = evaluate(_replicated(1.05, 0.02))["peak"][0]
+    clear = evaluate(_replicated(1.05, 0.02), bootstrap=30)["peak"][0]
     assert clear.verdict == R.SUPPORTED and clear.support == 1.0
     # one case per point: nothing to resample, the data's verdict as it is
     single = evaluate(_replicated(1.19, 0.15, n=1))["peak"][0]

@@ -127,13 +127,10 @@ def test_the_findings_table_shows_each_findings_spread_on_both_strengths():
     assert "±0.0248" in page and "Z_y" in page
 
 
-def test_report_of_a_sweep_writes_both_strengths_intervals_and_weibull(ci_sweep_copy):
+def test_report_of_a_sweep_writes_both_strengths_intervals_and_weibull(ci_report):
     import json
 
-    from rockcd.core.report import make_report
-
-    _, out = ci_sweep_copy
-    make_report(out)
+    _, out, _ = ci_report
     rep = out / "report"
     fj = json.loads((rep / "findings.json").read_text())
     assert [f["number"] for f in fj["findings_yield"]] == [f["number"] for f in fj["findings"]] == list(range(1, 9))

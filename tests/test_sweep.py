@@ -12,7 +12,6 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from rockcd.cli.sweep import report as report_cmd
 from rockcd.cli.sweep import sweep as sweep_cmd
 from rockcd.core.case_io import CaseFile
 from rockcd.core.config import load_sweep
@@ -32,7 +31,7 @@ def ci_run(ci_sweep):
     return ci_sweep
 
 
-def test_ci_sweep_then_report_end_to_end(ci_run):
+def test_ci_sweep_then_report_end_to_end(ci_run, ci_report):
     cfg, out, rep = ci_run
     c = rep.counts
     assert c["total"] == 4 and c["done"] == 4 and c["failed"] == 0 and c["computed"] == 4, rep.text()
@@ -50,9 +49,9 @@ def test_ci_sweep_then_report_end_to_end(ci_run):
     assert all(r["sample.eta"] and r["loading.theta"] and r["sigma_c_over_Cn"] for r in rows)
     assert not (out / "errors").exists() or not list((out / "errors").iterdir())
 
-    res = CliRunner().invoke(report_cmd, [str(out)])
+    _, reported, res = ci_report                   # `rockcd report` on a copy of these results
     assert res.exit_code == 0, res.output
-    rdir = out / "report"
+    rdir = reported / "report"
     for name in (*TABLES, "strength_mean", "cracks"):
         assert (rdir / f"{name}.csv").stat().st_size > 0, name
     for name in FIGURES:
