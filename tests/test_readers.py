@@ -73,7 +73,7 @@ def test_a_sample_without_a_bonded_path_between_the_platens_is_refused(tmp_path)
     cells = [[[0, 0], [1, 0], [1, 1], [0, 1]], [[1, 0], [2, 0], [2, 1], [1, 1]], [[0.2, 1.5], [1.8, 1.5], [1, 2.5]]]
     p = tmp_path / "apart.json"
     p.write_text(json.dumps({"cells": cells}))
-    clean_error(cli("run", *TINY, "--sample", p), "apart.json", "1 of its 3 cells are not bonded to the rest",
+    clean_error(cli("run", *TINY, "--sample", p), "apart.json", "1 of its 3 cells is not bonded to the rest",
                 "cell 2 at (1, 1.833) m")
 
 

@@ -35,7 +35,7 @@ def test_a_stray_cell_beside_the_disc_is_refused_by_name(disc40, tmp_path):
     p = tmp_path / "stray.json"
     p.write_text(json.dumps({"cells": cells}))
     out = error_line(cli("run", "--sample", p, *RUN))
-    assert "1 of its 41 cells are not bonded to the rest" in out and "cell 40 at (3, 0) m" in out
+    assert "1 of its 41 cells is not bonded to the rest" in out and "cell 40 at (3, 0) m" in out
 
 
 def test_a_declared_diameter_off_the_cells_is_refused(disc40, tmp_path):

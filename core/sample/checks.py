@@ -66,8 +66,10 @@ def check_bonded(sample, where: str = "the sample") -> None:
         c = sample.centroids
         shown = ", ".join(f"{k} at ({c[k, 0]:.4g}, {c[k, 1]:.4g}) m" for k in loose[:5])
         more = f" and {loose.size - 5} more" if loose.size > 5 else ""
-        raise SampleError(f"{where}: {loose.size} of its {n} cells are not bonded to the rest of the sample "
-                          f"(cell {shown}{more}): a loose cell carries none of the load; remove it")
+        verb, noun = ("is", "cell") if loose.size == 1 else ("are", "cells")
+        raise SampleError(f"{where}: {loose.size} of its {n} cells {verb} not bonded to the rest of the sample "
+                          f"({noun} {shown}{more}): a loose cell carries none of the load; remove "
+                          + ("it" if loose.size == 1 else "them"))
 
 
 def disc_problem(sample) -> str | None:
