@@ -71,7 +71,7 @@ def cmd_table(a) -> None:
                     and q["tighten"] == 4), None)
         d = {k: (r[k] / ref[k] - 1.0) if ref and ref[k] else float("nan") for k in KEYS}
         out.append({**r, **{f"d_{k}": d[k] for k in KEYS}, "ref_sweeps": ref and ref["sweeps"],
-                    "ref_cpu_s": ref and ref["cpu_s"]})
+                    "ref_cpu_s": ref and ref["cpu_s"], "ref_flags": ref and ref["flags"]})
     if a.csv:
         with open(a.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(out[0]))

@@ -30,6 +30,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FILES = ("README.md", "docs/accuracy.md", "docs/benchmarks.md", "docs/paper_study.md")
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bounded_error import BOUND  # noqa: E402  (the bound the stopping rule is held to)
+
 BLOCK = re.compile(r"(<!-- numbers: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /numbers -->)", re.S)
 
 
@@ -147,6 +150,14 @@ def studies() -> list[dict]:
 
 # ---------------------------------------------------------------------------------------- the blocks
 
+def ref_flags(r: dict) -> str:
+    """The 4x tighter run's flags where they differ from the default run's (a reference that is itself
+    short of its tolerance says so)."""
+    ref = r.get("ref_flags")
+    ref = "" if ref is None or (isinstance(ref, float) and math.isnan(ref)) else str(ref)
+    return f" (4× tighter: {ref or '–'})" if ref != (r["flags"] or "") else ""
+
+
 def block_stopping() -> str:
     rows = bounded()
     head = ("| cells | loading | tol used | F_c [N/m] | ΔF_c | σ_y/C_n | Δσ_y | E_c/2γd | ΔE_c | "
@@ -155,8 +166,15 @@ def block_stopping() -> str:
         f"| {num(r['cells'])} | {MODE[r['mode']]} | {r['tol_used']:.3g} | {num(r['F_c'])} | {pct(r['d_F_c'])} | "
         f"{r['sigma_y_over_Cn']:.4f} | {pct(r['d_sigma_y_over_Cn'])} | {r['Ec_over_2gamma_d']:.3f} | "
         f"{pct(r['d_Ec_over_2gamma_d'])} | {num(r['sweeps'])} ({num(r['ref_sweeps'])}) | "
-        f"{r['cpu_s']:.0f} ({r['ref_cpu_s']:.0f}) | {r['flags'] or '–'} |\n" for r in rows)
-    return (head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}; CPU is the run's process time "
+        f"{r['cpu_s']:.0f} ({r['ref_cpu_s']:.0f}) | {r['flags'] or '–'}{ref_flags(r)} |\n" for r in rows)
+    worst = {k: max(abs(r[f"d_{k}"]) for r in rows if math.isfinite(r[f"d_{k}"])) for k in ("F_c", "sigma_y_over_Cn")}
+    over = [f"{num(r['cells'])} cells, {MODE[r['mode']]}: {name} {pct(r[f'd_{k}'])}" for r in rows
+            for k, name in (("F_c", "ΔF_c"), ("sigma_y_over_Cn", "Δσ_y")) if abs(r[f"d_{k}"]) > BOUND]
+    verdict = (f"\nF_c moves by at most {pct(worst['F_c'], False)} and σ_y by at most "
+               f"{pct(worst['sigma_y_over_Cn'], False)} against the 4× tighter runs; "
+               + (f"beyond the {pct(BOUND, False)} bound: {'; '.join(over)}.\n" if over
+                  else f"every row is within the {pct(BOUND, False)} bound.\n"))
+    return (head + body + verdict + f"\nMachine: {machine_of(rows)}, {date_of(rows)}; CPU is the run's process time "
             "(sample generation included), one process per run, two runs side by side on the 2 cores.\n")
 
 
@@ -268,12 +286,12 @@ def block_solver() -> str:
 
 def block_studies() -> str:
     rows = studies()
-    head = ("| study | cases | workers | wall time | ok | flagged | failed | σ_c read at a cut-off (lower bounds) |\n"
-            "|---|---|---|---|---|---|---|---|\n")
+    head = ("| study | cases | workers | wall time | ok | flagged | failed | σ_c read at a cut-off (lower bounds) | "
+            "machine load |\n|---|---|---|---|---|---|---|---|---|\n")
     body = "".join(
         f"| `{r['config']}` | {r['cases']:.0f} | {r['n_jobs']:.0f} | {minutes(r['wall_s'])} | {r['ok']:.0f} | "
-        f"{r['flagged']:.0f} | {r['failed']:.0f} | {r['censored']:.0f} |\n" for r in rows)
-    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}; load: {rows[-1]['load']}.\n"
+        f"{r['flagged']:.0f} | {r['failed']:.0f} | {r['censored']:.0f} | {r['load']} |\n" for r in rows)
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
 
 
 def block_yade() -> str:
@@ -320,6 +338,12 @@ def block_verdicts() -> str:
             sup = lambda r: "" if r["support"] in ("", None) else f" ({100 * r['support']:.0f} %)"  # noqa: E731
             lb = f"{c['lower_bounds']:.0f} of {c['values']:.0f}" if c["values"] else "–"
             out += f"| {n} | {FINDING_TEXT[n]} | {y['verdict']}{sup(y)} | {c['verdict']}{sup(c)} | {lb} |\n"
+        out += "\nThe numbers behind each verdict (the report's findings.json):\n\n"
+        for n in sorted({int(r["number"]) for r in g}):
+            y = next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_y")
+            c = next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_c")
+            out += (f"- {n}: {c['value']}" if y["value"] == c["value"]
+                    else f"- {n}, on σ_y: {y['value']}; on σ_c: {c['value']}") + "\n"
         out += "\n"
     return out + f"Machine: {machine_of(rows)}, {date_of(rows)}.\n"
 
@@ -333,8 +357,11 @@ def block_expect() -> str:
     b = bounded()
     v400 = next(x for x in b if x["cells"] == 400 and x["mode"] == "velocity" and x["tighten"] == 1)
     sizes = ", ".join(num(c) for c in sorted({x["cells"] for x in b}))
-    worst = lambda k: max(abs(x[k]) for x in b if math.isfinite(x[k]))  # noqa: E731
+    def worst(k: str, mode: str) -> float:
+        return max(abs(x[k]) for x in b if x["mode"] == mode and x["tighten"] == 1 and math.isfinite(x[k]))
+
     o = next(x for x in orderings() if x["n_cells"] == 400 and x["mode"] == "velocity")
+    of = next(x for x in orderings() if x["n_cells"] == 400 and x["mode"] == "force")
     st = {x["config"]: x for x in studies()}
     p, q = st.get("configs/paper.yaml"), st.get("configs/paper_replicates.yaml")
     text = (
@@ -343,12 +370,16 @@ def block_expect() -> str:
         f"{v400['sigma_y_over_Cn']:.4f} in {r['run_s_median']:.2f} s of run time on one core "
         f"({num(r['steps'])} steps, {num(r['sweeps'])} sweeps; `benchmarks/bench_run.py`, {machine_of([r])}; "
         "docs/benchmarks.md).\n"
-        f"- The stopping rule bounds the solver's error at every size: against a 4× tighter stopping test, "
-        f"F_c moves by at most {pct(worst('d_F_c'), False)} and σ_y by at most "
-        f"{pct(worst('d_sigma_y_over_Cn'), False)} at {sizes} cells, under the velocity test and the "
-        f"force ramp (docs/accuracy.md, \"The stopping rule\"). E_c, a count of the bonds broken up to the split, "
-        f"moves by up to {pct(worst('d_Ec_over_2gamma_d'), False)}: it is not resolved below its own spread over "
-        f"contact orderings ({pct(o['Ec_over_2gamma_d_range'], False)} at 400 cells).\n"
+        f"- The stopping rule against a 4× tighter stopping test at {sizes} cells: under the velocity test "
+        f"F_c moves by at most {pct(worst('d_F_c', 'velocity'), False)} and σ_y by at most "
+        f"{pct(worst('d_sigma_y_over_Cn', 'velocity'), False)}; under the paper's force ramp by up to "
+        f"{pct(worst('d_F_c', 'force'), False)} and {pct(worst('d_sigma_y_over_Cn', 'force'), False)} (its peak "
+        "carries the platen's inertia, flagged `force_ramp_inertia`: use the velocity test for a strength to "
+        "defend; docs/accuracy.md, \"The stopping rule\"). E_c, a count of the bonds broken up to the split, "
+        f"moves by up to {pct(worst('d_Ec_over_2gamma_d', 'velocity'), False)} (velocity) and "
+        f"{pct(worst('d_Ec_over_2gamma_d', 'force'), False)} (force): no stopping rule bounds it, and over contact "
+        f"orderings alone it spreads by {pct(o['Ec_over_2gamma_d_range'], False)} (velocity) and "
+        f"{pct(of['Ec_over_2gamma_d_range'], False)} (force) at 400 cells.\n"
         f"- The forces of a rigid hyperstatic assembly are not unique: visiting the contacts in another order "
         f"moves F_c over a range of {pct(o['F_c_range'], False)} and σ_y over {pct(o['sigma_y_over_Cn_range'], False)} "
         "on the default case; a difference between two runs below that is not resolved "

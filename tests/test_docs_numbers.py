@@ -16,7 +16,7 @@ spec = importlib.util.spec_from_file_location("doc_numbers", ROOT / "benchmarks"
 dn = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(dn)
 
-NUMBER = re.compile(r"\d[\d,]*(?:\.\d+)?(?:e[−-]?\d+)?")
+NUMBER = re.compile(r"\d(?:\d|,(?=\d{3}))*(?:\.\d+)?(?:e[−-]?\d+)?")  # 1,600 is one number; "400, 1,600" two
 
 
 @pytest.mark.parametrize("name", dn.FILES)
