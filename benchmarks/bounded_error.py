@@ -4,7 +4,9 @@ For each cell count and loading mode, the default case (eta = 1, theta = 0, seed
 solver settings and at a 4x tighter tolerance (the same size-aware rule): F_c, sigma_y and E_c and
 their differences, the sweeps and the CPU time. One process per run (`run`), so that runs can go
 side by side; `table` collects the JSON rows into benchmarks/results/bounded_error.csv and prints
-the table.
+the table. A run at 16x tighter (`--tighten 16`), where there is one, is compared too: it says
+whether the 4x tighter run is itself converged (a 4x test can understate the error when each 4x
+step closes only part of the remaining gap).
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bounded_error.py run DIR --cells 1600 --mode force --tighten 4
     python benchmarks/bounded_error.py plan DIR       # one command per run of the study
@@ -67,11 +69,17 @@ def cmd_table(a) -> None:
     for r in rows:
         if r["tighten"] != 1:
             continue
-        ref = next((q for q in rows if q["cells"] == r["cells"] and q["mode"] == r["mode"] and q["sets"] == r["sets"]
-                    and q["tighten"] == 4), None)
-        d = {k: (r[k] / ref[k] - 1.0) if ref and ref[k] else float("nan") for k in KEYS}
-        out.append({**r, **{f"d_{k}": d[k] for k in KEYS}, "ref_sweeps": ref and ref["sweeps"],
-                    "ref_cpu_s": ref and ref["cpu_s"], "ref_flags": ref and ref["flags"]})
+        def tighter(t: float) -> dict | None:
+            return next((q for q in rows if q["cells"] == r["cells"] and q["mode"] == r["mode"]
+                         and q["sets"] == r["sets"] and q["tighten"] == t), None)
+
+        def rel(ref: dict | None) -> dict:
+            return {k: (r[k] / ref[k] - 1.0) if ref and ref[k] else float("nan") for k in KEYS}
+
+        ref, ref16 = tighter(4), tighter(16)      # 16x: optional, whether the 4x run is itself converged
+        out.append({**r, **{f"d_{k}": v for k, v in rel(ref).items()}, "ref_sweeps": ref and ref["sweeps"],
+                    "ref_cpu_s": ref and ref["cpu_s"], "ref_flags": ref and ref["flags"],
+                    **{f"d16_{k}": v for k, v in rel(ref16).items()}, "ref16_flags": ref16 and ref16["flags"]})
     if a.csv:
         with open(a.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(out[0]))

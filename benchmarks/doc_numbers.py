@@ -150,23 +150,33 @@ def studies() -> list[dict]:
 
 # ---------------------------------------------------------------------------------------- the blocks
 
-def ref_flags(r: dict) -> str:
-    """The 4x tighter run's flags where they differ from the default run's (a reference that is itself
-    short of its tolerance says so)."""
-    ref = r.get("ref_flags")
-    ref = "" if ref is None or (isinstance(ref, float) and math.isnan(ref)) else str(ref)
-    return f" (4× tighter: {ref or '–'})" if ref != (r["flags"] or "") else ""
+def ref_flags(r: dict, key: str = "ref_flags", label: str = "4×") -> str:
+    """A tighter run's flags where they differ from the default run's (a reference that is itself short
+    of its tolerance says so)."""
+    ref = r.get(key)
+    if ref is None or (isinstance(ref, float) and math.isnan(ref)):
+        return ""
+    ref = str(ref)
+    return f" ({label} tighter: {ref or '–'})" if ref != (r["flags"] or "") else ""
 
 
 def block_stopping() -> str:
     rows = bounded()
+
+    def d16(r: dict, k: str) -> str:
+        v = r.get(f"d16_{k}")
+        return "–" if v is None or not math.isfinite(v) else pct(v)
+
     head = ("| cells | loading | tol used | F_c [N/m] | ΔF_c | σ_y/C_n | Δσ_y | E_c/2γd | ΔE_c | "
-            "sweeps (4× tighter) | CPU [s] (4× tighter) | flags |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+            "sweeps (4× tighter) | CPU [s] (4× tighter) | flags | ΔF_c, Δσ_y against 16× tighter |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     body = "".join(
         f"| {num(r['cells'])} | {MODE[r['mode']]} | {r['tol_used']:.3g} | {num(r['F_c'])} | {pct(r['d_F_c'])} | "
         f"{r['sigma_y_over_Cn']:.4f} | {pct(r['d_sigma_y_over_Cn'])} | {r['Ec_over_2gamma_d']:.3f} | "
         f"{pct(r['d_Ec_over_2gamma_d'])} | {num(r['sweeps'])} ({num(r['ref_sweeps'])}) | "
-        f"{r['cpu_s']:.0f} ({r['ref_cpu_s']:.0f}) | {r['flags'] or '–'}{ref_flags(r)} |\n" for r in rows)
+        f"{r['cpu_s']:.0f} ({r['ref_cpu_s']:.0f}) | {r['flags'] or '–'}{ref_flags(r)} | "
+        f"{d16(r, 'F_c')}, {d16(r, 'sigma_y_over_Cn')}"
+        f"{ref_flags(r, 'ref16_flags', '16×') if d16(r, 'F_c') != '–' else ''} |\n" for r in rows)
     worst = {k: max(abs(r[f"d_{k}"]) for r in rows if math.isfinite(r[f"d_{k}"])) for k in ("F_c", "sigma_y_over_Cn")}
     over = [f"{num(r['cells'])} cells, {MODE[r['mode']]}: {name} {pct(r[f'd_{k}'])}" for r in rows
             for k, name in (("F_c", "ΔF_c"), ("sigma_y_over_Cn", "Δσ_y")) if abs(r[f"d_{k}"]) > BOUND]
