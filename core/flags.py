@@ -76,7 +76,9 @@ RELIABILITY_TEXT = {
                   "plain NSGS: -10 % at 300, -17 % at 100; map part b)",
     "force_ramp_inertia": "loading.mode force: once the first mechanism forms the platen accelerates and the "
                           "peak reaction carries inertia (kinetic energy 6-15 % of the work, F_c +4 to +31 %; "
-                          "map part a)",
+                          "map part a), and the stopping rule does not hold its F_c and sigma_y to 0.5 % at every "
+                          "size (docs/accuracy.md, 'The stopping rule'): use loading.mode velocity for a strength "
+                          "to defend",
     "fast_loading": "platen speed above {max_velocity:g} d per second: the reaction carries inertia and rate effects "
                     "(on the 1 m disc: F_c up to +17 % at 0.08 m/s, +12 to +63 % at 0.16 m/s; map part a)",
     "coarse_step": "solver.h above {max_h:g} s, or platen travel per step above {max_travel_per_step:g} delta_c or "
