@@ -33,6 +33,17 @@ SETTLE_WINDOW = 5        # the dead weight: the mean bottom reaction over the la
 SETTLED_TOL = 0.01       # settled: that mean within this share of the weight
 
 
+def _naming_the_settings(exc, cfg):
+    """The solver's divergence with the config keys that set the step and the loading rate named (the
+    C library knows the scene, not the config), the rows done before it kept."""
+    L = cfg.loading
+    rate = (f"loading.velocity = {L.velocity:g} m/s" if L.mode == "velocity"
+            else f"loading.force_rate = {L.force_rate:g} N/m/s")
+    out = type(exc)(exc.status, f"{exc}: lower solver.h (= {cfg.solver.h:g} s) or {rate}")
+    out.series, out.stats = exc.series, exc.stats
+    return out
+
+
 def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> CaseResult:
     """Run one Brazilian test to failure; see the module docstring for the rules.
 
@@ -117,7 +128,7 @@ def _run_case(cfg: CaseConfig, sample, progress: bool | None) -> CaseResult:
                 # after the collapse the fragments may outrun the contact detection (a force ramp
                 # drives its platen on): the strength is known, the run ends at the last good step
                 if watch.fail_step is None:
-                    raise diverged
+                    raise _naming_the_settings(diverged, cfg) from None
                 stopped = str(diverged)
                 break
             done = world.time / t_total if watch.fail_step is None else 1.0

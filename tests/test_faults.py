@@ -546,6 +546,7 @@ def test_a_diverging_solver_is_a_clean_error_not_a_huge_strength(tmp_path):
                 "--set", f"solver.acceleration={accel}", "--out", out)
         assert r.exit_code == 1
         assert "solution diverged at step" in r.output and "loading rate is too large" in r.output, r.output
+        assert "lower solver.h (= 0.004 s) or loading.velocity = 100 m/s" in r.output, r.output  # the keys to change
     assert no_traceback(r.output)
     assert not out.exists() and tmp_files(tmp_path) == []
 
