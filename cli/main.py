@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import os
+import sys
 
 import click
 
@@ -45,6 +47,12 @@ class _LazyGroup(click.Group):
         except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort,
                 SystemExit, KeyboardInterrupt):
             raise
+        except BrokenPipeError:
+            # the reader of stdout went away (`rockcd run --json | head -c 100`): not rockcd's error, and
+            # nothing is lost (a case file is written before the summary is printed); exit as a
+            # SIGPIPE-killed tool does, with nothing more to say on a pipe that is closed
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            raise SystemExit(128 + 13) from None
         except MemoryError:
             raise click.ClickException("out of memory (the case or the input is too large for this machine)") \
                 from None

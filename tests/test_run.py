@@ -174,3 +174,22 @@ def test_json_text_writes_nan_and_infinities_as_null():
 
     text = json_text({"a": float("nan"), "b": [np.inf, -np.inf, np.float64(1.5)], "c": np.array([np.nan, 2.0])})
     assert strict_json(text) == {"a": None, "b": [None, None, 1.5], "c": [None, 2.0]}
+
+
+def test_a_reader_that_closes_the_pipe_ends_the_run_quietly_and_keeps_the_case_file(tmp_path):
+    """`rockcd run --json | head -c 1` and the like: the reader goes away before the summary is
+    printed. Before, that was an 'internal error ... please report it'; now rockcd exits as a tool
+    killed by SIGPIPE does (141), says nothing, and the case file written before the print is kept."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "case.h5"
+    p = subprocess.Popen([sys.executable, "-m", "rockcd.cli.main", "run", "--cells", "20", "--json",
+                          "--no-progress", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()          # the reader is gone long before the run (imports, sample, solve) prints
+    with p.stderr:
+        err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 141, err
+    assert "internal error" not in err and "Traceback" not in err, err
+    with CaseFile(out) as c:
+        assert c.summary["F_c"] > 0
