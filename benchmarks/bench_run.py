@@ -3,7 +3,7 @@
 The default case (eta = 1, theta = 0) at 400, 1,600 and 6,400 cells: the
 sample is generated first and timed apart; the run (scene, solver, failure
 detection, summary) is timed on its own, median of --repeats. Results are
-appended to benchmarks/results/run.csv with the machine named.
+appended to benchmarks/results/run.csv with the machine and the load average named.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_run.py [--cells 400 1600 6400] [--repeats 3]
 """
@@ -11,6 +11,7 @@ appended to benchmarks/results/run.csv with the machine named.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from pathlib import Path
@@ -35,6 +36,7 @@ def main():
     rows = []
     for n in args.cells:
         cfg = load_case(None, [f"sample.n_cells={n}", "output.progress=false"] + args.sets)
+        load0 = os.getloadavg()[0]
         t0 = time.perf_counter()
         sample = load_or_generate_sample(cfg)
         mesh_s = time.perf_counter() - t0
@@ -49,7 +51,8 @@ def main():
                "updates": summ["contact_updates"],
                "updates_per_s": round(summ["contact_updates"] / statistics.median(walls)),
                "F_c": round(summ["F_c"], 1), "sigma_c_over_Cn": round(summ["sigma_c_over_Cn"], 4),
-               "flags": ",".join(summ["flags"]), "settings": " ".join(args.sets) or "defaults"}
+               "flags": ",".join(summ["flags"]), "settings": " ".join(args.sets) or "defaults",
+               "load": f"{load0:.1f} / {os.getloadavg()[0]:.1f}"}     # 1-min load average at start / end
         rows.append(row)
         print(row, flush=True)
     if len(rows) > 1:

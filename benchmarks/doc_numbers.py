@@ -137,7 +137,9 @@ def orderings() -> list[dict]:
 
 
 def runs() -> list[dict]:
-    return sorted(newest(read("run.csv"), "cells", "settings"), key=lambda r: r["cells"])
+    # one row per size: bench_run appends a row per run, and a size timed twice on a day is shown once, the last
+    return sorted(one_run_per_key(newest(read("run.csv"), "cells", "settings"), "cells", "settings"),
+                  key=lambda r: r["cells"])
 
 
 def default_run() -> dict:
@@ -269,7 +271,9 @@ def block_runs() -> str:
         f"| {num(r['cells'])} | {num(r['bonds'])} | {r['mesh_s']:.2f} | **{r['run_s_median']:.2f}** (median of "
         f"{r['repeats']:.0f}) | {num(r['steps'])} | {num(r['sweeps'])} | {r['sweeps'] / r['steps']:.0f} | "
         f"{r['updates_per_s'] / 1e6:.1f} | {r['sigma_c_over_Cn']:.3f} | {r['flags'] or '–'} |\n" for r in rows)
-    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+    loads = "; ".join(f"{num(r['cells'])} cells {r['load']}" for r in rows if isinstance(r.get("load"), str))
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}" + \
+        (f"; 1-minute load average at the start / end of each size: {loads}.\n" if loads else ".\n")
 
 
 def block_size_cost() -> str:
