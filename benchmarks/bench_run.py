@@ -3,7 +3,9 @@
 The default case (eta = 1, theta = 0) at 400, 1,600 and 6,400 cells: the
 sample is generated first and timed apart; the run (scene, solver, failure
 detection, summary) is timed on its own, median of --repeats. Results are
-appended to benchmarks/results/run.csv with the machine and the load average named.
+appended to benchmarks/results/run.csv with the machine named and the 1-minute load
+average at each size's start, its highest (sampled every 5 s) and its end, so a row
+timed beside other work says so.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_run.py [--cells 400 1600 6400] [--repeats 3]
 """
@@ -13,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import threading
 import time
 from pathlib import Path
 
@@ -23,6 +26,27 @@ from _results import append_rows
 from rockcd.core.config import load_case
 from rockcd.core.run import run_case
 from rockcd.core.sample import load_or_generate_sample
+
+
+class LoadWatch:
+    """The 1-minute load average at the start, the highest seen every `every` seconds, and at the end
+    (the solver runs through ctypes, which releases the GIL, so the sampling thread keeps its beat)."""
+
+    def __init__(self, every: float = 5.0):
+        self.every, self.start, self.high = every, os.getloadavg()[0], os.getloadavg()[0]
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+        self._thread.start()
+
+    def _watch(self):
+        while not self._stop.wait(self.every):
+            self.high = max(self.high, os.getloadavg()[0])
+
+    def text(self) -> str:
+        self._stop.set()
+        self._thread.join()
+        end = os.getloadavg()[0]
+        return f"{self.start:.1f} / {max(self.high, end):.1f} / {end:.1f}"
 
 
 def main():
@@ -36,7 +60,7 @@ def main():
     rows = []
     for n in args.cells:
         cfg = load_case(None, [f"sample.n_cells={n}", "output.progress=false"] + args.sets)
-        load0 = os.getloadavg()[0]
+        load = LoadWatch()
         t0 = time.perf_counter()
         sample = load_or_generate_sample(cfg)
         mesh_s = time.perf_counter() - t0
@@ -52,7 +76,7 @@ def main():
                "updates_per_s": round(summ["contact_updates"] / statistics.median(walls)),
                "F_c": round(summ["F_c"], 1), "sigma_c_over_Cn": round(summ["sigma_c_over_Cn"], 4),
                "flags": ",".join(summ["flags"]), "settings": " ".join(args.sets) or "defaults",
-               "load": f"{load0:.1f} / {os.getloadavg()[0]:.1f}"}     # 1-min load average at start / end
+               "load": load.text()}     # 1-min load average: start / highest / end
         rows.append(row)
         print(row, flush=True)
     if len(rows) > 1:

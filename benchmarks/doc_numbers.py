@@ -272,8 +272,10 @@ def block_runs() -> str:
         f"{r['repeats']:.0f}) | {num(r['steps'])} | {num(r['sweeps'])} | {r['sweeps'] / r['steps']:.0f} | "
         f"{r['updates_per_s'] / 1e6:.1f} | {r['sigma_c_over_Cn']:.3f} | {r['flags'] or '–'} |\n" for r in rows)
     loads = "; ".join(f"{num(r['cells'])} cells {r['load']}" for r in rows if isinstance(r.get("load"), str))
+    # bench_run records the 1-minute load average at start / highest / end (its first rows: start / end)
+    parts = "start / highest / end" if all(str(r.get("load")).count("/") == 2 for r in rows) else "start / end"
     return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}" + \
-        (f"; 1-minute load average at the start / end of each size: {loads}.\n" if loads else ".\n")
+        (f"; 1-minute load average at each size's {parts}: {loads}.\n" if loads else ".\n")
 
 
 def block_size_cost() -> str:
