@@ -293,7 +293,9 @@ def block_size_cost() -> str:
 
 
 def block_solver() -> str:
-    rows = sorted(newest(read("solver.csv"), "contact_points"), key=lambda r: r["contact_points"])
+    # the newest measurement only (one machine, one day): the contact count of a size differs a little from
+    # run to run, so keyed by it, older runs' rows of the same sizes stayed beside the new ones
+    rows = sorted(newest(read("solver.csv")), key=lambda r: r["contact_points"])
     head = "| cells | contact points | M updates/s (median) | min – max | repeats |\n|---|---|---|---|---|\n"
     body = "".join(f"| {num(r['cells'])} | {num(r['contact_points'])} | {r['updates_per_s_median'] / 1e6:.1f} | "
                    f"{r['min'] / 1e6:.1f} – {r['max'] / 1e6:.1f} | {r['repeats']:.0f} |\n" for r in rows)
