@@ -49,9 +49,9 @@ loading:
   theta: 0.0
   # 'force': force ramp F = rate t on the top platen; 'velocity': constant top-platen velocity. Allowed: one of 'force', 'velocity'
   mode: velocity
-  # force ramp rate (mode 'force') [N/m/s]. Allowed: float > 0.0 (provisional)
+  # force ramp rate (mode 'force') [N/m/s]. Allowed: float > 0.0
   force_rate: 20000.0
-  # top-platen speed (mode 'velocity') [m/s]. Allowed: float > 0.0 (provisional)
+  # top-platen speed (mode 'velocity') [m/s]. Allowed: float > 0.0
   velocity: 0.04
   # time to ramp the platen speed up from 0 (mode 'velocity') [s]. Allowed: float >= 0.0 (provisional)
   velocity_ramp: 0.1
@@ -74,7 +74,7 @@ loading:
 
 # Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (docs/model.md section 3); its other settings are fixed (docs/solver.md, "Fixed settings").
 solver:
-  # time step [s]. Allowed: float > 0.0 (provisional)
+  # time step [s]. Allowed: float > 0.0
   h: 0.004
   # NSGS convergence tolerance (Quad norm). Allowed: float > 0.0
   tol: 1.5e-05

@@ -94,8 +94,10 @@ case.yaml: material.muu: unknown key: not a known key; did you mean 'material.mu
 ```
 
 Units are SI; forces are per metre of thickness (the model is 2D with unit
-thickness). Defaults marked *provisional* are starting points still to be
-shown quasi-static and converged (they live in `PROVISIONAL_DEFAULTS`).
+thickness). Defaults marked *provisional* are starting points no measurement
+has yet shown harmless (they live in `PROVISIONAL_DEFAULTS`); the time step
+and both loading rates have been measured (docs/accuracy.md, "Time step and
+loading rate").
 
 ## One case
 

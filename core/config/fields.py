@@ -26,17 +26,14 @@ ACCELERATION_CHOICES = ("none", "momentum")  # solver.acceleration: the C enum r
 
 
 # ---------------------------------------------------------------------------
-# Provisional defaults: the numbers the solver engineer will tune (loading rate
-# and time step must be shown quasi-static and converged, see issue 4).  They
-# live here, in one place; the schema below reads them from this table and the
-# docs mark them "provisional".
+# Provisional defaults: the ones no measurement has shown harmless yet (the time
+# step and both loading rates have been: docs/accuracy.md, "Time step and loading
+# rate"). They live here, in one place; the schema below reads them from this
+# table and the docs mark them "provisional".
 # ---------------------------------------------------------------------------
 PROVISIONAL_DEFAULTS: dict[str, Any] = {
-    "loading.force_rate": 2e4,  # N/m/s
-    "loading.velocity": 0.04,  # m/s
     "loading.velocity_ramp": 0.1,  # s
     "loading.platen_mass": None,  # kg/m; None = the sample's mass
-    "solver.h": SOLVER_DEFAULTS["h"],  # s (the C library's default)
 }
 
 

@@ -75,9 +75,9 @@ class LoadingConfig(_Section):
                          lo=0.0, hi=90.0)
     mode: str = _spec("choice", "velocity", "'force': force ramp F = rate t on the top platen; "
                       "'velocity': constant top-platen velocity", choices=("force", "velocity"))
-    force_rate: float = _spec("float", _prov("loading.force_rate"), "force ramp rate (mode 'force')",
+    force_rate: float = _spec("float", 2e4, "force ramp rate (mode 'force')",
                               unit="N/m/s", lo=0.0, lo_open=True)
-    velocity: float = _spec("float", _prov("loading.velocity"), "top-platen speed (mode 'velocity')",
+    velocity: float = _spec("float", 0.04, "top-platen speed (mode 'velocity')",
                             unit="m/s", lo=0.0, lo_open=True)
     velocity_ramp: float = _spec("float", _prov("loading.velocity_ramp"),
                                  "time to ramp the platen speed up from 0 (mode 'velocity')", unit="s", lo=0.0)
@@ -110,7 +110,7 @@ class LoadingConfig(_Section):
 class SolverConfig(_Section):
     """Moreau-Jean time stepping and the nonsmooth Gauss-Seidel solver (docs/model.md section 3); its other settings are fixed (docs/solver.md, "Fixed settings")."""
 
-    h: float = _spec("float", _prov("solver.h"), "time step", unit="s", lo=0.0, lo_open=True)
+    h: float = _spec("float", SOLVER_DEFAULTS["h"], "time step", unit="s", lo=0.0, lo_open=True)
     tol: float = _spec("float", SOLVER_DEFAULTS["tol"], "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
     max_sweeps: int = _spec("int", SOLVER_DEFAULTS["max_sweeps"], "cap on NSGS sweeps per step", lo=1)
     post_failure_sweeps: int | None = _spec(
