@@ -42,6 +42,8 @@ material:
   mu_wall: 0.5
   # intact bonds in compression also get friction: |r_t| <= F_t* h + mu max(r_n, 0). Allowed: true or false
   mohr_coulomb: false
+  # how an intact bond's limits fall as it opens or slips: 'rectangular' (the paper's: the full limit until delta_c, then broken) or 'linear' (falling to 0 at 2 delta_c: the same energy 2 gamma to break). Allowed: one of 'rectangular', 'linear'
+  softening: rectangular
 
 # The Brazilian test: platens, loading mode and when to stop (docs/model.md section 4).
 loading:

@@ -64,7 +64,7 @@ def solver_settings(cfg: CaseConfig, cell_size: float, diameter: float, n_cells:
         h=S.h, theta=THETA, tol=scaled_tol(S.tol, n_cells, S.tol_ref_cells), max_sweeps=S.max_sweeps,
         min_sweeps=MIN_SWEEPS, warm_start=WARM_START, shuffle=int(S.shuffle), seed=S.order_seed,
         gravity=(0.0, -9.81 if L.gravity else 0.0), mu=m.mu, mu_wall=m.mu_wall,
-        cn=m.cn, ct=m.ct, delta_c=cfg.delta_c, mohr_coulomb=int(m.mohr_coulomb),
+        cn=m.cn, ct=m.ct, delta_c=cfg.delta_c, mohr_coulomb=int(m.mohr_coulomb), softening=m.softening,
         alert=alert_distance(cell_size), gap_correction=GAP_CORRECTION,
         drive_mode=B.DRIVE_FORCE if force else B.DRIVE_VELOCITY,
         drive_rate=L.force_rate if force else L.velocity,

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 7
+ABI_VERSION = 8
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -35,7 +35,10 @@ ACCEL_NONE, ACCEL_MOMENTUM = 0, 1
 # config name (solver.acceleration) -> rcd_acceleration
 ACCELERATIONS = {"none": ACCEL_NONE, "momentum": ACCEL_MOMENTUM}
 ACCELERATION_NAMES = {v: k for k, v in ACCELERATIONS.items()}  # rcd_acceleration -> config name
-_NAMED = {"acceleration": ACCELERATIONS}  # settings given by name
+SOFTEN_RECTANGULAR, SOFTEN_LINEAR = 0, 1
+# config name (material.softening) -> rcd_softening
+SOFTENINGS = {"rectangular": SOFTEN_RECTANGULAR, "linear": SOFTEN_LINEAR}
+_NAMED = {"acceleration": ACCELERATIONS, "softening": SOFTENINGS}  # settings given by name
 
 
 def _code(table: dict, value: str, what: str) -> int:
@@ -85,6 +88,7 @@ class Settings(C.Structure):
         ("ct", C.c_double),
         ("delta_c", C.c_double),
         ("mohr_coulomb", C.c_int32),
+        ("softening", C.c_int32),
         ("alert", C.c_double),
         ("gap_correction", C.c_double),
         ("drive_mode", C.c_int32),

@@ -85,7 +85,7 @@ def test_generated_files_are_up_to_date():
 # against, independent of the registry that generates both. Adding or removing a key means changing it here too.
 DOCUMENTED_KEYS = {
     "sample": ("file", "eta", "n_cells", "bond_length", "exact_cells", "diameter", "seed", "lloyd_tol", "density"),
-    "material": ("cn", "ct", "gamma", "delta_c", "mu", "mu_wall", "mohr_coulomb"),
+    "material": ("cn", "ct", "gamma", "delta_c", "mu", "mu_wall", "mohr_coulomb", "softening"),
     "loading": ("theta", "mode", "force_rate", "velocity", "velocity_ramp", "platen_mass", "gravity", "post_failure",
                 "max_time", "max_steps", "max_travel", "yield_offset", "failure_speed"),
     "solver": ("h", "tol", "max_sweeps", "post_failure_sweeps", "shuffle", "order_seed", "tol_ref_cells",

@@ -193,3 +193,20 @@ def test_a_reader_that_closes_the_pipe_ends_the_run_quietly_and_keeps_the_case_f
     assert "internal error" not in err and "Traceback" not in err, err
     with CaseFile(out) as c:
         assert c.summary["F_c"] > 0
+
+
+def test_the_softening_law_reaches_the_solver_and_a_bad_name_is_a_config_error():
+    """material.softening: the config's name becomes the solver's code; on the 40-cell disc the linear
+    law, whose bonds weaken as they open, carries less at first flow than the rectangular one."""
+    from rockcd.core.config import ConfigError
+    from rockcd.core.settings import solver_settings
+    from rockcd.solver_ext import binding
+
+    for name, code in (("rectangular", binding.SOFTEN_RECTANGULAR), ("linear", binding.SOFTEN_LINEAR)):
+        assert solver_settings(load_case(None, [f"material.softening={name}"]), 0.05, 1.0, 40).softening == code
+    with pytest.raises(ConfigError, match="material.softening.*'rectangular', 'linear'"):
+        load_case(None, ["material.softening=exponential"])
+    base = ["sample.n_cells=40", "output.progress=false"]
+    rect = run_case(load_case(None, base)).summary
+    lin = run_case(load_case(None, base + ["material.softening=linear"])).summary
+    assert lin["sigma_y_over_Cn"] < rect["sigma_y_over_Cn"]

@@ -13,6 +13,7 @@ from rockcd.solver_ext import (
     DRIVE_FORCE,
     DRIVE_VELOCITY,
     NumericalError,
+    SolverInputError,
     World,
     make_settings,
     series_columns,
@@ -65,6 +66,42 @@ def test_bond_in_pure_shear_breaks_at_ct_l_and_dissipates_ct_dc_l():
     assert np.all(w.bonds()["state"] == BOND_BROKEN_SHEAR)
     assert series[-1, COL["E_t"]] == pytest.approx(CT * DC * l, rel=1e-12)
     assert series[-1, COL["E_n"]] == 0.0
+
+
+@pytest.mark.parametrize("drive_dir, state, energy, g", [((0.0, 1.0), BOND_BROKEN_TRACTION, "E_n", "g_n"),
+                                                     ((1.0, 0.0), BOND_BROKEN_SHEAR, "E_t", "g_t")])
+def test_a_linear_softening_bond_falls_to_zero_at_twice_delta_c_with_the_rectangular_energy(
+        drive_dir, state, energy, g):
+    """material.softening = linear, hand-solved: the block pulled off (or slid along) the base at
+    v = 0.05 m/s opens the bond by v h a step; the step's limit is C l (1 - g / 2 delta_c) at the opening g
+    it starts from, so the force falls on that line, the bond breaks once g reaches 2 delta_c (about
+    400 steps), and the energy to break is C delta_c l, the rectangular law's (E_n or E_t, exactly).
+    The work the bond did is the left Riemann sum of the line: above C delta_c l by at most a step's
+    share, v h / delta_c."""
+    l, v, h = 0.1, 0.05, 1e-3
+    c = CN if state == BOND_BROKEN_TRACTION else CT
+    w = _bonded_pair(drive_dir, l=l, rate=v, h=h, softening="linear")
+    series, _ = w.advance(600)
+    f = np.abs(series[:, COL["F_driven"]])
+    travel = np.abs(series[:, COL["disp"]])
+    intact = f > 0.0
+    k = np.flatnonzero(intact)
+    assert k[0] == 0 and np.array_equal(k, np.arange(k.size))      # one run of loaded steps, then broken
+    g_start = np.concatenate([[0.0], travel[:-1]])[intact]          # the opening each step starts from
+    np.testing.assert_allclose(f[intact], c * l * (1.0 - g_start / (2 * DC)), rtol=1e-9, atol=1e-9 * c * l)
+    bonds = w.bonds()
+    assert np.all(bonds["state"] == state)
+    assert 2 * DC <= bonds[g][0, 0] <= 2 * DC + v * h + 1e-12
+    assert series[-1, COL[energy]] == pytest.approx(c * DC * l, rel=1e-12)
+    work = series[-1, COL["W_n" if energy == "E_n" else "W_t"]]
+    assert c * DC * l <= work <= c * DC * l * (1.0 + v * h / DC)
+
+
+def test_the_softening_law_is_refused_unless_the_solver_has_it():
+    with pytest.raises(ValueError, match="softening.*rectangular, linear"):
+        make_settings(softening="exponential")
+    with pytest.raises(SolverInputError, match="settings.softening must be 0 .rectangular. or 1 .linear., got 7"):
+        _bonded_pair((0.0, 1.0), softening=7)
 
 
 def test_bond_below_its_limit_holds_without_motion():

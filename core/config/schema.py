@@ -65,6 +65,10 @@ class MaterialConfig(_Section):
     mu_wall: float = _spec("float", 0.5, "Coulomb friction between cells and platens", lo=0.0)
     mohr_coulomb: bool = _spec(
         "bool", False, "intact bonds in compression also get friction: |r_t| <= F_t* h + mu max(r_n, 0)")
+    softening: str = _spec(
+        "choice", "rectangular", "how an intact bond's limits fall as it opens or slips: 'rectangular' (the "
+        "paper's: the full limit until delta_c, then broken) or 'linear' (falling to 0 at 2 delta_c: the same "
+        "energy 2 gamma to break)", choices=("rectangular", "linear"))
 
 
 @_register("loading", _CASE_FIELDS)

@@ -47,7 +47,7 @@ extern "C" {
 
 /* Bumped whenever a struct layout or a signature below changes; the ctypes
  * binding refuses a library whose version differs from its own. */
-#define RCD_ABI_VERSION 7
+#define RCD_ABI_VERSION 8
 
 typedef enum rcd_status {
     RCD_OK = 0,
@@ -81,11 +81,18 @@ typedef enum rcd_warm_start {
                                   impulses; other contacts: the previous step's (the default) */
 } rcd_warm_start;
 
+/* How an intact bond point's limits fall as it opens or slips (rcd_settings.softening). */
+typedef enum rcd_softening {
+    RCD_SOFTEN_RECTANGULAR = 0, /* the full limit until g reaches delta_c, then broken (the default) */
+    RCD_SOFTEN_LINEAR = 1       /* the limit falls linearly with g, to 0 at 2 delta_c, then broken: the
+                                   same energy C delta_c s to break as the rectangular law */
+} rcd_softening;
+
 /* Bond state of one contact point (rcd_get_bonds, state[]). */
 typedef enum rcd_bond_state {
     RCD_BOND_INTACT = 0,
-    RCD_BOND_BROKEN_TRACTION = 1, /* g_n reached delta_c first */
-    RCD_BOND_BROKEN_SHEAR = 2     /* g_t reached delta_c first */
+    RCD_BOND_BROKEN_TRACTION = 1, /* g_n reached the breaking opening first (delta_c, or 2 delta_c linear) */
+    RCD_BOND_BROKEN_SHEAR = 2     /* g_t reached it first */
 } rcd_bond_state;
 
 /* Solver and material settings. Get defaults from rcd_default_settings(). */
@@ -106,6 +113,7 @@ typedef struct rcd_settings {
     double ct;           /* tangential cohesion C_t [Pa] */
     double delta_c;      /* debonding distance [m] */
     int32_t mohr_coulomb;/* 1: intact-bond shear limit C_t s + mu*max(r_n,0)/h */
+    int32_t softening;   /* rcd_softening of intact bonds (RCD_SOFTEN_RECTANGULAR) */
     double alert;        /* contact detection distance [m] */
     double gap_correction; /* fraction of a penetration removed per step [-] */
     int32_t drive_mode;  /* rcd_drive_mode */

@@ -94,6 +94,10 @@ void World::prepare(StepContext& ctx) {
         if (bp.state == RCD_BOND_INTACT) {
             c.A = cfg.cn * bp.share * h;
             c.T0 = cfg.ct * bp.share * h;
+            if (cfg.softening == RCD_SOFTEN_LINEAR) {  // the limits left at this step's opening and slip
+                c.A *= std::max(0.0, 1.0 - bp.g_n / (2.0 * cfg.delta_c));
+                c.T0 *= std::max(0.0, 1.0 - bp.g_t / (2.0 * cfg.delta_c));
+            }
             c.muT = cfg.mohr_coulomb ? cfg.mu : 0.0;
             c.bn = -beta * (g - bp.g_ref) / h;
             c.bt = -beta * (s - bp.s_ref) / h;

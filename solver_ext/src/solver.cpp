@@ -36,7 +36,10 @@
 // accumulates, g_n += h u_n^theta; at its shear limit its slip accumulates,
 // g_t += h |u_t^theta|. The point breaks when g_n >= delta_c (traction) or
 // g_t >= delta_c (shear), whichever first, and then behaves as a frictional
-// contact. An interface whose two points are broken is retired and its cell
+// contact. Under the linear law (settings.softening) a step's limits are
+// C_n s (1 - g_n / 2 delta_c) and C_t s (1 - g_t / 2 delta_c), from the
+// opening and slip at the step's start, and the point breaks at 2 delta_c:
+// the same energy C delta_c s as the rectangular law's. An interface whose two points are broken is retired and its cell
 // pair goes to the general polygon detection.
 //
 // Energies: with theta = 1/2, (v+ - v-).M.(v+ + v-)/2 is exactly the kinetic
@@ -91,6 +94,8 @@ void validate_settings(const rcd_settings& s) {
     check(finite(s.cn) && s.cn >= 0.0, "settings.cn (normal cohesion) must be >= 0 Pa");
     check(finite(s.ct) && s.ct >= 0.0, "settings.ct (tangential cohesion) must be >= 0 Pa");
     check(finite(s.delta_c) && s.delta_c > 0.0, "settings.delta_c must be > 0 m");
+    check(s.softening == RCD_SOFTEN_RECTANGULAR || s.softening == RCD_SOFTEN_LINEAR,
+          "settings.softening must be 0 (rectangular) or 1 (linear), got " + std::to_string(s.softening));
     check(finite(s.alert) && s.alert >= 0.0, "settings.alert must be >= 0 m");
     check(finite(s.gap_correction) && s.gap_correction >= 0.0 && s.gap_correction <= 1.0,
           "settings.gap_correction must lie in [0, 1]");
@@ -303,6 +308,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.ct = 1e4;
     s.delta_c = 0.01;
     s.mohr_coulomb = 0;
+    s.softening = RCD_SOFTEN_RECTANGULAR;
     s.alert = 1e-3;
     s.gap_correction = 0.2;
     s.drive_mode = RCD_DRIVE_FORCE;
