@@ -304,12 +304,15 @@ def block_solver() -> str:
 
 def block_studies() -> str:
     rows = studies()
-    head = ("| study | cases | workers | wall time | ok | flagged | failed | σ_c read at a cut-off (lower bounds) | "
-            "machine load |\n|---|---|---|---|---|---|---|---|---|\n")
+    # the studies are timed on different days, and the shared VM's speed differs from day to day: each row
+    # says its date (compare wall times within one day)
+    head = ("| study | date | cases | workers | wall time | ok | flagged | failed | σ_c read at a cut-off (lower "
+            "bounds) | machine load |\n|---|---|---|---|---|---|---|---|---|---|\n")
     body = "".join(
-        f"| `{r['config']}` | {r['cases']:.0f} | {r['n_jobs']:.0f} | {minutes(r['wall_s'])} | {r['ok']:.0f} | "
-        f"{r['flagged']:.0f} | {r['failed']:.0f} | {r['censored']:.0f} | {r['load']} |\n" for r in rows)
-    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+        f"| `{r['config']}` | {r['date']} | {r['cases']:.0f} | {r['n_jobs']:.0f} | {minutes(r['wall_s'])} | "
+        f"{r['ok']:.0f} | {r['flagged']:.0f} | {r['failed']:.0f} | {r['censored']:.0f} | {r['load']} |\n"
+        for r in rows)
+    return head + body + f"\nMachine: {machine_of(rows)}.\n"
 
 
 def block_yade() -> str:
@@ -340,30 +343,69 @@ def block_mesh() -> str:
     return head + body + f"\nGrowth: {exps}. Machine: {meta.get('cpu')}, {meta.get('date', '')[:10]}.\n"
 
 
+# studies of the paper's grid under another bond law (docs/paper_study.md, "The bond law"): config -> law
+LAW_STUDIES = {"configs/paper_linear.yaml": "linear softening"}
+
+
+def _verdict_pair(g: list[dict], n: int) -> tuple[dict, dict]:
+    """The sigma_y and sigma_c rows of finding n among one study's verdict rows."""
+    return (next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_y"),
+            next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_c"))
+
+
+def _support(r: dict) -> str:
+    return "" if r["support"] in ("", None) else f" ({100 * r['support']:.0f} %)"
+
+
+def _verdict_numbers(g: list[dict]) -> str:
+    """The numbers behind each verdict of one study, one line per finding."""
+    out = ""
+    for n in sorted({int(r["number"]) for r in g}):
+        y, c = _verdict_pair(g, n)
+        out += (f"- {n}: {c['value']}" if y["value"] == c["value"]
+                else f"- {n}, on σ_y: {y['value']}; on σ_c: {c['value']}") + "\n"
+    return out
+
+
 def block_verdicts() -> str:
-    """The paper's findings judged on each study: verdict and bootstrap support on both strengths."""
+    """The paper's findings judged on each study of the paper's law: verdict and bootstrap support."""
     from rockcd.core.report.findings import FINDING_TEXT
 
-    rows = newest(read("verdicts.csv"), "config")
+    rows = [r for r in newest(read("verdicts.csv"), "config") if r["config"] not in LAW_STUDIES]
     out = ""
     for config in dict.fromkeys(r["config"] for r in rows):
         g = [r for r in rows if r["config"] == config]
         out += (f"`{config}`:\n\n| # | finding | on σ_y (support) | on σ_c (support) | σ_c lower bounds behind "
                 "the σ_c verdict |\n|---|---|---|---|---|\n")
         for n in sorted({int(r["number"]) for r in g}):
-            y = next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_y")
-            c = next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_c")
-            sup = lambda r: "" if r["support"] in ("", None) else f" ({100 * r['support']:.0f} %)"  # noqa: E731
+            y, c = _verdict_pair(g, n)
             lb = f"{c['lower_bounds']:.0f} of {c['values']:.0f}" if c["values"] else "–"
-            out += f"| {n} | {FINDING_TEXT[n]} | {y['verdict']}{sup(y)} | {c['verdict']}{sup(c)} | {lb} |\n"
-        out += "\nThe numbers behind each verdict (the report's findings.json):\n\n"
-        for n in sorted({int(r["number"]) for r in g}):
-            y = next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_y")
-            c = next(r for r in g if int(r["number"]) == n and r["strength"] == "sigma_c")
-            out += (f"- {n}: {c['value']}" if y["value"] == c["value"]
-                    else f"- {n}, on σ_y: {y['value']}; on σ_c: {c['value']}") + "\n"
-        out += "\n"
+            out += f"| {n} | {FINDING_TEXT[n]} | {y['verdict']}{_support(y)} | {c['verdict']}{_support(c)} | {lb} |\n"
+        out += "\nThe numbers behind each verdict (the report's findings.json):\n\n" + _verdict_numbers(g) + "\n"
     return out + f"Machine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+def block_laws() -> str:
+    """The paper's grid (one sample a point) under each bond law: the verdicts side by side."""
+    from rockcd.core.report.findings import FINDING_TEXT
+
+    rows = newest(read("verdicts.csv"), "config")
+    studies = {"configs/paper.yaml": "rectangular (the paper's)", **LAW_STUDIES}
+    by = {c: [r for r in rows if r["config"] == c] for c in studies}
+    by = {c: g for c, g in by.items() if g}
+    head = "| # | finding | " + " | ".join(f"{studies[c]}: σ_y | σ_c" for c in by) + " |\n"
+    out = head + "|---|---|" + "---|---|" * len(by) + "\n"
+    for n in sorted({int(r["number"]) for g in by.values() for r in g}):
+        cells = []
+        for g in by.values():
+            y, c = _verdict_pair(g, n)
+            cells += [y["verdict"], c["verdict"]]
+        out += f"| {n} | {FINDING_TEXT[n]} | " + " | ".join(cells) + " |\n"
+    for c, g in by.items():
+        if c in LAW_STUDIES:
+            out += f"\nThe numbers behind the verdicts under {studies[c]} (`{c}`):\n\n" + _verdict_numbers(g)
+    used = [r for g in by.values() for r in g]
+    return out + f"\nMachine: {machine_of(used)}, {date_of(used)}.\n"
 
 
 def minutes(s: float) -> str:
@@ -426,6 +468,7 @@ BLOCKS = {
     "yade": block_yade,
     "mesh": block_mesh,
     "verdicts": block_verdicts,
+    "laws": block_laws,
 }
 
 
