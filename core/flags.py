@@ -93,6 +93,10 @@ RELIABILITY_TEXT = {
                        "shuffled orders: sigma_y over 0.4 % at 0.024, 3.4 % at 0.077, 6.4 % at 0.24; "
                        "benchmarks/gravity.py --order-seeds, docs/accuracy.md 'Gravity'); lower solver.h, or quote "
                        "a mean over solver.order_seed",
+    "frictional_locking": "material.mohr_coulomb: intact bonds in compression gain mu times their compression, "
+                          "and the rigid cells lock under the platens: on the paper's grid the peak reached tens to "
+                          "thousands of C_n and some runs diverged (docs/accuracy.md, 'Mohr-Coulomb bonds'); not a "
+                          "strength to defend with this option",
 }
 
 
@@ -113,7 +117,8 @@ def reliability_flags(cfg, diameter: float | None = None, cell_size: float | Non
       travel per step h v above max_travel_per_step delta_c or above the
       contact detection distance (0.02 cell, rockcd.core.settings.ALERT_FRACTION);
     - ``ductile_bonds``: delta_c > max_delta_c cell sizes;
-    - ``order_dependent``: h > max_step_inertia d sqrt(rho / C), C = max(C_n, C_t).
+    - ``order_dependent``: h > max_step_inertia d sqrt(rho / C), C = max(C_n, C_t);
+    - ``frictional_locking``: material.mohr_coulomb (measured on the paper's grid, not a threshold).
 
     delta_c is material.delta_c or 2 gamma / C_n. An empty list means every
     setting lies inside the region the map trusts (the defaults do, at the
@@ -145,6 +150,8 @@ def reliability_flags(cfg, diameter: float | None = None, cell_size: float | Non
     strength = max(cfg.material.cn, cfg.material.ct)
     if S.h > T["max_step_inertia"] * d * math.sqrt(cfg.sample.density / strength):
         flags.append("order_dependent")
+    if cfg.material.mohr_coulomb:
+        flags.append("frictional_locking")
     return flags
 
 

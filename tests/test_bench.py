@@ -224,6 +224,9 @@ def test_bench_solver_on_two_sizes(tmp_path):
     ({"material.cn": 1e6, "material.ct": 1e6, "material.delta_c": 0.01}, ["order_dependent"]),     # 0.077
     ({"material.cn": 1e6, "material.ct": 1e6, "material.delta_c": 0.01, "solver.h": 1e-3}, []),    # 0.019
     ({"material.ct": 1e6, "material.delta_c": 0.01}, ["order_dependent"]),                        # the larger one
+    # Mohr-Coulomb intact bonds: the rigid disc locked on the paper's grid (docs/accuracy.md)
+    ({"material.mohr_coulomb": True}, ["frictional_locking"]),
+    ({"material.mohr_coulomb": True, "method": "limit"}, []),
 ])
 def test_reliability_flags(sets, flags):
     cfg = CaseConfig().with_overrides(sets)
