@@ -345,6 +345,8 @@ def block_mesh() -> str:
 
 # studies of the paper's grid under another bond law (docs/paper_study.md, "The bond law"): config -> law
 LAW_STUDIES = {"configs/paper_linear.yaml": "linear softening"}
+# studies whose verdicts no table shows: their strengths are not physics (docs/accuracy.md, "Mohr-Coulomb bonds")
+UNJUDGED_STUDIES = {"configs/paper_mohr_coulomb.yaml"}
 
 
 def _verdict_pair(g: list[dict], n: int) -> tuple[dict, dict]:
@@ -371,7 +373,8 @@ def block_verdicts() -> str:
     """The paper's findings judged on each study of the paper's law: verdict and bootstrap support."""
     from rockcd.core.report.findings import FINDING_TEXT
 
-    rows = [r for r in newest(read("verdicts.csv"), "config") if r["config"] not in LAW_STUDIES]
+    rows = [r for r in newest(read("verdicts.csv"), "config")
+            if r["config"] not in LAW_STUDIES and r["config"] not in UNJUDGED_STUDIES]
     out = ""
     for config in dict.fromkeys(r["config"] for r in rows):
         g = [r for r in rows if r["config"] == config]
