@@ -343,8 +343,17 @@ def block_mesh() -> str:
     return head + body + f"\nGrowth: {exps}. Machine: {meta.get('cpu')}, {meta.get('date', '')[:10]}.\n"
 
 
-# studies of the paper's grid under another bond law (docs/paper_study.md, "The bond law"): config -> law
-LAW_STUDIES = {"configs/paper_linear.yaml": "linear softening"}
+# the paper's grid under each bond law, by design (docs/paper_study.md, "The bond law"): study -> law
+LAW_DESIGNS = {
+    "one sample a point": {"configs/paper.yaml": "rectangular (the paper's)",
+                           "configs/paper_linear.yaml": "linear softening"},
+    "five sample seeds a point (in parentheses: the share of seed resamples that agree)": {
+        "configs/paper_replicates.yaml": "rectangular (the paper's)",
+        "configs/paper_linear_replicates.yaml": "linear softening"},
+}
+# the studies of another law than the paper's: their verdicts are shown by block_laws only
+LAW_STUDIES = {c: law for design in LAW_DESIGNS.values() for c, law in design.items()
+               if not law.startswith("rectangular")}
 # studies whose verdicts no table shows: their strengths are not physics (docs/accuracy.md, "Mohr-Coulomb bonds")
 UNJUDGED_STUDIES = {"configs/paper_mohr_coulomb.yaml"}
 
@@ -389,26 +398,32 @@ def block_verdicts() -> str:
 
 
 def block_laws() -> str:
-    """The paper's grid (one sample a point) under each bond law: the verdicts side by side."""
+    """The paper's grid under each bond law: the verdicts side by side, one table per design."""
     from rockcd.core.report.findings import FINDING_TEXT
 
     rows = newest(read("verdicts.csv"), "config")
-    studies = {"configs/paper.yaml": "rectangular (the paper's)", **LAW_STUDIES}
-    by = {c: [r for r in rows if r["config"] == c] for c in studies}
-    by = {c: g for c, g in by.items() if g}
-    head = "| # | finding | " + " | ".join(f"{studies[c]}: σ_y | σ_c" for c in by) + " |\n"
-    out = head + "|---|---|" + "---|---|" * len(by) + "\n"
-    for n in sorted({int(r["number"]) for g in by.values() for r in g}):
-        cells = []
-        for g in by.values():
-            y, c = _verdict_pair(g, n)
-            cells += [y["verdict"], c["verdict"]]
-        out += f"| {n} | {FINDING_TEXT[n]} | " + " | ".join(cells) + " |\n"
-    for c, g in by.items():
-        if c in LAW_STUDIES:
-            out += f"\nThe numbers behind the verdicts under {studies[c]} (`{c}`):\n\n" + _verdict_numbers(g)
-    used = [r for g in by.values() for r in g]
-    return out + f"\nMachine: {machine_of(used)}, {date_of(used)}.\n"
+    out, used = "", []
+    for design, studies in LAW_DESIGNS.items():
+        by = {c: [r for r in rows if r["config"] == c] for c in studies}
+        by = {c: g for c, g in by.items() if g}
+        if len(by) < 2:
+            continue
+        out += (f"{design[0].upper() + design[1:]}:\n\n| # | finding | "
+                + " | ".join(f"{studies[c]}: σ_y | σ_c" for c in by) + " |\n|---|---|" + "---|---|" * len(by) + "\n")
+        for n in sorted({int(r["number"]) for g in by.values() for r in g}):
+            cells = []
+            for g in by.values():
+                y, c = _verdict_pair(g, n)
+                cells += [y["verdict"] + _support(y), c["verdict"] + _support(c)]
+            out += f"| {n} | {FINDING_TEXT[n]} | " + " | ".join(cells) + " |\n"
+        out += "\n"
+        used += [r for g in by.values() for r in g]
+    for design, studies in LAW_DESIGNS.items():
+        for c in studies:
+            g = [r for r in rows if r["config"] == c]
+            if c in LAW_STUDIES and g:
+                out += f"The numbers behind the verdicts of `{c}` ({studies[c]}):\n\n" + _verdict_numbers(g) + "\n"
+    return out + f"Machine: {machine_of(used)}, {date_of(used)}.\n"
 
 
 def minutes(s: float) -> str:
