@@ -57,8 +57,7 @@ int World::update_bonds(StepContext& ctx) {
             bp.g_t += h * std::fabs(ut);
             bp.s_ref += h * ut;
         }
-        const double g_break = cfg.softening == RCD_SOFTEN_LINEAR ? 2.0 * cfg.delta_c : cfg.delta_c;
-        const double fn = bp.g_n / g_break, ft = bp.g_t / g_break;
+        const double fn = bp.g_n / break_opening(cfg), ft = bp.g_t / break_opening(cfg);
         if (fn >= 1.0 || ft >= 1.0) {
             bp.state = fn >= ft ? RCD_BOND_BROKEN_TRACTION : RCD_BOND_BROKEN_SHEAR;
             bp.break_step = static_cast<int>(step);

@@ -92,12 +92,8 @@ void World::prepare(StepContext& ctx) {
         const double g = d.dot(n), s = d.dot(perp(n));
         c.gap = g;
         if (bp.state == RCD_BOND_INTACT) {
-            c.A = cfg.cn * bp.share * h;
-            c.T0 = cfg.ct * bp.share * h;
-            if (cfg.softening == RCD_SOFTEN_LINEAR) {  // the limits left at this step's opening and slip
-                c.A *= std::max(0.0, 1.0 - bp.g_n / (2.0 * cfg.delta_c));
-                c.T0 *= std::max(0.0, 1.0 - bp.g_t / (2.0 * cfg.delta_c));
-            }
+            c.A = cfg.cn * bp.share * h * limit_left(cfg, bp.g_n);   // at this step's opening and slip
+            c.T0 = cfg.ct * bp.share * h * limit_left(cfg, bp.g_t);
             c.muT = cfg.mohr_coulomb ? cfg.mu : 0.0;
             c.bn = -beta * (g - bp.g_ref) / h;
             c.bt = -beta * (s - bp.s_ref) / h;

@@ -72,6 +72,15 @@ inline PlatenShare platen_share(int kind_a, int kind_b) {
             (kind_b == RCD_BODY_FIXED ? 1.0 : 0.0) - (kind_a == RCD_BODY_FIXED ? 1.0 : 0.0)};
 }
 
+// The bond law (settings.softening) in one place: the opening or slip at which a point breaks
+// (World::update_bonds) and the share of its full limit left at an opening or slip g (World::prepare).
+inline double break_opening(const rcd_settings& cfg) {
+    return cfg.softening == RCD_SOFTEN_LINEAR ? 2.0 * cfg.delta_c : cfg.delta_c;
+}
+inline double limit_left(const rcd_settings& cfg, double g) {
+    return cfg.softening == RCD_SOFTEN_LINEAR ? std::max(0.0, 1.0 - g / break_opening(cfg)) : 1.0;
+}
+
 // What one step builds, and what the C edge reads after it (the last step's rows).
 // Its vectors keep their capacity from one step to the next.
 struct StepContext {
