@@ -33,7 +33,8 @@ class LoadWatch:
     (the solver runs through ctypes, which releases the GIL, so the sampling thread keeps its beat)."""
 
     def __init__(self, every: float = 5.0):
-        self.every, self.start, self.high = every, os.getloadavg()[0], os.getloadavg()[0]
+        self.every = every
+        self.start = self.high = os.getloadavg()[0]
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._watch, daemon=True)
         self._thread.start()
