@@ -39,6 +39,17 @@ if(ROCKCD_SSE3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
     target_compile_options(rockcd_solver PRIVATE -msse3)
   endif()
 endif()
+# OpenMP for the banded sweep's threads (settings.order RCD_ORDER_BANDED,
+# rcd_world_set_threads); without it the library runs every sweep on one
+# thread and rcd_max_threads() says 1. No result depends on the thread count.
+option(ROCKCD_OPENMP "Build the solver's banded sweep with OpenMP threads" ON)
+if(ROCKCD_OPENMP)
+  find_package(OpenMP COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(rockcd_solver PRIVATE OpenMP::OpenMP_CXX)
+    target_compile_definitions(rockcd_solver PRIVATE ROCKCD_OPENMP)
+  endif()
+endif()
 if(ROCKCD_SANITIZE)
   target_compile_options(rockcd_solver PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g)
   target_link_options(rockcd_solver PRIVATE -fsanitize=address,undefined)

@@ -18,7 +18,7 @@ demo: install
 # `make sanitize` runs them against the AddressSanitizer + UBSan build (about 4 min on 2 cores, docs/solver.md).
 SOLVER_TESTS = test_solver.py test_solver_input.py test_solver_methods.py test_solver_momentum.py test_solver_fclib_natural.py test_fclib.py test_run.py \
   test_strength.py test_api.py test_viz.py test_vtk_export.py test_bench.py test_sweep.py test_report.py \
-  test_faults.py test_readers.py test_siconos.py test_stopping.py
+  test_faults.py test_readers.py test_siconos.py test_stopping.py test_banded.py
 
 # Left out of the sanitizer run: a test whose subprocess runs under a 4 GB address-space limit
 # (RLIMIT_AS), where the preloaded ASan runtime cannot reserve its shadow memory and aborts before

@@ -13,7 +13,10 @@ from rockcd.cli.common import case_options, case_overrides, fail_cleanly
 @click.option("--out", type=click.Path(dir_okay=False), help="write the case file (HDF5) here")
 @click.option("--json", "as_json", is_flag=True, help="print the summary as one JSON line")
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: config output.progress)")
-def run(config_path, overrides, out, as_json, progress, **shortcuts):
+@click.option("--threads", type=click.IntRange(min=1), default=None,
+              help="threads of a banded sweep (solver.order=banded; default: every core this process may "
+                   "use). Changes no result")
+def run(config_path, overrides, out, as_json, progress, threads, **shortcuts):
     """Run one Brazilian test (by the config's method: contact dynamics or limit analysis) and print its summary."""
     # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core.case_io import write_case
@@ -25,7 +28,7 @@ def run(config_path, overrides, out, as_json, progress, **shortcuts):
     sets = case_overrides(overrides, shortcuts)
     with fail_cleanly():
         cfg = load_case(config_path, sets)
-        result = run_method(cfg, progress=progress)
+        result = run_method(cfg, progress=progress, threads=threads)
     write_error = None
     if out:
         try:

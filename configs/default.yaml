@@ -88,6 +88,8 @@ solver:
   shuffle: false
   # seed of the contact order when shuffle is on. Allowed: int in [0, 4294967295]
   order_seed: 0
+  # how a sweep visits the rows: 'interleave' (one after another, 0, m, 1, m+1, ...), 'banded' (the disc cut into bands of equal cell count, the bands' rows swept at once on several threads, then the rows across the cuts: the same bits for any thread count; docs/solver.md, 'The banded sweep'). Allowed: one of 'interleave', 'banded'
+  order: interleave
   # size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > tol_ref_cells cells stops at tol * (tol_ref_cells / N)^1.25, so that the error it leaves does not grow with the disc (docs/accuracy.md, 'The stopping rule'). Allowed: int >= 1, or null; null: off (solver.tol at every size)
   tol_ref_cells: 400
   # acceleration of the NSGS sweeps: 'momentum' (Nesterov momentum, restarted when the Quad norm grows), 'none' (plain Gauss-Seidel); docs/solver.md. Allowed: one of 'none', 'momentum'

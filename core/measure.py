@@ -327,7 +327,8 @@ def format_summary(s: dict, out=None) -> str:
         f"E_c/(2 gamma d) = {s['Ec_over_2gamma_d']:.3f}   broken points: {s['broken_traction']} traction, "
         f"{s['broken_shear']} shear",
         f"coord.    Z0 = {s['Z0']:.3f}   Z* = {s['Z_star']:.3f}",
-        f"cost      {s['steps']} steps, {s['sweeps']} sweeps, {s['wall_s']:.2f} s wall",
+        f"cost      {s['steps']} steps, {s['sweeps']} sweeps, {s['wall_s']:.2f} s wall"
+        + (f" on {s['threads']} threads" if s.get("threads", 1) > 1 else ""),
     ]
     if s["flags"]:
         lines.append("FLAGS     " + "; ".join(f"{f}: {flag_text(f)}" for f in s["flags"]))

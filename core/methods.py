@@ -67,10 +67,12 @@ def limit_case(cfg: CaseConfig, sample=None) -> CaseResult:
                       bonds, pose, pose)
 
 
-def run_method(cfg: CaseConfig, sample=None, progress: bool | None = None) -> CaseResult:
-    """Run one case by ``cfg.method`` ('cd': contact dynamics, 'limit': limit analysis)."""
+def run_method(cfg: CaseConfig, sample=None, progress: bool | None = None, threads: int | None = None,
+               cores: int | None = None) -> CaseResult:
+    """Run one case by ``cfg.method`` ('cd': contact dynamics, 'limit': limit analysis); threads: of a
+    banded contact-dynamics sweep (rockcd.core.run.sweep_threads)."""
     if cfg.method == "limit":
         return limit_case(cfg, sample=sample)
     if cfg.method == "cd":
-        return run_case(cfg, sample=sample, progress=progress)
+        return run_case(cfg, sample=sample, progress=progress, threads=threads, cores=cores)
     raise ValueError(f"method: unknown method {cfg.method!r}; known: {', '.join(METHODS)}")

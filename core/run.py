@@ -11,6 +11,7 @@ statistics, the snapshots and the summary of docs/model.md §5
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -44,17 +45,50 @@ def _naming_the_settings(exc, cfg):
     return out
 
 
-def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None) -> CaseResult:
+def available_cores() -> int:
+    """The processors this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - macOS, Windows
+        return max(1, os.cpu_count() or 1)
+
+
+# below this many cells a second thread costs more in barriers than it gains (docs/solver.md,
+# "The banded sweep"): the default thread count is 1 there
+MIN_CELLS_FOR_THREADS = 200
+
+
+def sweep_threads(cfg: CaseConfig, threads: int | None, n_cells: int | None = None, cores: int | None = None) -> int:
+    """The threads a case's sweeps run on: 1 unless solver.order is 'banded' (the interleaved
+    sweep is sequential); there, ``threads``, or by default ``cores`` (default: every core the
+    process may use; at most what the solver's OpenMP sees) for a disc of at least
+    MIN_CELLS_FOR_THREADS cells, else 1. No result depends on it (docs/solver.md, 'The banded sweep')."""
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise ValueError(f"threads must be a whole number >= 1, got {threads!r}")
+    if cfg.solver.order != "banded":
+        return 1
+    if threads is not None:
+        return threads
+    if n_cells is not None and n_cells < MIN_CELLS_FOR_THREADS:
+        return 1
+    return max(1, min(available_cores() if cores is None else cores, B.max_threads()))
+
+
+def run_case(cfg: CaseConfig, sample=None, progress: bool | None = None, threads: int | None = None,
+             cores: int | None = None) -> CaseResult:
     """Run one Brazilian test to failure; see the module docstring for the rules.
 
+    threads, cores: of a banded sweep (see sweep_threads); no reported number depends on them.
     Ctrl-C stops it between chunks of steps or generator evaluations, never
     inside a call into the solver (rockcd.core.interrupt).
     """
+    sweep_threads(cfg, threads)  # a bad count is refused before any work
     with protected():
-        return _run_case(cfg, sample, progress)
+        return _run_case(cfg, sample, progress, threads, cores)
 
 
-def _run_case(cfg: CaseConfig, sample, progress: bool | None) -> CaseResult:
+def _run_case(cfg: CaseConfig, sample, progress: bool | None, threads: int | None = None,
+              cores: int | None = None) -> CaseResult:
     wall0 = time.perf_counter()
     if sample is None:
         sample = load_or_generate_sample(cfg)
@@ -70,6 +104,9 @@ def _run_case(cfg: CaseConfig, sample, progress: bool | None) -> CaseResult:
     bar = Progress(show, f"theta={L.theta:g} eta={cfg.sample.eta:g}", t_total).start()
 
     world = B.World(settings, scene.arrays)
+    threads = sweep_threads(cfg, threads, scene.n_cells, cores)
+    if threads > 1:
+        world.set_threads(threads)
     series, stats, snaps = [], [], []
     cap_step = stopped = None
     try:
@@ -151,6 +188,7 @@ def _run_case(cfg: CaseConfig, sample, progress: bool | None) -> CaseResult:
                         watch.bonds_split if watch.bonds_split is not None else bonds_end,
                         watch=watch, tol_used=settings.tol, cap_step=cap_step, settled=settled, stopped=stopped,
                         wall_s=time.perf_counter() - wall0)
+    summary["threads"] = threads
     # the stored rows: those of steps k * record_every, and the last step's
     kept = np.union1d(np.arange(plan.record_every - 1, len(series), plan.record_every), [len(series) - 1])
     return CaseResult(cfg, sample, tuple(world.columns), series[kept], stats, summary, bonds_fail, bonds_end,

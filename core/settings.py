@@ -62,7 +62,7 @@ def solver_settings(cfg: CaseConfig, cell_size: float, diameter: float, n_cells:
     force = L.mode == "force"
     return B.make_settings(
         h=S.h, theta=THETA, tol=scaled_tol(S.tol, n_cells, S.tol_ref_cells), max_sweeps=S.max_sweeps,
-        min_sweeps=MIN_SWEEPS, warm_start=WARM_START, shuffle=int(S.shuffle), seed=S.order_seed,
+        min_sweeps=MIN_SWEEPS, warm_start=WARM_START, shuffle=int(S.shuffle), seed=S.order_seed, order=S.order,
         gravity=(0.0, -9.81 if L.gravity else 0.0), mu=m.mu, mu_wall=m.mu_wall,
         cn=m.cn, ct=m.ct, delta_c=cfg.delta_c, mohr_coulomb=int(m.mohr_coulomb), softening=m.softening,
         alert=alert_distance(cell_size), gap_correction=GAP_CORRECTION,

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ABI_VERSION = 8
+ABI_VERSION = 9
 
 STATUS_OK = 0
 STATUS_INVALID_ARGUMENT = 1
@@ -38,7 +38,10 @@ ACCELERATION_NAMES = {v: k for k, v in ACCELERATIONS.items()}  # rcd_acceleratio
 SOFTEN_RECTANGULAR, SOFTEN_LINEAR = 0, 1
 # config name (material.softening) -> rcd_softening
 SOFTENINGS = {"rectangular": SOFTEN_RECTANGULAR, "linear": SOFTEN_LINEAR}
-_NAMED = {"acceleration": ACCELERATIONS, "softening": SOFTENINGS}  # settings given by name
+ORDER_INTERLEAVE, ORDER_BANDED = 0, 1
+# config name (solver.order) -> rcd_order
+ORDERS = {"interleave": ORDER_INTERLEAVE, "banded": ORDER_BANDED}
+_NAMED = {"acceleration": ACCELERATIONS, "softening": SOFTENINGS, "order": ORDERS}  # settings given by name
 
 
 def _code(table: dict, value: str, what: str) -> int:
@@ -81,6 +84,7 @@ class Settings(C.Structure):
         ("warm_start", C.c_int32),
         ("shuffle", C.c_int32),
         ("seed", C.c_uint32),
+        ("order", C.c_int32),
         ("gravity", C.c_double * 2),
         ("mu", C.c_double),
         ("mu_wall", C.c_double),
@@ -198,6 +202,10 @@ def lib():
     ]
     L.rcd_world_set_solver.restype = C.c_int
     L.rcd_world_set_solver.argtypes = [C.c_void_p, C.c_double, C.c_int32, _err_t, C.c_size_t]
+    L.rcd_world_set_threads.restype = C.c_int
+    L.rcd_world_set_threads.argtypes = [C.c_void_p, C.c_int32, _err_t, C.c_size_t]
+    L.rcd_max_threads.restype = C.c_int32
+    L.rcd_max_threads.argtypes = []
     L.rcd_world_get_bodies.restype = C.c_int
     L.rcd_world_get_bodies.argtypes = [C.c_void_p, _f64, _f64, _err_t, C.c_size_t]
     L.rcd_world_get_bonds.restype = C.c_int
@@ -241,6 +249,11 @@ def _check_sizes(L, path) -> None:
     if bad:
         raise OSError(f"rockcd's solver library {path} and its Python binding disagree on struct layouts "
                       f"({'; '.join(bad)}): rebuild with `pip install .`")
+
+
+def max_threads() -> int:
+    """The processors the solver's OpenMP sees; 1 for a library built without OpenMP."""
+    return int(lib().rcd_max_threads())
 
 
 def series_columns() -> tuple[str, ...]:
@@ -376,6 +389,7 @@ class World:
             _ptr(s.bond_ends, C.c_double),
         )
         self.settings = settings
+        self.threads = 1
         self.columns = series_columns()
         err = C.create_string_buffer(_ERR_LEN)
         self._lib = lib()
@@ -442,6 +456,14 @@ class World:
         _check(self._lib.rcd_world_set_solver(self._handle(), float(tol), int(max_sweeps), err, _ERR_LEN), err)
         self.settings.tol = float(tol)
         self.settings.max_sweeps = int(max_sweeps)
+
+    def set_threads(self, threads: int) -> None:
+        """Threads of a banded sweep from the next step on (settings.order 'banded'); changes no
+        result. More than max_threads() is allowed (and slow); an interleaved sweep uses one."""
+        threads = int(threads)
+        err = C.create_string_buffer(_ERR_LEN)
+        _check(self._lib.rcd_world_set_threads(self._handle(), threads, err, _ERR_LEN), err)
+        self.threads = threads
 
     # -- reading ----------------------------------------------------------------
     @property

@@ -88,12 +88,12 @@ DOCUMENTED_KEYS = {
     "material": ("cn", "ct", "gamma", "delta_c", "mu", "mu_wall", "mohr_coulomb", "softening"),
     "loading": ("theta", "mode", "force_rate", "velocity", "velocity_ramp", "platen_mass", "gravity", "post_failure",
                 "max_time", "max_steps", "max_travel", "yield_offset", "failure_speed"),
-    "solver": ("h", "tol", "max_sweeps", "post_failure_sweeps", "shuffle", "order_seed", "tol_ref_cells",
+    "solver": ("h", "tol", "max_sweeps", "post_failure_sweeps", "shuffle", "order_seed", "order", "tol_ref_cells",
                "acceleration"),
     "output": ("record_every", "snapshot_every", "progress"),
     "": ("method",),
     "grid": ("product", "zip", "replicates"),
-    "execution": ("n_jobs", "backend", "scheduler", "out_dir", "name"),
+    "execution": ("n_jobs", "threads", "backend", "scheduler", "out_dir", "name"),
 }
 TABLE_KEY = re.compile(r"^\| `([a-z_.]+)` \|", re.MULTILINE)
 

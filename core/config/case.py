@@ -135,6 +135,12 @@ class CaseConfig:
         """
         d = with_input_digests(self.to_dict())
         d["results_version"] = RESULTS_VERSION
+        # keys added later, at the value that computes what cases computed before they existed, are left
+        # out: a case of the old numerics keeps its hash, and a sweep does not recompute it
+        for key, before in _LATER_KEYS.items():
+            sec, name = key.split(".")
+            if d[sec].get(name) == before:
+                del d[sec][name]
         for key, spec in _CASE_FIELDS.items():
             if spec.cosmetic:
                 sec, name = key.split(".")
@@ -142,6 +148,10 @@ class CaseConfig:
         return hashlib.sha256(_canonical_json(d).encode()).hexdigest()[:16]
 
 
+
+
+# key -> the value at which results are those of the code before the key was added
+_LATER_KEYS = {"solver.order": "interleave"}
 
 
 def load_case(path: str | Path | None = None, overrides: Sequence[str] | Mapping[str, Any] = ()) -> CaseConfig:

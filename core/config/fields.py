@@ -22,6 +22,7 @@ from rockcd.core.config.errors import ConfigError, Issue, _Bad, _fmt_num, _show,
 # out, so that the config imports without loading the compiled library; a test
 # (tests/test_solver_methods.py) holds this table against the library's.
 SOLVER_DEFAULTS: dict[str, Any] = {"h": 4e-3, "tol": 1.5e-5, "max_sweeps": 5000, "acceleration": "momentum"}
+ORDER_CHOICES = ("interleave", "banded")  # solver.order: the C enum rcd_order's names, in order
 ACCELERATION_CHOICES = ("none", "momentum")  # solver.acceleration: the C enum rcd_acceleration's names, in order
 
 

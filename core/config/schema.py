@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 from rockcd.core.config.errors import Issue, _Bad, _show, _suggest, _typename
-from rockcd.core.config.fields import (_CASE_FIELDS, _SWEEP_FIELDS, ACCELERATION_CHOICES, SOLVER_DEFAULTS, FieldSpec,
+from rockcd.core.config.fields import (_CASE_FIELDS, _SWEEP_FIELDS, ACCELERATION_CHOICES, ORDER_CHOICES, SOLVER_DEFAULTS, FieldSpec,
                                       _gridmap_items, _prov, _register, _Section, _spec)
 
 
@@ -122,6 +122,10 @@ class SolverConfig(_Section):
         lo=1, nullable=True, null_doc="max_sweeps")
     shuffle: bool = _spec("bool", False, "visit the contacts in a seeded random order, drawn anew each step")
     order_seed: int = _spec("int", 0, "seed of the contact order when shuffle is on", lo=0, hi=_SEED_MAX)
+    order: str = _spec("choice", "interleave", "how a sweep visits the rows: 'interleave' (one after another, "
+                       "0, m, 1, m+1, ...), 'banded' (the disc cut into bands of equal cell count, the bands' rows "
+                       "swept at once on several threads, then the rows across the cuts: the same bits for any "
+                       "thread count; docs/solver.md, 'The banded sweep')", choices=ORDER_CHOICES)
     tol_ref_cells: int | None = _spec(
         "int", 400, "size-aware stopping: solver.tol is the Quad tol of a disc of this many cells; a disc of N > "
         "tol_ref_cells cells stops at tol * (tol_ref_cells / N)^1.25, so that the error it leaves does not grow "
@@ -224,6 +228,11 @@ class ExecutionConfig(_Section):
     """Sweep only: where and how the cases run (does not change any case: not hashed)."""
 
     n_jobs: int = _spec("int", -1, "parallel worker processes (-1 = all cores)", lo=-1, exclude=(0,))
+    threads: int | None = _spec("int", None, "threads of each case's sweeps when solver.order is 'banded' "
+                                "(changes no result)", lo=1, nullable=True,
+                                null_doc="the cores a case can have: this machine's cores shared out over the "
+                                         "workers that run at once (at least 1; 1 on a Dask scheduler given by "
+                                         "address)")
     backend: str = _spec("choice", "joblib", "'joblib': local processes; 'dask': a Dask distributed cluster",
                          choices=("joblib", "dask"))
     scheduler: str | None = _spec("str", None, "Dask scheduler address (backend 'dask')", nullable=True,

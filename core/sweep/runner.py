@@ -20,6 +20,7 @@ from rockcd.core.sweep.inputs import changed_inputs, digests_of, read_samples, r
 from rockcd.core.sweep.status import CaseStatus, SweepReport
 from rockcd.core.sweep.store import (case_path, error_path, finished_summary, resolved_n_jobs, sweep_yaml_text,
                                      with_execution, write_index)
+from rockcd.core.run import available_cores
 from rockcd.core.sweep.worker import run_case_worker, write_error
 from rockcd.core.interrupt import checkpoint, interrupt_guard
 from rockcd.core.sweep.guard import SweepLock, check_writable
@@ -108,9 +109,10 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
             f"{len(todo)} to run on {n_workers} {where} worker(s) -> {out_dir}")
     bar.start()
     by_id = {cs.case_id: cs for cs, _, _ in todo}
+    cores = case_cores(ex, n_workers)
     jobs = [_Job((cs.case_id, d, str(case_path(out_dir, cs.case_id).resolve()),
                   str(error_path(out_dir, cs.case_id).resolve()), reuse),
-                 {"expected_hash": cs.hash, "sample": sample}) for cs, d, sample in todo]
+                 {"expected_hash": cs.hash, "sample": sample, "threads": ex.threads, "cores": cores}) for cs, d, sample in todo]
 
     def on_result(res: dict) -> None:
         cs = by_id[res["case_id"]]
@@ -138,6 +140,16 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
         if report.interrupted or report.aborted:
             _collect_unreported(todo, out_dir)
         write_index(out_dir, statuses)
+
+
+def case_cores(ex, n_workers: int) -> int:
+    """The cores each case may use for its banded sweeps when execution.threads is null: this
+    machine's cores over the workers running at once, so that cases get cores first (1 on a remote
+    Dask cluster, whose cores this process does not know). rockcd.core.run.sweep_threads then gives
+    a small disc, or an interleaved sweep, one thread."""
+    if ex.backend == "dask" and ex.scheduler:
+        return 1
+    return max(1, available_cores() // max(1, n_workers))
 
 
 def _collect_unreported(todo, out_dir: Path) -> None:

@@ -35,7 +35,8 @@ class InputChanged(ValueError):
 
 
 def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, reuse: bool = True,
-                    parent_pid: int | None = None, expected_hash: str | None = None, sample=None) -> dict:
+                    parent_pid: int | None = None, expected_hash: str | None = None, sample=None,
+                    threads: int | None = None, cores: int | None = None) -> dict:
     """Run one case, write its case file (atomically) or its error record; return a small result dict.
 
     Never raises for a failing case: the error is written to ``err_path`` and
@@ -48,6 +49,7 @@ def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, reus
     without it the file is read here, once. The case is hashed with that digest, and expected_hash (the
     hash the sweep planned the case with) must match it: a sample file replaced since is an error
     (InputChanged), never a case computed on one content and filed under the other's hash.
+    threads, cores: of the case's banded sweeps (rockcd.core.run.sweep_threads; no result depends on them).
     """
     watch_parent(parent_pid)
     t0 = time.perf_counter()
@@ -67,7 +69,7 @@ def run_case_worker(case_id: str, cfg_dict: dict, path: str, err_path: str, reus
                 return _finished(case_id, done, done.get("wall_s"), reused=True)
             # a Ctrl-C during the run stops it at its next chunk; one during the writing, once written
             with protected():
-                result = run_method(cfg, sample=sample, progress=False)
+                result = run_method(cfg, sample=sample, progress=False, threads=threads, cores=cores)
                 if not parent_alive(parent_pid):
                     os._exit(ORPHAN_EXIT)   # the sweep is gone: nobody would index this file
                 write_case(result, path)

@@ -19,8 +19,9 @@
  *   then interleaved as 0, m, 1, m+1, ... with m its half, so that
  *   consecutive local solves rarely share a body), or in an order shuffled by
  *   a seeded generator when settings.shuffle is set (Fisher–Yates on
- *   splitmix64, written out in the library). Same inputs, same outputs, bit
- *   for bit.
+ *   splitmix64, written out in the library), or by bands of the disc
+ *   (settings.order, rcd_order). Same inputs, same outputs, bit for bit, on
+ *   any thread count.
  *
  * Physics (see the derivation at the top of solver.cpp and docs/solver.md):
  * Moreau–Jean theta-method, nonsmooth Gauss–Seidel with exact 2x2 local
@@ -47,7 +48,7 @@ extern "C" {
 
 /* Bumped whenever a struct layout or a signature below changes; the ctypes
  * binding refuses a library whose version differs from its own. */
-#define RCD_ABI_VERSION 8
+#define RCD_ABI_VERSION 9
 
 typedef enum rcd_status {
     RCD_OK = 0,
@@ -95,6 +96,23 @@ typedef enum rcd_bond_state {
     RCD_BOND_BROKEN_SHEAR = 2     /* g_t reached it first */
 } rcd_bond_state;
 
+/* The order of a sweep over a step's rows (settings.order).
+ * INTERLEAVE: the rows (shuffled or not) visited as 0, m, 1, m+1, ...
+ * BANDED: the moving bodies cut, by their height across the drive at the
+ *   first step, into bands of equal count (one per 200 free cells, 2 to 8);
+ *   the rows (shuffled or not) visited as: each band's rows (both bodies in
+ *   it, or one in it and one that does not move), band after band; then the
+ *   rows across cuts 0, 2, 4, ... (cut j lies between bands j and j + 1);
+ *   then those across cuts 1, 3, ...; then the rest; each of these units
+ *   interleaved like INTERLEAVE. The units of one of the first three phases
+ *   share no moving body, so threads sweep them at once
+ *   (rcd_world_set_threads) with the arithmetic of one thread: the results
+ *   are the same bits for any thread count. */
+typedef enum rcd_order {
+    RCD_ORDER_INTERLEAVE = 0,
+    RCD_ORDER_BANDED = 1
+} rcd_order;
+
 /* Solver and material settings. Get defaults from rcd_default_settings(). */
 typedef struct rcd_settings {
     double h;            /* time step [s] */
@@ -106,6 +124,7 @@ typedef struct rcd_settings {
     int32_t warm_start;  /* rcd_warm_start (RCD_WARM_EXTRAPOLATED) */
     int32_t shuffle;     /* 1: visit contacts in a seeded random order each step */
     uint32_t seed;       /* seed of that order */
+    int32_t order;       /* rcd_order of the sweep (RCD_ORDER_INTERLEAVE) */
     double gravity[2];   /* [m/s^2] */
     double mu;           /* Coulomb friction between cells [-] */
     double mu_wall;      /* Coulomb friction with fixed and driven bodies [-] */
@@ -223,6 +242,14 @@ RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, rcd_step
  * failure, where less accuracy is needed). Validated like rcd_settings. */
 RCD_API rcd_status rcd_world_set_solver(rcd_world* world, double tol, int32_t max_sweeps,
                                         char* err, size_t err_len);
+
+/* Threads for a banded sweep (settings.order RCD_ORDER_BANDED), from the
+ * next step on: threads >= 1; a library built without OpenMP, or an
+ * interleaved sweep, runs on one. The thread count changes no result (see
+ * rcd_order). rcd_max_threads() is 1 for a library built without OpenMP,
+ * else the processors OpenMP sees. */
+RCD_API rcd_status rcd_world_set_threads(rcd_world* world, int32_t threads, char* err, size_t err_len);
+RCD_API int32_t rcd_max_threads(void);
 
 /* pose, vel: [n_bodies x 3] (may be NULL). */
 RCD_API rcd_status rcd_world_get_bodies(const rcd_world* world, double* pose, double* vel,

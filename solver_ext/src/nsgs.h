@@ -30,6 +30,7 @@
 
 #include <cmath>
 #include <string>
+#include <type_traits>
 
 #include "c_edge.h"
 #include "local_law.h"
@@ -110,50 +111,61 @@ struct Momentum {
 // arithmetic a separate pass over the rows would do, without that pass's walk over the rows.
 enum SweepMode { kPlain = 0, kKeep = 1, kMix = 2 };
 
-// One sweep over src's rows (a template per mode: the row loop carries no branch on the settings).
+// Row k's local solve within a sweep: the law solved exactly from the other rows' impulses,
+// the change applied, and the row's Quad terms (W_kk norms of the change and of the impulse)
+// returned as (num, den). mom_a = 1 + beta, mom_b = beta (kMix).
 //
 // Src (a view, copied: its pointers stay in registers) provides
 //   int size(); Row& row(k); double* impulse(k) (r_n, r_t, adjacent); double* prev(k) (fused sources);
 //   D2 velocity(k, row): u = H_k^T v now; void apply(k, row, D2 dr): the others see row k's change.
 template <int kMode, class Src>
+inline D2 update_row(const Src& src, int k, D2 mom_a, D2 mom_b) {
+    auto& c = src.row(k);
+    double* rk = src.impulse(k);
+    D2 r0 = load2(rk);  // the impulse the local solve starts from
+    if constexpr (kMode != kPlain) {
+        double* pk = src.prev(k);
+        const D2 g = r0;
+        if constexpr (kMode == kMix) r0 = extrapolate(g, load2(pk), mom_a, mom_b);
+        store2(pk, g);
+    }
+    // q = u - W_kk r : the row's velocity without its own impulse
+    const D2 u = src.velocity(k, c);
+    const D2 w1 = load2(&c.wnn), w2 = load2(&c.wnt);  // (wnn, wnt), (wnt, wtt)
+    const D2 q = (u - w1 * splat(r0[0])) - w2 * splat(r0[1]);
+    D2 x;
+    c.status = solve_local(c, q, r0, x);
+    const D2 dx = x - r0;
+    src.apply(k, c, dx);
+    const D2 r = r0 + dx;
+    store2(rk, r);
+    // (drn (W dr)_n, drt (W dr)_t) and the same for r: num and den
+    const D2 pn = dx * (w1 * splat(dx[0]) + w2 * splat(dx[1]));
+    const D2 pd = r * (w1 * splat(r[0]) + w2 * splat(r[1]));
+    return make2(pn[0], pd[0]) + make2(pn[1], pd[1]);
+}
+
+// One sweep over src's rows in order (a template per mode: the row loop carries no branch on
+// the settings); num and den summed row after row.
+template <int kMode, class Src>
 inline void sweep(Src src, double beta, double& num_out, double& den_out) {
     D2 acc = splat(0.0);  // (num, den)
     const D2 mom_a = splat(1.0 + beta), mom_b = splat(beta);
     const int n = src.size();
-    for (int k = 0; k < n; ++k) {
-        auto& c = src.row(k);
-        double* rk = src.impulse(k);
-        D2 r0 = load2(rk);  // the impulse the local solve starts from
-        if constexpr (kMode != kPlain) {
-            double* pk = src.prev(k);
-            const D2 g = r0;
-            if constexpr (kMode == kMix) r0 = extrapolate(g, load2(pk), mom_a, mom_b);
-            store2(pk, g);
-        }
-        // q = u - W_kk r : the row's velocity without its own impulse
-        const D2 u = src.velocity(k, c);
-        const D2 w1 = load2(&c.wnn), w2 = load2(&c.wnt);  // (wnn, wnt), (wnt, wtt)
-        const D2 q = (u - w1 * splat(r0[0])) - w2 * splat(r0[1]);
-        D2 x;
-        c.status = solve_local(c, q, r0, x);
-        const D2 dx = x - r0;
-        src.apply(k, c, dx);
-        const D2 r = r0 + dx;
-        store2(rk, r);
-        // (drn (W dr)_n, drt (W dr)_t) and the same for r: num and den
-        const D2 pn = dx * (w1 * splat(dx[0]) + w2 * splat(dx[1]));
-        const D2 pd = r * (w1 * splat(r[0]) + w2 * splat(r[1]));
-        acc = acc + (make2(pn[0], pd[0]) + make2(pn[1], pd[1]));
-    }
+    for (int k = 0; k < n; ++k) acc = acc + update_row<kMode>(src, k, mom_a, mom_b);
     num_out = acc[0];
     den_out = acc[1];
 }
 
-// The sweeps of one problem, until the Quad test passes or max_sweeps. Src also provides
+template <int kMode>
+using SweepMode_ = std::integral_constant<int, kMode>;
+
+// The sweeps of one problem, until the Quad test passes or max_sweeps, each sweep done by
+// do_sweep(SweepMode_<mode>{}, beta, num, den). Src also provides
 //   static constexpr bool kFusedRows; void extrapolate(beta): momentum after a sweep (the
 //   bodies' velocities for a fused source, else every row's impulse and what depends on it).
-template <class Src>
-NsgsResult nsgs(Src& src, const NsgsSettings& s) {
+template <class Src, class SweepFn>
+NsgsResult nsgs_with(Src& src, const NsgsSettings& s, SweepFn&& do_sweep) {
     NsgsResult res;
     res.converged = src.size() == 0;
     const bool momentum = s.acceleration == RCD_ACCEL_MOMENTUM && src.size() > 0;
@@ -165,13 +177,13 @@ NsgsResult nsgs(Src& src, const NsgsSettings& s) {
         // when the last extrapolate() had a beta
         if constexpr (Src::kFusedRows) {
             if (!momentum || res.sweeps == 0)
-                sweep<kPlain>(src, beta, num, den);
+                do_sweep(SweepMode_<kPlain>{}, beta, num, den);
             else if (beta != 0.0)
-                sweep<kMix>(src, beta, num, den);
+                do_sweep(SweepMode_<kMix>{}, beta, num, den);
             else
-                sweep<kKeep>(src, beta, num, den);
+                do_sweep(SweepMode_<kKeep>{}, beta, num, den);
         } else {
-            sweep<kPlain>(src, beta, num, den);
+            do_sweep(SweepMode_<kPlain>{}, beta, num, den);
         }
         ++res.sweeps;
         res.error = den > 0.0 ? std::sqrt(num / den) : (num > 0.0 ? INFINITY : 0.0);
@@ -187,6 +199,14 @@ NsgsResult nsgs(Src& src, const NsgsSettings& s) {
         }
     }
     return res;
+}
+
+// The sweeps in src's order, one row after another.
+template <class Src>
+NsgsResult nsgs(Src& src, const NsgsSettings& s) {
+    return nsgs_with(src, s, [&src](auto mode, double beta, double& num, double& den) {
+        sweep<decltype(mode)::value>(src, beta, num, den);
+    });
 }
 
 }  // namespace rcd

@@ -76,7 +76,7 @@ struct Contact {
 // the contact record: recomputing them from the bodies' inverse masses in
 // every sweep cost more than reading them.
 struct alignas(16) HotRow {
-    int32_t a, b, status, pad_;
+    int32_t a, b, status, still;  // still: bit 0 a, bit 1 b has no inverse mass (a banded sweep skips its write)
     double nx, ny;              // normal (the tangent is perp(n) = (-ny, nx))
     double cna, cta, cnb, ctb;  // r x n, r x t for a and b
     double wnn, wnt, wtt, idet; // local Delassus block (with its shift) and 1 / det

@@ -54,6 +54,10 @@
 // change a sweep makes, relative to the velocity scale of the impulses.
 #include "rockcd_solver.h"
 
+#ifdef ROCKCD_OPENMP
+#include <omp.h>
+#endif
+
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -86,6 +90,8 @@ void validate_settings(const rcd_settings& s) {
     check(finite(s.h) && s.h > 0.0, "settings.h must be a finite time step > 0 s");
     check(finite(s.theta) && s.theta >= 0.5 && s.theta <= 1.0, "settings.theta must lie in [0.5, 1]");
     check_nsgs_settings(NsgsSettings{s.tol, s.max_sweeps, s.min_sweeps, s.acceleration});
+    check(s.order == RCD_ORDER_INTERLEAVE || s.order == RCD_ORDER_BANDED,
+          "settings.order must be 0 (interleave) or 1 (banded), got " + std::to_string(s.order));
     check(s.warm_start >= RCD_WARM_NONE && s.warm_start <= RCD_WARM_EXTRAPOLATED,
           "settings.warm_start must be 0 (none), 1 (previous) or 2 (extrapolated), got " + std::to_string(s.warm_start));
     check(finite(s.gravity[0]) && finite(s.gravity[1]), "settings.gravity must be finite");
@@ -300,6 +306,7 @@ RCD_API rcd_settings rcd_default_settings(void) {
     s.warm_start = RCD_WARM_EXTRAPOLATED;  // measured: 40 % fewer sweeps before the peak, the same F_c
     s.shuffle = 0;
     s.seed = 0;
+    s.order = RCD_ORDER_INTERLEAVE;
     s.gravity[0] = 0.0;
     s.gravity[1] = 0.0;
     s.mu = 0.5;
@@ -352,6 +359,23 @@ RCD_API rcd_status rcd_world_set_solver(rcd_world* world, double tol, int32_t ma
         world->impl.cfg = s;
         return RCD_OK;
     });
+}
+
+RCD_API rcd_status rcd_world_set_threads(rcd_world* world, int32_t threads, char* err, size_t err_len) {
+    return guarded(err, err_len, [&]() {
+        rcd::check(world != nullptr, "world is NULL");
+        rcd::check(threads >= 1, "threads must be >= 1, got " + std::to_string(threads));
+        world->impl.threads = threads;
+        return RCD_OK;
+    });
+}
+
+RCD_API int32_t rcd_max_threads(void) {
+#ifdef ROCKCD_OPENMP
+    return omp_get_num_procs();
+#else
+    return 1;
+#endif
 }
 
 RCD_API rcd_status rcd_world_advance(rcd_world* world, int32_t n_steps, rcd_step_stats* stats, double* series,

@@ -83,6 +83,14 @@ inline double limit_left(const rcd_settings& cfg, double g) {
 
 // What one step builds, and what the C edge reads after it (the last step's rows).
 // Its vectors keep their capacity from one step to the next.
+// The layout of a banded sweep's hot rows: unit u is rows [unit[u], unit[u + 1]); phase p is
+// units [phase[p], phase[p + 1]), no two of which share a moving body; rows from tail on are
+// swept one after another last.
+struct BandLayout {
+    std::vector<int> unit, phase;
+    int tail = 0;
+};
+
 struct StepContext {
     double h = 0.0, theta = 0.0, t_mid = 0.0;  // step [s], Moreau–Jean theta, time of the step's forces [s]
     std::vector<BodyState> before;         // v- (and the state a failed step restores)
@@ -95,6 +103,10 @@ struct StepContext {
     std::vector<int> order, scratch;       // the sweep's visiting order (indices into contacts)
     std::vector<HotRow> hot;               // what the sweep reads and writes, in visiting order
     std::vector<double> mom_prev;          // momentum: the last sweep's impulses (2 a row), velocities (3 a body)
+    // a banded sweep (RCD_ORDER_BANDED): its layout, each row's unit, each row's (num, den) of the Quad norm
+    BandLayout bands;
+    std::vector<int> unit_of;
+    std::vector<double> contrib;
     // the step's results
     double f_driven = 0.0, f_fixed = 0.0, f_applied = 0.0;  // [N/m]
     int sweeps = 0;
@@ -120,6 +132,10 @@ struct World {
     std::unordered_map<uint64_t, std::pair<double, double>> warm;  // frictional warm start, by contact key
     BroadPhase broad;
     SplitMix64 rng;                        // the seeded visiting order
+    int threads = 1;                       // of a banded sweep (rcd_world_set_threads); no result depends on it
+    static constexpr int kBandCells = 200, kMaxBands = 8;  // a band per 200 free cells, 2 to 8 of them
+    int n_bands = 0;
+    std::vector<int> band;                 // per body: its band (-1: it does not move); set at the first step
     double weight_along_drive = 0.0;       // sum of m g.d over free bodies [N/m]
     int driven = -1;
     Vec2 drive_dir{0.0, -1.0};
@@ -212,6 +228,8 @@ struct World {
     // solve: the visiting order (a seeded shuffle, then the interleave), then NSGS
     void solve(StepContext& ctx, rcd_step_stats& st);
     void order_rows(StepContext& ctx);
+    void band_rows(StepContext& ctx);
+    void assign_bands();
 
     // update bonds: energies, bond states, the impulses kept for the next warm start, the
     // platens' forces; returns the bond points broken
