@@ -55,6 +55,8 @@ def main():
     ap.add_argument("--cells", type=int, nargs="*", default=[400, 1600, 6400])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--threads", type=int, default=None,
+                    help="threads of a banded sweep (--set solver.order=banded; default: the run's own choice)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "run.csv"))
     args = ap.parse_args()
     m = machine()
@@ -68,7 +70,7 @@ def main():
         walls, summ = [], None
         for _ in range(args.repeats if n <= 1600 else 1):
             t0 = time.perf_counter()
-            summ = run_case(cfg, sample=sample).summary
+            summ = run_case(cfg, sample=sample, threads=args.threads).summary
             walls.append(time.perf_counter() - t0)
         row = {"machine": m, "date": time.strftime("%Y-%m-%d"), "cells": n, "bonds": summ["n_bonds"],
                "mesh_s": round(mesh_s, 3), "run_s_median": round(statistics.median(walls), 3),
@@ -76,7 +78,8 @@ def main():
                "updates": summ["contact_updates"],
                "updates_per_s": round(summ["contact_updates"] / statistics.median(walls)),
                "F_c": round(summ["F_c"], 1), "sigma_c_over_Cn": round(summ["sigma_c_over_Cn"], 4),
-               "flags": ",".join(summ["flags"]), "settings": " ".join(args.sets) or "defaults",
+               "flags": ",".join(summ["flags"]), "settings": " ".join(args.sets + ([f"threads={args.threads}"] if args.threads else [])) or "defaults",
+               "threads": summ["threads"],
                "load": load.text()}     # 1-min load average: start / highest / end
         rows.append(row)
         print(row, flush=True)

@@ -29,7 +29,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-FILES = ("README.md", "docs/accuracy.md", "docs/benchmarks.md", "docs/paper_study.md")
+FILES = ("README.md", "docs/accuracy.md", "docs/benchmarks.md", "docs/paper_study.md", "docs/solver.md")
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from bounded_error import BOUND  # noqa: E402  (the bound the stopping rule is held to)
 
@@ -302,6 +302,38 @@ def block_solver() -> str:
     return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
 
 
+def block_threads() -> str:
+    rows = sorted(one_run_per_key(read("threads.csv"), "cells"), key=lambda r: r["cells"])
+    head = ("| cells | rows | steps (warm + timed) × repeats | sweeps (interleave / banded) | µs a sweep: "
+            "interleave, 1 thread | banded, 1 thread | banded, 2 threads | 2 threads / 1 (banded) | "
+            "banded on 2 / interleave on 1 |\n|---|---|---|---|---|---|---|---|---|\n")
+    body = "".join(
+        f"| {num(r['cells'])} | {num(r['rows'])} | {r['steps']} × {r['repeats']:.0f} | "
+        f"{num(r['sweeps_interleave'])} / {num(r['sweeps_banded'])} | {num(r['us_per_sweep_interleave_1'], 1)} | "
+        f"{num(r['us_per_sweep_banded_1'], 1)} | {num(r['us_per_sweep_banded_2'], 1)} | "
+        f"**{r['speedup_2_threads']:.2f} ×** | {r['banded_2_vs_interleave_1']:.2f} × |\n" for r in rows)
+    loads = "; ".join(f"{num(r['cells'])} cells {r['load']}" for r in rows)
+    return head + body + (f"\nTimes: medians over the repeats. Machine: {machine_of(rows)}, {date_of(rows)}; 1-minute "
+                          f"load average at each size's start / highest / end: {loads}.\n")
+
+
+def block_banded_runs() -> str:
+    rows = [r for r in runs() if str(r["settings"]).startswith("solver.order=banded")]
+    base = {r["cells"]: r for r in runs() if r["settings"] == "defaults"}
+    head = ("| cells | sweep | threads | run [s] | sweeps | σ_c/C_n | against the default (interleave, 1 thread) |\n"
+            "|---|---|---|---|---|---|---|\n")
+    body = ""
+    for r in rows:
+        b = base.get(r["cells"])
+        vs = (f"{b['run_s_median']:.2f} s: {b['run_s_median'] / r['run_s_median']:.2f} × its speed; σ_c "
+              f"{pct(r['sigma_c_over_Cn'] / b['sigma_c_over_Cn'] - 1)}") if b is not None else "–"
+        body += (f"| {num(r['cells'])} | banded | {r['threads']:.0f} | **{r['run_s_median']:.2f}** (median of "
+                 f"{r['repeats']:.0f}) | {num(r['sweeps'])} | {r['sigma_c_over_Cn']:.4f} | {vs} |\n")
+    used = rows + [base[c] for c in sorted({r["cells"] for r in rows}) if c in base]
+    loads = "; ".join(f"{num(r['cells'])} cells, {r['settings']}: {r['load']}" for r in used)
+    return head + body + f"\nMachine: {machine_of(used)}, {date_of(used)}; 1-minute load average (start / highest / end): {loads}.\n"
+
+
 def block_studies() -> str:
     rows = studies()
     # the studies are timed on different days, and the shared VM's speed differs from day to day: each row
@@ -463,6 +495,16 @@ def block_expect() -> str:
         "on the default case; a difference between two runs below that is not resolved "
         "(docs/accuracy.md, \"Contact order\"). Different samples of one η differ far more: quote a mean over "
         "seeds (`grid.replicates`).\n")
+    two = [x for x in runs() if x["settings"] == "solver.order=banded threads=2"]
+    base = {x["cells"]: x for x in runs() if x["settings"] == "defaults"}
+    for x in two:
+        if x["cells"] in base:
+            d = base[x["cells"]]
+            text += (f"- On both cores: `rockcd run --set solver.order=banded` runs the {num(x['cells'])}-cell test in "
+                     f"{x['run_s_median']:.2f} s on 2 threads against {d['run_s_median']:.2f} s for the default order "
+                     f"on one, the same bits on any thread count; the banded order is another contact order, and "
+                     f"moves σ_c by {pct(x['sigma_c_over_Cn'] / d['sigma_c_over_Cn'] - 1)} (docs/solver.md, "
+                     "\"The banded sweep\").\n")
     if p and q:
         text += (f"- The paper's whole study, `configs/paper.yaml` ({p['cases']:.0f} cases), runs in "
                  f"{minutes(p['wall_s'])} on {p['n_jobs']:.0f} cores, {p['censored']:.0f} of its σ_c read at the "
@@ -482,6 +524,8 @@ BLOCKS = {
     "runs": block_runs,
     "size-cost": block_size_cost,
     "solver": block_solver,
+    "threads": block_threads,
+    "banded-runs": block_banded_runs,
     "studies": block_studies,
     "yade": block_yade,
     "mesh": block_mesh,
