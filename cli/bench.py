@@ -1,4 +1,4 @@
-"""``rockcd bench``: speed against accuracy, the stability map, solver speed (docs/accuracy.md)."""
+"""``rockcd bench``: speed against accuracy, the stability map, solver speed, threads (docs/accuracy.md)."""
 
 from __future__ import annotations
 
@@ -149,4 +149,30 @@ def solver(points, repeats, sweeps, updates, out_path):
         click.echo(f"scaling: updates/s ~ points^{sc['slope']:+.3f} (cost per sweep ~ points^{1 - sc['slope']:.3f}); "
                    f"rate at {rows[-1]['contact_points']} points = {sc['ratio']:.2f} x the rate at "
                    f"{rows[0]['contact_points']}")
+    click.echo(f"written {path}")
+
+
+@bench.command()
+@click.option("--cells", default="400,1600", show_default=True, help="cell counts, comma separated")
+@click.option("--warm", type=click.IntRange(min=0), default=0, show_default=True,
+              help="steps run before the timing (the cold start)")
+@click.option("--steps", type=click.IntRange(min=1), default=10, show_default=True, help="steps timed")
+@click.option("--repeats", type=click.IntRange(min=1), default=3, show_default=True,
+              help="alternating repeats of the three variants (medians)")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), default="threads.csv", show_default=True)
+def threads(cells, warm, steps, repeats, out_path):
+    """Time a sweep of the default case: interleaved on one thread, banded on one and on two (docs/solver.md)."""
+    from rockcd.core import bench as B
+    from rockcd.core.files import write_csv
+
+    with fail_cleanly():
+        try:
+            sizes = [int(c) for c in cells.split(",") if c.strip()]
+        except ValueError:
+            raise click.BadParameter(f"{cells!r}: expected whole numbers like 400,1600", param_hint="--cells") from None
+        if not sizes or min(sizes) < 2:
+            raise click.BadParameter("give at least one cell count >= 2", param_hint="--cells")
+        rows = B.thread_speedups(sizes, warm=warm, steps=steps, repeats=repeats, progress=lambda t: click.echo(t))
+        path = write_csv(rows, out_path)
+    click.echo(f"machine: {rows[0]['machine']}")
     click.echo(f"written {path}")

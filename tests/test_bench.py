@@ -203,6 +203,21 @@ def test_bench_solver_on_two_sizes(tmp_path):
     assert "scaling: updates/s ~ points^" in res.output and "machine:" in res.output
 
 
+def test_bench_threads_times_the_three_variants_on_the_same_sweeps(tmp_path):
+    out = tmp_path / "threads.csv"
+    res = CliRunner().invoke(bench, ["threads", "--cells", "40", "--steps", "3", "--repeats", "1", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    (row,) = _rows(out)
+    assert row["cells"] == "40" and row["steps"] == "0+3"
+    # the banded variants on one and two threads are the same arithmetic: the same sweeps
+    assert row["same_sweeps_1_2"] == "true"
+    assert int(row["sweeps_banded"]) >= 3 and int(row["sweeps_interleave"]) >= 3
+    assert all(float(row[k]) > 0 for k in ("us_per_sweep_interleave_1", "us_per_sweep_banded_1",
+                                           "us_per_sweep_banded_2"))
+    bad = CliRunner().invoke(bench, ["threads", "--cells", "4x"])
+    assert bad.exit_code != 0 and "expected whole numbers" in bad.output
+
+
 # ---------------------------------------------------------------------------
 # reliability_flags
 # ---------------------------------------------------------------------------
