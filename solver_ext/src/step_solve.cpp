@@ -62,10 +62,13 @@ struct BodyRowsT {
 
     // momentum after a sweep: the bodies' velocities extrapolated (the rows' impulses follow
     // in the next sweep, as it visits them)
-    void extrapolate(double beta) const {
+    void extrapolate(double beta) const { extrapolate_bodies(beta, 0, n_bodies); }
+
+    // bodies [i0, i1) of that pass
+    void extrapolate_bodies(double beta, int i0, int i1) const {
         const double a = 1.0 + beta;
-        double* p = mom_prev + 2 * static_cast<size_t>(n);
-        for (int i = 0; i < n_bodies; ++i, p += 3) {
+        double* p = mom_prev + 2 * static_cast<size_t>(n) + 3 * static_cast<size_t>(i0);
+        for (int i = i0; i < i1; ++i, p += 3) {
             BodyState& s = st[i];
             extrapolate_in_place(s.v.x(), p[0], a, beta);
             extrapolate_in_place(s.v.y(), p[1], a, beta);
@@ -115,16 +118,8 @@ void banded_sweep(const BandedRows& src, const BandLayout& L, double beta, doubl
 struct TeamRows : BandedRows {
     int t, nt;
     void extrapolate(double beta) const {
-        const double a = 1.0 + beta;
-        const int i0 = static_cast<int>(static_cast<long>(n_bodies) * t / nt);
-        const int i1 = static_cast<int>(static_cast<long>(n_bodies) * (t + 1) / nt);
-        double* p = mom_prev + 2 * static_cast<size_t>(n) + 3 * static_cast<size_t>(i0);
-        for (int i = i0; i < i1; ++i, p += 3) {
-            BodyState& s = st[i];
-            extrapolate_in_place(s.v.x(), p[0], a, beta);
-            extrapolate_in_place(s.v.y(), p[1], a, beta);
-            extrapolate_in_place(s.w, p[2], a, beta);
-        }
+        extrapolate_bodies(beta, static_cast<int>(static_cast<long>(n_bodies) * t / nt),
+                           static_cast<int>(static_cast<long>(n_bodies) * (t + 1) / nt));
 #pragma omp barrier
     }
 };
