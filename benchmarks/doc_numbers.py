@@ -495,16 +495,14 @@ def block_expect() -> str:
         "on the default case; a difference between two runs below that is not resolved "
         "(docs/accuracy.md, \"Contact order\"). Different samples of one η differ far more: quote a mean over "
         "seeds (`grid.replicates`).\n")
-    two = [x for x in runs() if x["settings"] == "solver.order=banded threads=2"]
     base = {x["cells"]: x for x in runs() if x["settings"] == "defaults"}
-    for x in two:
-        if x["cells"] in base:
-            d = base[x["cells"]]
-            text += (f"- On both cores: `rockcd run --set solver.order=banded` runs the {num(x['cells'])}-cell test in "
-                     f"{x['run_s_median']:.2f} s on 2 threads against {d['run_s_median']:.2f} s for the default order "
-                     f"on one, the same bits on any thread count; the banded order is another contact order, and "
-                     f"moves σ_c by {pct(x['sigma_c_over_Cn'] / d['sigma_c_over_Cn'] - 1)} (docs/solver.md, "
-                     "\"The banded sweep\").\n")
+    two = [x for x in runs() if x["settings"] == "solver.order=banded threads=2" and x["cells"] in base]
+    if two:
+        sizes = "; ".join(f"{num(x['cells'])} cells {x['run_s_median']:.2f} s against {base[x['cells']]['run_s_median']:.2f} s, "
+                          f"σ_c {pct(x['sigma_c_over_Cn'] / base[x['cells']]['sigma_c_over_Cn'] - 1)}" for x in two)
+        text += ("- On both cores: `rockcd run --set solver.order=banded` sweeps on 2 threads, the same bits on any "
+                 "thread count, against the default order on one (the banded order is another contact order, so "
+                 f"σ_c moves by a contact order's amount): {sizes} (docs/solver.md, \"The banded sweep\").\n")
     if p and q:
         text += (f"- The paper's whole study, `configs/paper.yaml` ({p['cases']:.0f} cases), runs in "
                  f"{minutes(p['wall_s'])} on {p['n_jobs']:.0f} cores, {p['censored']:.0f} of its σ_c read at the "
