@@ -11,7 +11,6 @@ statistics, the snapshots and the summary of docs/model.md §5
 
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np
@@ -46,11 +45,19 @@ def _naming_the_settings(exc, cfg):
 
 
 def available_cores() -> int:
-    """The processors this process may run on (its affinity mask where the OS has one)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - macOS, Windows
-        return max(1, os.cpu_count() or 1)
+    """The cores this process may use: joblib's count (affinity and container limits), the one a
+    sweep's ``execution.n_jobs = -1`` takes too."""
+    import joblib
+
+    return max(1, joblib.cpu_count())
+
+
+def case_world(cfg: CaseConfig, sample) -> tuple:
+    """(world, scene): the solver world of a case on its (rotated) sample, the scene built by
+    brazilian_scene and the settings by solver_settings (the world's ``settings``)."""
+    scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
+    settings = solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells)
+    return B.World(settings, scene.arrays), scene
 
 
 # below this many cells a second thread costs more in barriers than it gains (docs/solver.md,
@@ -95,15 +102,14 @@ def _run_case(cfg: CaseConfig, sample, progress: bool | None, threads: int | Non
     sample = sample.rotated(cfg.loading.theta)
     check_disc(sample, where=f"sample {cfg.sample.file}" if cfg.sample.file else "the sample")
     plan = plan_run(cfg, sample.diameter, sample.n_bonds)
-    scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
+    world, scene = case_world(cfg, sample)
+    settings = world.settings
     h = cfg.solver.h
-    settings = solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells)
     L = cfg.loading
     show = cfg.output.progress if progress is None else progress
     t_total = plan.settle_steps * h + plan.t_guess
     bar = Progress(show, f"theta={L.theta:g} eta={cfg.sample.eta:g}", t_total).start()
 
-    world = B.World(settings, scene.arrays)
     threads = sweep_threads(cfg, threads, scene.n_cells, cores)
     if threads > 1:
         world.set_threads(threads)

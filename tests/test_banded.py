@@ -5,18 +5,15 @@ import numpy as np
 import pytest
 
 from rockcd.core.config import ConfigError, load_case
-from rockcd.core.run import run_case, sweep_threads
+from rockcd.core.run import case_world, run_case, sweep_threads
 from rockcd.core.sample import load_or_generate_sample
 from rockcd.core.brazil import brazilian_scene
-from rockcd.core.settings import solver_settings
 from rockcd.solver_ext import binding as B
 
 
 def _world(cells, mode="velocity", order="banded"):
     cfg = load_case(None, [f"sample.n_cells={cells}", f"loading.mode={mode}", f"solver.order={order}"])
-    sample = load_or_generate_sample(cfg)
-    scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
-    return B.World(solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells), scene.arrays)
+    return case_world(cfg, load_or_generate_sample(cfg))[0]
 
 
 def _state(w, steps):

@@ -13,14 +13,10 @@ VARIANTS = (("interleave", 1), ("banded", 1), ("banded", 2))
 
 
 def _world(cells: int, order: str, threads: int, sample):
-    from rockcd.core.brazil import brazilian_scene
     from rockcd.core.config import load_case
-    from rockcd.core.settings import solver_settings
-    from rockcd.solver_ext import binding as B
+    from rockcd.core.run import case_world
 
-    cfg = load_case(None, [f"sample.n_cells={cells}", f"solver.order={order}"])
-    scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
-    w = B.World(solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells), scene.arrays)
+    w, _ = case_world(load_case(None, [f"sample.n_cells={cells}", f"solver.order={order}"]), sample)
     w.set_threads(threads)
     return w
 

@@ -11,14 +11,13 @@ import numpy as np
 from scipy import sparse
 
 from rockcd import __version__
-from rockcd.core.brazil import brazilian_scene
 from rockcd.core.case_io import CaseFile, CaseFileError
 from rockcd.core.config import CaseConfig
 from rockcd.core.failure import lower_sweep_cap, sweep_cap_step
 from rockcd.core.fclib.problem import (FORMAT, FORMAT_VERSION, FclibError, _reduced_dofs, contact_matrix, delassus,
                                        inverse_mass_matrix)
 from rockcd.core.files import atomic_h5
-from rockcd.core.settings import solver_settings
+from rockcd.core.run import case_world
 from rockcd.solver_ext import binding as B
 
 # ---------------------------------------------------------------------------
@@ -87,8 +86,8 @@ class ExportInfo:
 def replay(case_path, step: int):
     """Rebuild the case's scene and advance it `step` steps; returns (world, meta).
 
-    Uses the stored config and (already rotated) sample, builds the scene with
-    brazilian_scene and the settings with solver_settings, as run_case does,
+    Uses the stored config and (already rotated) sample, builds the world with
+    rockcd.core.run.case_world, as run_case does,
     lowers the sweep cap where the run did (rockcd.core.failure), and
     checks the replayed per-step statistics against the case file's.
     """
@@ -106,9 +105,8 @@ def replay(case_path, step: int):
     n_steps = len(stored["sweeps"])
     if not 1 <= step <= n_steps:
         raise FclibError(f"--step must lie in [1, {n_steps}] (the steps the case ran), got {step}")
-    scene = brazilian_scene(sample, cfg.sample.density, cfg.loading.platen_mass)
-    settings = solver_settings(cfg, scene.cell_size, sample.diameter, scene.n_cells)
-    world = B.World(settings, scene.arrays)
+    world, scene = case_world(cfg, sample)
+    settings = world.settings
     try:
         stats = []
         done = 0
