@@ -61,8 +61,8 @@ loading:
   platen_mass: null
   # apply gravity (9.81 m/s^2, downwards) to the cells and platen. Allowed: true or false
   gravity: false
-  # keep running after failure for this fraction of the failure time t_c. Allowed: float >= 0.0
-  post_failure: 0.05
+  # a tail for the pictures: keep running, past the step the failure's energies are read at, for this fraction of the steps to the collapse (docs/run.md, 'Failure'). Allowed: float >= 0.0
+  post_failure: 0.0
   # stop the run at this simulated time (to one step) [s]. Allowed: float > 0.0, or null; null: 20 times the expected failure time, within max_steps
   max_time: null
   # the run plan's limit: a case whose expected failure (or max_time) lies beyond this many steps is refused before it runs (docs/run.md, 'The run plan'). Allowed: int in [1, 1000000000]
@@ -82,7 +82,7 @@ solver:
   tol: 1.5e-05
   # cap on NSGS sweeps per step. Allowed: int >= 1
   max_sweeps: 5000
-  # cap on NSGS sweeps per step once the collapse is detected (F_c is known by then). Allowed: int >= 1, or null; null: max_sweeps
+  # cap on NSGS sweeps per step in the tail of loading.post_failure, once every reported number is read (the steps before it are solved to solver.tol). Allowed: int >= 1, or null; null: max_sweeps
   post_failure_sweeps: 300
   # visit the contacts in a seeded random order, drawn anew each step. Allowed: true or false
   shuffle: false

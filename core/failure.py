@@ -27,14 +27,20 @@ the detector its chunks of per-step rows; the output intervals play no part):
   PLATEAU_TOL of F_c (read by rockcd.core.measure). Z* is read there.
 - The run goes on until the sample has split or the platen has moved a
   further SPLIT_TRAVEL d past the collapse; the energies of the failure
-  (E_n, E_t) are read at that step. It then runs for ``post_failure`` times
-  the steps to the collapse more (for the pictures) and stops at that step.
+  (E_n, E_t) are read at that step. The measured part of the run ends there,
+  or where the F_c window around the collapse ends if that is later
+  (``measured_step``): every number of the summary is read on the steps up
+  to it, all solved to the run's tolerance. The run then runs for
+  ``post_failure`` times the steps to the collapse more (a tail for the
+  pictures, none by default) and stops at that step.
 
-At the end of the chunk on which the collapse is found the solver's sweep
-cap drops to ``solver.post_failure_sweeps`` (:func:`lower_sweep_cap`); the
-chunks are set by the loading alone (rockcd.core.plan), and the step at
-which the cap dropped is kept in the summary (``cap_step``) for a replay of
-the run (rockcd.core.fclib).
+The tail alone may be solved at a lower sweep cap,
+``solver.post_failure_sweeps`` (:func:`lower_sweep_cap`; after the collapse
+the run advances step by step, so the cap drops at ``measured_step``
+exactly); that step is kept in the summary (``cap_step``) for a replay of the
+run (rockcd.core.fclib). Before results version 3 the cap dropped at the
+collapse and a short tail ended the run, which moved E_c and F_c
+(docs/run.md, "Failure", says by how much).
 """
 
 from __future__ import annotations
@@ -44,7 +50,7 @@ import math
 import numpy as np
 
 from rockcd.core.flags import MAX_TRAVEL_D
-from rockcd.core.measure import PLATEAU_TOL, SMOOTH_TRAVEL
+from rockcd.core.measure import PLATEAU_TOL, SMOOTH_TIME, SMOOTH_TRAVEL
 from rockcd.core.sample.graph import fragments, holding  # noqa: F401 - the failure rules' bond graph
 from rockcd.solver_ext.binding import BOND_INTACT
 
@@ -80,7 +86,8 @@ def state_at(bonds: dict, count: int) -> np.ndarray:
 
 
 def lower_sweep_cap(world, cfg) -> None:
-    """What the run does to the solver at the collapse: the sweep cap drops to post_failure_sweeps.
+    """What the run does to the solver when its tail begins (past ``measured_step``): the sweep cap drops
+    to post_failure_sweeps.
 
     The tol stays the world's own (solver.tol, or its size-aware scaling).
     """
@@ -101,9 +108,11 @@ class FailureDetector:
 
     :meth:`observe` takes the chunk's time-series rows (one per step, in
     order, the first chunk starting at step 1), the bond state and the poses
-    at its end, and returns True on the chunk where the collapse is found
-    (the caller then calls :func:`lower_sweep_cap`). The steps found are
-    ``fail_step``, ``split_step`` and ``end_step`` (where the run stops);
+    at its end, and returns True on the chunk where the collapse is found.
+    The steps found are ``fail_step``, ``split_step``, ``measured_step`` (the
+    last step a reported number reads: the tail, if any, may start after it;
+    the caller then calls :func:`lower_sweep_cap`) and ``end_step`` (where the
+    run stops);
     ``f_dead`` is the dead-weight reaction the strength is read above, and
     ``load_start`` the time the drive starts.
     """
@@ -126,10 +135,13 @@ class FailureDetector:
         self.steps = 0                 # steps seen
         self.fail_step = None          # step at which the collapse was found
         self.split_step = None         # step at which the crack split the sample (or the further travel)
+        self.window_step = None        # first step past the F_c window around the collapse
+        self.measured_step = None      # last step any reported number reads
         self.end_step = None           # step to stop at
         self.rule = None               # drop | split | speed | travel
         self.yielded = None            # whether any bond point had yielded by the collapse
         self.disp_fail = 0.0
+        self.tload_fail = 0.0          # loading time at the collapse
         self.bonds_fail = self.pose_fail = None   # last chunk end on the plateau carrying F_c
         self.bonds_split = None                   # bond state at split_step
         self._split = False                       # split by the last step seen
@@ -205,6 +217,7 @@ class FailureDetector:
                 # solver's motion, not the sample's (rockcd.core.measure: a runaway)
                 self.yielded = bool((np.asarray(bonds["g_n"]) > 0).any() or (np.asarray(bonds["g_t"]) > 0).any())
                 self.disp_fail = float(disp[k0])
+                self.tload_fail = float(t_load[k0])
                 self.peak = float(peak[k0])
                 collapsed = True
             else:
@@ -216,8 +229,24 @@ class FailureDetector:
             if on.any():
                 self.split_step = int(steps[int(np.argmax(on))])
                 self.bonds_split = {"state": state_at(bonds, self.split_step)}
-                self.end_step = self.split_step + int(math.ceil(L.post_failure * self.fail_step))
+        if self.fail_step is not None and self.window_step is None:
+            # F_c is read on the reaction averaged over a window (rockcd.core.measure.reaction_curve): the
+            # window around the collapse reaches past it, and its rows must be solved like those before
+            if self.velocity:
+                past = disp > self.disp_fail + 0.5 * SMOOTH_TRAVEL * cfg.delta_c
+            else:
+                past = t_load > self.tload_fail * (1.0 + 0.5 * SMOOTH_TIME)
+            past &= np.arange(n) >= k0
+            if past.any():
+                self.window_step = int(steps[int(np.argmax(past))])
+        if self.measured_step is None and self.split_step is not None and self.window_step is not None:
+            self.measured_step = max(self.split_step, self.window_step)
+            self.end_step = self.measured_step + int(math.ceil(L.post_failure * self.fail_step))
         return collapsed
+
+    def in_tail(self, step: int) -> bool:
+        """Whether every reported number's steps are solved by ``step`` and the run goes on for its tail."""
+        return self.measured_step is not None and self.measured_step <= step < self.end_step
 
     def done(self, step: int) -> bool:
         return self.end_step is not None and step >= self.end_step

@@ -237,7 +237,7 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch,
     ``watch`` is the run's FailureDetector (its collapse, split and dead
     weight); tol_used the Quad tol the steps stopped at (the solver
     settings' tol: solver.tol, or its size-aware scaling); cap_step the step
-    after which the sweep cap dropped; settled whether a gravity run's sample
+    after which the sweep cap dropped (the tail's, past every number read here but the ``_end`` ones); settled whether a gravity run's sample
     settled under its weight (None: no gravity); stopped why the run ended
     early after the collapse (a divergence once the fragments fly), if it did."""
     col = {c: k for k, c in enumerate(columns)}
@@ -263,8 +263,11 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch,
     cost = cost_fields(cfg, series, col, stats, reaction, F_max, peak["t_c"], tol_used)
     w_ext_c = row_c[col["W_ext"]]
     kin_ratio = float(row_c[col["kinetic"]] / w_ext_c) if w_ext_c > 0 else 0.0
-    resid = energy_residual(last, col)
-    w_scale = max(abs(last[col["W_ext"]]), 1e-300)
+    # the energy balance at the end of the measured part (a tail for the pictures may be solved at a lower cap)
+    measured = watch.measured_step
+    row_m = series[min(measured, len(series)) - 1] if measured else last
+    resid = energy_residual(row_m, col)
+    w_scale = max(abs(row_m[col["W_ext"]]), 1e-300)
     bt, bs = broken_points(bonds_split)
     E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])
     s = {

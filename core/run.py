@@ -3,7 +3,7 @@
 ``run_case(cfg)`` builds (or loads) the sample, rotates it by theta, puts it
 between the platens, drives the solver in chunks of steps (one C++ call per
 chunk), detects failure (rockcd.core.failure, the rules of docs/run.md),
-keeps running a little past it, and returns a
+keeps running to the step its energies are read at (and, if asked, a tail), and returns a
 :class:`~rockcd.core.result.CaseResult` holding the time series, the solver
 statistics, the snapshots and the summary of docs/model.md §5
 (rockcd.core.measure).
@@ -141,6 +141,8 @@ def _run_case(cfg: CaseConfig, sample, progress: bool | None, threads: int | Non
         next_snap = (step // plan.snap_every + 1) * plan.snap_every
         while step < plan.max_steps and not watch.done(step):
             stop = min(step + plan.chunk - step % plan.chunk, plan.max_steps)
+            if watch.fail_step is not None and watch.measured_step is None:
+                stop = step + 1   # after the collapse, step by step: the run stops where its measured part ends
             if watch.end_step is not None:
                 stop = min(stop, watch.end_step)
             rows = []
@@ -163,10 +165,11 @@ def _run_case(cfg: CaseConfig, sample, progress: bool | None, threads: int | Non
             ser = np.concatenate(rows)
             series.append(ser)
             checkpoint()
-            if watch.observe(ser, world.bonds(), world.bodies()[0]):
+            watch.observe(ser, world.bonds(), world.bodies()[0])
+            if cap_step is None and watch.in_tail(step) and cfg.solver.post_failure_sweeps is not None:
+                # every reported number's steps are solved: the tail (for the pictures) may cost less
                 lower_sweep_cap(world, cfg)
-                if cfg.solver.post_failure_sweeps is not None:
-                    cap_step = step
+                cap_step = step
             if diverged is not None:
                 # after the collapse the fragments may outrun the contact detection (a force ramp
                 # drives its platen on): the strength is known, the run ends at the last good step

@@ -46,6 +46,32 @@ def test_no_output_setting_moves_a_reported_number(reference, setting):
     assert same(reference, summary(setting)) == []
 
 
+# what the tail (loading.post_failure, for the pictures) and its sweep cap may move: the end-of-run state and the cost
+TAIL_KEYS = {"E_n_end", "E_t_end", "t_end", "steps", "sweeps", "cap_step", "contact_updates"}
+
+
+@pytest.mark.parametrize("mode", ["velocity", "force"])
+@pytest.mark.parametrize("cap", ["1", "null"])
+def test_the_tail_and_its_sweep_cap_move_no_reported_number(mode, cap):
+    # before, the cap dropped to 300 sweeps at the collapse, and the steps from there to the split (where the
+    # energies are read) and the F_c window past the collapse were solved under it: on the 400-cell default
+    # disc the force ramp's E_c/2gd was 1.851 against 1.746 uncapped, and eta 6 at 90 deg read F_c 0.8 % low
+    base = [f"loading.mode={mode}"]
+    ref = summary(*base)
+    tail = summary(*base, "loading.post_failure=0.5", f"solver.post_failure_sweeps={cap}")
+    assert tail["steps"] > ref["steps"]                       # the tail ran
+    assert set(same(ref, tail)) <= TAIL_KEYS
+    if cap == "1":
+        # the cap dropped where the measured part ended: at or after the split
+        assert tail["cap_step"] == ref["steps"] and tail["cap_step"] * 4e-3 >= tail["t_split"] - 1e-9
+
+
+def test_without_a_tail_the_run_ends_where_its_energies_are_read(reference):
+    s = reference
+    assert s["cap_step"] is None and s["t_end"] >= s["t_split"]
+    assert s["E_n_end"] == s["E_n"] and s["E_t_end"] == s["E_t"]
+
+
 def test_the_stored_series_keeps_every_kth_step_and_the_last(tmp_path):
     r = run_case(load_case(None, TINY + ["output.record_every=7"]))
     col = r.columns.index("time")

@@ -118,8 +118,10 @@ def test_finding7_progressive_consumption():
     burst = table(E_n_at_Fc=lambda e, t: 0.0, E_t_at_Fc=lambda e, t: 1.0)
     f = R.finding7(burst)
     assert f.verdict == R.NOT_SUPPORTED and "median 1%" in f.value
-    # E_n_end / E_t_end (the end of the run), when present, are the denominator
-    late = table(E_n_end=lambda e, t: 1000.0, E_t_end=lambda e, t: 1000.0)
+    # the denominator is the failure's energies (at the split), not the end of a tail run for the pictures
+    tail = table(E_n_end=lambda e, t: 1000.0, E_t_end=lambda e, t: 1000.0)
+    assert verdict(7, tail) == R.SUPPORTED
+    late = table(E_n=lambda e, t: 1000.0, E_t=lambda e, t: 1000.0)
     assert verdict(7, late) == R.NOT_SUPPORTED
 
 

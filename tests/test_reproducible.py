@@ -28,7 +28,7 @@ from rockcd.core.sample import load_or_generate_sample
 
 # The default case (`rockcd run`: eta 1, 400 cells, seed 1, theta 0) on every x86-64 machine. Regenerate after a deliberate change: python benchmarks/digests.py (its 'sample' and 'summary' lines).
 DEFAULT_SAMPLE_SHA256 = "709c8a53d42d5763452066fcff6e72bb683e4c190bf61cc7e1acf822ae2da2f0"
-DEFAULT_CASE = {"F_c": 27598.18122524795, "sweeps": 37865, "steps": 175}
+DEFAULT_CASE = {"F_c": 27598.18122524795, "sweeps": 38865, "steps": 170}
 
 # glibc's libm without its FMA/AVX2 variants (the names of glibc >= 2.33, then of older ones)
 GLIBC_SSE2 = "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX2_Usable,-FMA_Usable"

@@ -71,6 +71,7 @@ def _golden_run(variant="nsgs"):
 GOLDEN = {1: {"nsgs": "1795506dfc07f86d0064edf7e658209e16a18da48156092a6d872a79bf916a3f",
              "nsgs+momentum": "feb85730d3ae0faf8e42fd05810342c6c6a08c8a3929df64d04944123a3e1317"}}
 GOLDEN[2] = GOLDEN[1]   # version 2 changed how a run is read (every step), not the solver's numbers
+GOLDEN[3] = GOLDEN[1]   # version 3 solves every step up to the split to solver.tol (the run's sweep cap), not the solver
 
 
 @pytest.mark.parametrize("variant", ["nsgs", "nsgs+momentum"])

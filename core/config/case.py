@@ -21,7 +21,7 @@ from rockcd.core.config.schema import (_CASE_SCALARS, _METHOD_SPEC, _RULES, CASE
 # config give other results (the solver's numerics: tests/test_solver_methods.py GOLDEN is keyed
 # by it; or the reading of the summary in rockcd.core.measure). It enters every case's hash, so a
 # sweep resumed after such a change recomputes its cases rather than serving the old numbers.
-RESULTS_VERSION = 2
+RESULTS_VERSION = 3
 
 
 def _canonical_json(d: Any) -> str:

@@ -90,7 +90,8 @@ class LoadingConfig(_Section):
         lo=0.0, lo_open=True, nullable=True, null_doc="the sample's mass")
     gravity: bool = _spec("bool", False, "apply gravity (9.81 m/s^2, downwards) to the cells and platen")
     post_failure: float = _spec(
-        "float", 0.05, "keep running after failure for this fraction of the failure time t_c", lo=0.0)
+        "float", 0.0, "a tail for the pictures: keep running, past the step the failure's energies are read "
+        "at, for this fraction of the steps to the collapse (docs/run.md, 'Failure')", lo=0.0)
     max_time: float | None = _spec("float", None, "stop the run at this simulated time (to one step)", unit="s",
                                    lo=0.0, lo_open=True, nullable=True,
                                    null_doc="20 times the expected failure time, within max_steps")
@@ -118,7 +119,8 @@ class SolverConfig(_Section):
     tol: float = _spec("float", SOLVER_DEFAULTS["tol"], "NSGS convergence tolerance (Quad norm)", lo=0.0, lo_open=True)
     max_sweeps: int = _spec("int", SOLVER_DEFAULTS["max_sweeps"], "cap on NSGS sweeps per step", lo=1)
     post_failure_sweeps: int | None = _spec(
-        "int", 300, "cap on NSGS sweeps per step once the collapse is detected (F_c is known by then)",
+        "int", 300, "cap on NSGS sweeps per step in the tail of loading.post_failure, once every reported "
+        "number is read (the steps before it are solved to solver.tol)",
         lo=1, nullable=True, null_doc="max_sweeps")
     shuffle: bool = _spec("bool", False, "visit the contacts in a seeded random order, drawn anew each step")
     order_seed: int = _spec("int", 0, "seed of the contact order when shuffle is on", lo=0, hi=_SEED_MAX)

@@ -310,16 +310,14 @@ def finding6(df: pd.DataFrame) -> Finding:
 
 
 def _energy_shares(df: pd.DataFrame) -> pd.DataFrame:
-    """df + E_t_over_E_n and share_before_tc (E at F_c / E at the end of the run; E_n_end, E_t_end when the
-    case files have them, else E_n, E_t)."""
+    """df + E_t_over_E_n and share_before_tc (E at F_c / the failure's energies E_n + E_t, read at the split:
+    not at the end of the run, so that a tail run for the pictures, loading.post_failure, moves no verdict)."""
     d = df.copy()
     if d.empty:
         return d.assign(E_t_over_E_n=pd.Series(dtype=float), share_before_tc=pd.Series(dtype=float))
     nan = pd.Series(np.nan, index=d.index)
     e_n, e_t = d.get("E_n", nan).astype(float), d.get("E_t", nan).astype(float)
-    end_n = d["E_n_end"].astype(float).fillna(e_n) if "E_n_end" in d else e_n
-    end_t = d["E_t_end"].astype(float).fillna(e_t) if "E_t_end" in d else e_t
-    tot = end_n + end_t
+    tot = e_n + e_t
     at_c = d.get("E_n_at_Fc", nan).astype(float) + d.get("E_t_at_Fc", nan).astype(float)
     d["E_t_over_E_n"] = (e_t / e_n.where(e_n > 0)).astype(float)
     d["share_before_tc"] = (at_c / tot.where(tot > 0)).astype(float)
@@ -327,7 +325,7 @@ def _energy_shares(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def finding7(df: pd.DataFrame) -> Finding:
-    rule = (f"share of the energy consumed before t_c, (E_n + E_t at F_c) / (E_n + E_t at the end of the run), "
+    rule = (f"share of the energy consumed before t_c, (E_n + E_t at F_c) / (E_n + E_t of the failure, at the split), "
             f"median over the cases, must be ≥ {F7_MIN_BEFORE:g}; a share near 0 means the bonds break in a burst "
             "at/after t_c")
     d = _energy_shares(df).dropna(subset=["share_before_tc"])
