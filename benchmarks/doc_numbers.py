@@ -280,14 +280,17 @@ def block_runs() -> str:
 
 def block_size_cost() -> str:
     rows = [r for r in bounded() if r["tighten"] == 1]
-    out = "| loading | " + " | ".join(f"{num(r['cells'])} cells" for r in rows if r["mode"] == "velocity") + \
-        " | growth |\n|---|" + "---|" * (1 + sum(r["mode"] == "velocity" for r in rows)) + "\n"
+    sizes = sorted({r["cells"] for r in rows})
+    out = "| loading | " + " | ".join(f"{num(n)} cells" for n in sizes) + " | growth |\n|---|" + "---|" * (1 + len(sizes)) + "\n"
     for mode in ("velocity", "force"):
-        g = [r for r in rows if r["mode"] == mode]
+        g = {r["cells"]: r for r in rows if r["mode"] == mode}
         if not g:
             continue
-        cells = " | ".join(f"{r['cpu_s']:.0f} s ({num(r['sweeps'] / r['steps'])} sweeps/step)" for r in g)
-        out += f"| {MODE[mode]} | {cells} | N^{growth([r['cells'] for r in g], [r['cpu_s'] for r in g]):.2f} |\n"
+        cells = " | ".join(f"{g[n]['cpu_s']:.0f} s ({num(g[n]['sweeps'] / g[n]['steps'])} sweeps/step)" if n in g else "–"
+                           for n in sizes)
+        have = sorted(g)
+        exp = f"N^{growth(have, [g[n]['cpu_s'] for n in have]):.2f}" if len(have) > 1 else "–"
+        out += f"| {MODE[mode]} | {cells} | {exp} |\n"
     return out + f"\nCPU time of one run, the stopping table's runs (docs/accuracy.md); machine: {machine_of(rows)}, " \
         f"{date_of(rows)}.\n"
 
@@ -467,6 +470,9 @@ def block_expect() -> str:
     b = bounded()
     v400 = next(x for x in b if x["cells"] == 400 and x["mode"] == "velocity" and x["tighten"] == 1)
     sizes = ", ".join(num(c) for c in sorted({x["cells"] for x in b}))
+    vsizes = ", ".join(num(c) for c in sorted({x["cells"] for x in b if x["mode"] == "velocity"}))
+    if vsizes != sizes:
+        sizes += f" (the velocity test at {vsizes})"
     def worst(k: str, mode: str) -> float:
         return max(abs(x[k]) for x in b if x["mode"] == mode and x["tighten"] == 1 and math.isfinite(x[k]))
 
