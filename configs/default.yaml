@@ -61,6 +61,8 @@ loading:
   platen_mass: null
   # apply gravity (9.81 m/s^2, downwards) to the cells and platen. Allowed: true or false
   gravity: false
+  # run on to the split, where the failure's energies are read; false: stop once the collapse is established (a strength study: E_n, E_t, E_c and the broken-bond counts are then not reported; docs/run.md, 'Failure'). Allowed: true or false
+  energies: true
   # a tail for the pictures: keep running, past the step the failure's energies are read at, for this fraction of the steps to the collapse (docs/run.md, 'Failure'). Allowed: float >= 0.0
   post_failure: 0.0
   # stop the run at this simulated time (to one step) [s]. Allowed: float > 0.0, or null; null: 20 times the expected failure time, within max_steps

@@ -270,6 +270,11 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch,
     w_scale = max(abs(row_m[col["W_ext"]]), 1e-300)
     bt, bs = broken_points(bonds_split)
     E_n, E_t = float(row_f[col["E_n"]]), float(row_f[col["E_t"]])
+    W_n, W_t = float(row_f[col["W_n"]]), float(row_f[col["W_t"]])
+    if not cfg.loading.energies and t_split is None:
+        # a strength alone: the run stopped before the split, so the failure's energies were not reached
+        E_n = E_t = W_n = W_t = math.nan
+        bt = bs = None
     s = {
         **yld,
         **peak,
@@ -280,8 +285,8 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch,
         "E_t_at_Fc": float(row_c[col["E_t"]]),
         "E_n_end": float(last[col["E_n"]]),
         "E_t_end": float(last[col["E_t"]]),
-        "W_n": float(row_f[col["W_n"]]),
-        "W_t": float(row_f[col["W_t"]]),
+        "W_n": W_n,
+        "W_t": W_t,
         "Z_star": 2.0 * float(row_c[col["n_intact_bonds"]]) / n_cells,
         "broken_traction": bt,
         "broken_shear": bs,

@@ -117,5 +117,6 @@ def test_the_order_is_part_of_a_case_and_the_thread_count_is_not():
 
     d = with_input_digests(interleave.to_dict())
     del d["solver"]["order"], d["output"]["progress"]
+    del d["loading"]["energies"]   # added later still, at the value that computes what cases computed before
     d["results_version"] = RESULTS_VERSION
     assert interleave.hash() == hashlib.sha256(_canonical_json(d).encode()).hexdigest()[:16]

@@ -86,7 +86,7 @@ def test_generated_files_are_up_to_date():
 DOCUMENTED_KEYS = {
     "sample": ("file", "eta", "n_cells", "bond_length", "exact_cells", "diameter", "seed", "lloyd_tol", "density"),
     "material": ("cn", "ct", "gamma", "delta_c", "mu", "mu_wall", "mohr_coulomb", "softening"),
-    "loading": ("theta", "mode", "force_rate", "velocity", "velocity_ramp", "platen_mass", "gravity", "post_failure",
+    "loading": ("theta", "mode", "force_rate", "velocity", "velocity_ramp", "platen_mass", "gravity", "energies", "post_failure",
                 "max_time", "max_steps", "max_travel", "yield_offset", "failure_speed"),
     "solver": ("h", "tol", "max_sweeps", "post_failure_sweeps", "shuffle", "order_seed", "order", "tol_ref_cells",
                "acceleration"),

@@ -72,6 +72,22 @@ def test_without_a_tail_the_run_ends_where_its_energies_are_read(reference):
     assert s["E_n_end"] == s["E_n"] and s["E_t_end"] == s["E_t"]
 
 
+# what a strength-only run (loading.energies false) does not reach: the split and what is read there
+ENERGY_KEYS = {"E_n", "E_t", "Ec_over_2gamma_d", "W_n", "W_t", "broken_traction", "broken_shear", "t_split",
+               "energy_residual", "energy_residual_ratio"}
+
+
+@pytest.mark.parametrize("mode", ["velocity", "force"])
+def test_a_strength_only_run_stops_at_the_collapse_and_reports_the_same_strengths(mode):
+    full = summary(f"loading.mode={mode}")
+    quick = summary(f"loading.mode={mode}", "loading.energies=false")
+    assert set(same(full, quick)) <= ENERGY_KEYS | TAIL_KEYS   # F_c, sigma_y, t_c, Z*, flags: the same bits
+    assert load_case(None, ["loading.energies=false"]).hash() != load_case(None, []).hash()
+    if quick["t_split"] is None:   # stopped before the split: no energies of the failure, not a wrong one
+        assert quick["steps"] < full["steps"]
+        assert math.isnan(quick["Ec_over_2gamma_d"]) and quick["broken_traction"] is None
+
+
 def test_the_stored_series_keeps_every_kth_step_and_the_last(tmp_path):
     r = run_case(load_case(None, TINY + ["output.record_every=7"]))
     col = r.columns.index("time")

@@ -291,3 +291,18 @@ def test_a_worker_refuses_a_case_whose_sample_file_changed_since_it_was_planned(
     assert res["status"] == "error" and not path.exists()
     assert res["error"] == (f"InputChanged: sample.file {samp} changed since the sweep planned this case: it now "
                             f"holds {_digest(samp)}; run the sweep again to compute the cases of its content")
+
+
+def test_a_strength_only_sweep_reports_its_findings_without_the_energies(tmp_path):
+    from rockcd.cli.sweep import report
+
+    cfg = load_sweep(CI, ["grid.product.sample.eta=[1]", "loading.energies=false"])
+    cfg = with_execution(cfg, out_dir=str(tmp_path / "strength"))
+    rep = run_sweep(cfg, n_jobs=1, progress=False)
+    assert rep.counts["done"] == 2 and rep.counts["failed"] == 0, rep.text()
+    res = CliRunner().invoke(report, [str(tmp_path / "strength")])
+    assert res.exit_code == 0, res.output
+    found = {f["number"]: f for f in json.loads((tmp_path / "strength" / "report" / "findings.json").read_text())["findings"]}
+    # the strength findings are judged; the energy findings say they have no data rather than a wrong verdict
+    assert found[1]["verdict"] != "not enough data"
+    assert found[6]["verdict"] == found[7]["verdict"] == "not enough data"

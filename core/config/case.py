@@ -151,7 +151,7 @@ class CaseConfig:
 
 
 # key -> the value at which results are those of the code before the key was added
-_LATER_KEYS = {"solver.order": "interleave"}
+_LATER_KEYS = {"solver.order": "interleave", "loading.energies": True}
 
 
 def load_case(path: str | Path | None = None, overrides: Sequence[str] | Mapping[str, Any] = ()) -> CaseConfig:

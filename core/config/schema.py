@@ -89,6 +89,10 @@ class LoadingConfig(_Section):
         "float", _prov("loading.platen_mass"), "mass of the driven top platen", unit="kg/m",
         lo=0.0, lo_open=True, nullable=True, null_doc="the sample's mass")
     gravity: bool = _spec("bool", False, "apply gravity (9.81 m/s^2, downwards) to the cells and platen")
+    energies: bool = _spec(
+        "bool", True, "run on to the split, where the failure's energies are read; false: stop once the collapse is "
+        "established (a strength study: E_n, E_t, E_c and the broken-bond counts are then not reported; docs/run.md, "
+        "'Failure')")
     post_failure: float = _spec(
         "float", 0.0, "a tail for the pictures: keep running, past the step the failure's energies are read "
         "at, for this fraction of the steps to the collapse (docs/run.md, 'Failure')", lo=0.0)
