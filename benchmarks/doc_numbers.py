@@ -358,7 +358,11 @@ def block_yade() -> str:
         f"| {num(r['size'])} | {num(r['yade_spheres'])} / {num(r['yade_bonds'])} | {r['yade_sigma_c_over_Cn']:.3f} | "
         f"{r['yade_run_s']:.2f} | {num(r['rockcd_cells'])} / {num(r['rockcd_bonds'])} | "
         f"{r['rockcd_sigma_c_over_Cn']:.3f} | {r['rockcd_run_s']:.2f} | {r['ratio_run_s']:.2f} |\n" for r in rows)
-    return head + body + (f"\nMedians of {rows[0]['repeats']:.0f} runs of each code, alternating; machine: "
+    reps = sorted({int(r["repeats"]) for r in rows}, reverse=True)
+    runs_ = " / ".join(f"{k}" for k in reps)
+    sizes_ = " / ".join(", ".join(num(r["size"]) for r in rows if int(r["repeats"]) == k) for k in reps)
+    said = f"{runs_} runs of each code ({sizes_} cells)" if len(reps) > 1 else f"{reps[0]} runs of each code"
+    return head + body + (f"\nMedians of {said}, alternating; machine: "
                           f"{machine_of(rows)}, {date_of(rows)}; load average {rows[0]['load_start']:.1f} at the start.\n")
 
 
