@@ -5,15 +5,17 @@
 #   bash benchmarks/remeasure.sh [STAGE ...]        # default: every stage, in this order
 #   python benchmarks/doc_numbers.py --write
 #
-# Stages (about 2 h 30 min in all on the project's 2-core AMD EPYC VM, most of it the 6,400-cell runs):
-#   studies   the paper's studies, timed as a user runs them (docs/paper_study.md)       ~20 min
-#   runs      one test at 400 and 1,600 cells, 3 repeats (docs/benchmarks.md)           ~5 min
-#   runs6400  one test at 6,400 cells (docs/benchmarks.md)                              ~18 min
-#   banded    the banded sweep's whole runs at 1,600 and 6,400 cells (docs/solver.md)   ~15 min
-#   accuracy  time step and rate, contact orders at 400 cells, gravity, travel limit   ~12 min
-#   orders6400  contact orders at 6,400 cells under the force ramp (docs/accuracy.md)   ~12 min
-#   stopping  the stopping table, 400 to 6,400 cells with its tighter runs              ~60 min
-#   yade      YADE side by side at 300, 1,000 and 3,000 cells (needs python3-yade)      ~10 min
+# Stages (about 6 h in all on the project's 2-core AMD EPYC VM at results version 3, most of it 6,400 cells):
+# (times from the runs of 2026-12-22; the stopping stage's 6,400-cell velocity pair was not run then: guessed
+#  at twice its version-2 CPU time, like the runs it was)
+#   studies   the paper's studies, timed as a user runs them (docs/paper_study.md)       ~25 min
+#   runs      one test at 400 and 1,600 cells, 3 repeats (docs/benchmarks.md)           ~6 min
+#   runs6400  one test at 6,400 cells (docs/benchmarks.md)                              ~40 min
+#   banded    the banded sweep's whole runs at 1,600 and 6,400 cells (docs/solver.md)   ~30 min
+#   accuracy  time step and rate, contact orders at 400 cells, gravity, travel limit   ~15 min
+#   orders6400  contact orders at 6,400 cells under the force ramp (docs/accuracy.md)   ~30 min
+#   stopping  the stopping table, 400 to 6,400 cells with its tighter runs              ~3 h
+#   yade      YADE side by side at 300, 1,000 and 3,000 cells (needs python3-yade)      ~20 min
 #
 # Benchmarks time: run nothing else on the machine meanwhile. Pairs of runs that the docs quote side by
 # side go two at a time (one per core); a timed run of its own goes alone. Logs: $OUT (default

@@ -241,7 +241,7 @@ class FailureDetector:
                 self.window_step = int(steps[int(np.argmax(past))])
         # the measured part ends at the split (where the energies are read) or, for a strength alone
         # (loading.energies false), as soon as the collapse and the F_c window past it are solved
-        split = self.split_step if L.energies else (self.window_step if self.split_step is None else self.split_step)
+        split = self.window_step if self.split_step is None and not L.energies else self.split_step
         if self.measured_step is None and split is not None and self.window_step is not None:
             self.measured_step = max(split, self.window_step)
             self.end_step = self.measured_step + int(math.ceil(L.post_failure * self.fail_step))

@@ -237,7 +237,8 @@ def summarize(cfg, sample, scene, columns, series, stats, bonds_split, *, watch,
     ``watch`` is the run's FailureDetector (its collapse, split and dead
     weight); tol_used the Quad tol the steps stopped at (the solver
     settings' tol: solver.tol, or its size-aware scaling); cap_step the step
-    after which the sweep cap dropped (the tail's, past every number read here but the ``_end`` ones); settled whether a gravity run's sample
+    after which the sweep cap dropped (the tail's: past every number read
+    here but the ``_end`` ones); settled whether a gravity run's sample
     settled under its weight (None: no gravity); stopped why the run ended
     early after the collapse (a divergence once the fragments fly), if it did."""
     col = {c: k for k, c in enumerate(columns)}
