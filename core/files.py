@@ -31,6 +31,8 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import h5py
 
+from rockcd.core.interrupt import held
+
 
 STALE_TMP_S = 300.0   # a sibling temporary file older than this is a leftover of a killed writer
 
@@ -94,23 +96,38 @@ def atomic_path(path, make_dirs: bool = True, what: str = "file") -> Iterator[Pa
     parent = path.parent if str(path.parent) else Path(".")
     tmp = None
     try:
-        if make_dirs:
-            parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
-        os.close(fd)
-    except OSError as exc:
-        raise OutputError(exc.errno, f"{path}: cannot write the {what}: {_why(exc)}") from None
-    try:
+        # a signal (Ctrl-C, a sweep's SIGTERM) waits while the temporary file is made, moved or removed
+        with held():
+            try:
+                if make_dirs:
+                    parent.mkdir(parents=True, exist_ok=True)
+                fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
+                os.close(fd)
+            except OSError as exc:
+                raise OutputError(exc.errno, f"{path}: cannot write the {what}: {_why(exc)}") from None
         yield Path(tmp)
-        os.chmod(tmp, file_mode())
-        os.replace(tmp, path)
+        with held():
+            os.chmod(tmp, file_mode())
+            os.replace(tmp, path)
     except BaseException as exc:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
+        if tmp is not None:
+            with held(), contextlib.suppress(OSError):
+                os.unlink(tmp)
         if isinstance(exc, OSError) and not isinstance(exc, OutputError):
             raise OutputError(exc.errno, f"{path}: cannot write the {what}: {_why(exc)}") from None
         raise
     _remove_stale_siblings(path)
+
+
+def remove_temp_files(folder) -> list[str]:
+    """Remove every .*.tmp file directly in ``folder`` (none may have a live writer: the caller knows
+    that its writers are gone); returns the names removed."""
+    gone = []
+    for p in Path(folder).glob(".*.tmp"):
+        with contextlib.suppress(OSError):
+            p.unlink()
+            gone.append(p.name)
+    return gone
 
 
 def write_bytes_atomic(path, data, make_dirs: bool = True, what: str = "file") -> Path:

@@ -16,6 +16,13 @@ signal raises at once, as before, and is raised again at the next safe point
 should that first raise have been lost. A second Ctrl-C always raises at
 once (the user insists).
 
+A file being written and moved into place (:func:`held`, which
+rockcd.core.files.atomic_path uses) is cut by no signal: one arriving there
+waits for the block's end, then acts as it would have. Else a signal landing
+between the temporary file's creation and the code that removes it on an
+exception left the file behind (seen on a sweep stopped by SIGTERM: a
+``.index.csv.*.tmp`` in the results folder).
+
 The handler is installed for the duration of the outermost
 :func:`interrupt_guard` or :func:`protected` block, in the main thread only
 (elsewhere nothing changes), and the previous handler is put back after.
@@ -27,9 +34,9 @@ import contextlib
 import signal
 import threading
 
-__all__ = ["interrupt_guard", "protected", "checkpoint", "pending"]
+__all__ = ["interrupt_guard", "protected", "held", "checkpoint", "pending"]
 
-_state = {"installed": 0, "depth": 0, "pending": None}
+_state = {"installed": 0, "depth": 0, "pending": None, "hold": 0, "raise_held": False}
 
 
 def pending() -> int | None:
@@ -47,6 +54,34 @@ def _handler(signum, frame):
     again = _state["pending"] is not None and signum == signal.SIGINT
     _state["pending"] = signum
     if again or _state["depth"] == 0:
+        if _state["hold"]:
+            _state["raise_held"] = True   # raised when the held block ends
+            return
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def held():
+    """A short block no signal may cut (a file written and moved into place).
+
+    A signal arriving inside it is recorded; when the block ends it raises
+    KeyboardInterrupt if it would have raised at once (outside a protected
+    block, or a second Ctrl-C), and otherwise waits for the next checkpoint.
+    Nothing is raised over an exception leaving the block. Off the main thread,
+    or with no guard installed, the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _state["hold"] += 1
+    try:
+        yield
+    finally:
+        _state["hold"] -= 1
+        due = _state["hold"] == 0 and _state["raise_held"]
+        if _state["hold"] == 0:
+            _state["raise_held"] = False
+    if due:
         raise KeyboardInterrupt
 
 

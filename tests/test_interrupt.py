@@ -104,3 +104,40 @@ def test_a_run_interrupted_mid_way_stops_between_chunks():
     assert time.perf_counter() - t0 < 1.5   # the whole default case takes ~2 s with its sample: it stopped early
     assert err.traceback[-1].name == "checkpoint"   # raised at a safe point, not wherever the signal fell
     assert interrupt.pending() is None
+
+
+def test_a_signal_inside_held_raises_when_the_block_ends():
+    done = []
+    with interrupt_guard():
+        with pytest.raises(KeyboardInterrupt):
+            with interrupt.held():
+                _sigint()
+                done.append("after the signal")   # outside protected a signal raised at once before
+        assert done == ["after the signal"]
+    with pytest.raises(KeyboardInterrupt):
+        with protected():                          # inside protected it waits for the checkpoint, as before
+            with interrupt.held():
+                _sigint()
+            done.append("protected")
+    assert done == ["after the signal", "protected"]
+
+
+def test_a_signal_between_a_temporary_file_and_its_cleanup_leaves_no_file(tmp_path, monkeypatch):
+    # SIGTERM on a sweep landed after mkstemp made the index's temporary file and before the code
+    # that removes it on an exception: a .index.csv.*.tmp was left in the results folder
+    import tempfile
+
+    from rockcd.core.files import atomic_write_text
+
+    real = tempfile.mkstemp
+
+    def mkstemp_then_signal(*a, **kw):
+        out = real(*a, **kw)
+        _sigint()
+        return out
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_signal)
+    with interrupt_guard():
+        with pytest.raises(KeyboardInterrupt):
+            atomic_write_text(tmp_path / "index.csv", "a\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

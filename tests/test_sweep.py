@@ -306,3 +306,19 @@ def test_a_strength_only_sweep_reports_its_findings_without_the_energies(tmp_pat
     # the strength findings are judged; the energy findings say they have no data rather than a wrong verdict
     assert found[1]["verdict"] != "not enough data"
     assert found[6]["verdict"] == found[7]["verdict"] == "not enough data"
+
+
+def test_a_sweep_removes_what_a_killed_worker_left_half_written(tmp_path):
+    # a worker killed (SIGKILL) mid-write on a stop leaves its case file's temporary file: the sweep,
+    # once its workers are gone, removes it rather than leaving it for 5 minutes
+    res = tmp_path / "res"
+    for folder in ("cases", "errors"):
+        (res / folder).mkdir(parents=True)
+        (res / folder / ".theta_0.h5.k1ll3d.tmp").write_bytes(b"half")
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({
+        "sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+        "grid": {"product": {"loading.theta": [0.0]}}, "execution": {"n_jobs": 1, "out_dir": str(res)}}))
+    cfg = load_sweep(tmp_path / "s.yaml")
+    run_sweep(cfg, progress=False)
+    assert sorted(p.name for p in res.rglob(".*.tmp")) == []
+    assert len(list((res / "cases").glob("*.h5"))) == 1

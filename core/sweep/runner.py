@@ -14,7 +14,7 @@ from joblib.externals.loky.process_executor import TerminatedWorkerError
 
 from rockcd.core.config import ConfigError, Issue, SweepConfig
 from rockcd.core.config.inputs import pinned_digests
-from rockcd.core.files import atomic_write_text
+from rockcd.core.files import atomic_write_text, remove_temp_files
 from rockcd.core.progress import Progress
 from rockcd.core.sweep.inputs import changed_inputs, digests_of, read_samples, replanned
 from rockcd.core.sweep.status import CaseStatus, SweepReport
@@ -139,6 +139,11 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
         bar.close()
         if report.interrupted or report.aborted:
             _collect_unreported(todo, out_dir)
+        if jobs and not (ex.backend == "dask" and ex.scheduler):
+            # the local workers are gone (finished, or killed and joined on a stop): a temporary file in
+            # their folders is one a killed worker left mid-write
+            for folder in ("cases", "errors"):
+                remove_temp_files(out_dir / folder)
         write_index(out_dir, statuses)
 
 
