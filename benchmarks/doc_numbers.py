@@ -389,12 +389,16 @@ LAW_DESIGNS = {
     "five sample seeds a point (in parentheses: the share of seed resamples that agree)": {
         "configs/paper_replicates.yaml": "rectangular (the paper's)",
         "configs/paper_linear_replicates.yaml": "linear softening"},
+    "under the paper's force ramp, one sample a point (docs/paper_study.md, \"The brittle limit\")": {
+        "configs/paper_force.yaml": "rectangular, δ_c = 10 mm (the paper's)",
+        "configs/paper_force_brittle.yaml": "brittle limit, δ_c = 0.1 mm"},
 }
 # the studies of another law than the paper's: their verdicts are shown by block_laws only
 LAW_STUDIES = {c: law for design in LAW_DESIGNS.values() for c, law in design.items()
                if not law.startswith("rectangular")}
 # studies whose verdicts no table shows: their strengths are not physics (docs/accuracy.md, "Mohr-Coulomb bonds")
-UNJUDGED_STUDIES = {"configs/paper_mohr_coulomb.yaml"}
+UNJUDGED_STUDIES = {"configs/paper_mohr_coulomb.yaml",
+                    "configs/brittle_limit.yaml"}   # not the paper's grid: one case at five delta_c
 
 
 def _verdict_pair(g: list[dict], n: int) -> tuple[dict, dict]:
@@ -422,7 +426,8 @@ def block_verdicts() -> str:
     from rockcd.core.report.findings import FINDING_TEXT
 
     rows = [r for r in newest(read("verdicts.csv"), "config")
-            if r["config"] not in LAW_STUDIES and r["config"] not in UNJUDGED_STUDIES]
+            if r["config"] not in LAW_STUDIES and r["config"] not in UNJUDGED_STUDIES
+            and not r["config"].startswith("configs/resolution_")]   # shown by block_resolution
     out = ""
     for config in dict.fromkeys(r["config"] for r in rows):
         g = [r for r in rows if r["config"] == config]
@@ -463,6 +468,77 @@ def block_laws() -> str:
             if c in LAW_STUDIES and g:
                 out += f"The numbers behind the verdicts of `{c}` ({studies[c]}):\n\n" + _verdict_numbers(g) + "\n"
     return out + f"Machine: {machine_of(used)}, {date_of(used)}.\n"
+
+
+def block_brittle() -> str:
+    """The brittle limit: the default case's strengths as delta_c falls, both loadings, two tolerances."""
+    rows = newest(read("brittle_limit.csv"), "study")
+    rows = sorted(rows, key=lambda r: (r["mode"], -r["delta_c"], -r["tol"]))
+    head = ("| loading | δ_c [mm] | tol | σ_y/C_n | σ_c/C_n | travel at F_c / δ_c | t_c [s] | steps | sweeps | flags |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n")
+    f = lambda x: "NaN" if not math.isfinite(x) else f"{x:.3f}"  # noqa: E731
+    body = "".join(
+        f"| {r['mode']} | {1000 * r['delta_c']:g} | {r['tol']:.2g} | {f(r['sigma_y_over_Cn'])} | "
+        f"{f(r['sigma_c_over_Cn'])} | {r['disp_c'] / r['delta_c']:.2f} | {r['t_c']:.3f} | {num(r['steps'])} | "
+        f"{num(r['sweeps'])} | {str(r['flags']).replace(';', ', ') or '–'} |\n" for r in rows)
+    return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+RESOLUTION_FINDINGS = (1, 2, 3)   # the strength findings the resolution study judges
+
+
+def _resolution_point(r: dict) -> tuple:
+    return (r["ref_cells"], r["diameter"])
+
+
+def block_resolution() -> str:
+    """The paper's procedure at resolution: mean sigma_y, sigma_c (95 % interval over seeds) against the
+    reference cell count and the disc size, per loading, and findings 1-3 judged at each resolution."""
+    from rockcd.core.report.findings import FINDING_TEXT
+    from rockcd.core.report.stats import mean_interval
+
+    rows = newest(read("resolution.csv"), "study")
+    out = ""
+    for mode in ("force", "velocity"):
+        g = [r for r in rows if r["mode"] == mode]
+        if not g:
+            continue
+        points = sorted({_resolution_point(r) for r in g}, key=lambda x: (x[1], x[0]))
+        label = {pt: f"{num(pt[0])} cells" + ("" if pt[1] == 1 else f", d = {pt[1]:g} m") for pt in points}
+        out += (f"{'Force ramp (the paper' + chr(39) + 's loading)' if mode == 'force' else 'Constant platen speed'}: "
+                "mean over seeds ± the 95 % interval of the mean (seeds)\n\n| η | θ | "
+                + " | ".join(f"{label[pt]}: σ_y/C_n | σ_c/C_n" for pt in points) + " |\n|---|---|"
+                + "---|---|" * len(points) + "\n")
+        for eta, theta in sorted({(r["eta"], r["theta"]) for r in g}):
+            cells = []
+            for pt in points:
+                sub = [r for r in g if _resolution_point(r) == pt and r["eta"] == eta and r["theta"] == theta]
+                for k in ("sigma_y_over_Cn", "sigma_c_over_Cn"):
+                    n, m, _, h = mean_interval([r[k] for r in sub])
+                    low = sum(1 for r in sub if k == "sigma_c_over_Cn" and str(r["sigma_c_censored"]) == "True")
+                    cells.append("–" if not n else f"{m:.3f}" + (f" ± {h:.3f}" if math.isfinite(h) else "")
+                                 + f" ({n})" + (f", {low} lower bounds" if low else ""))
+            out += f"| {eta:g} | {theta:g}° | " + " | ".join(cells) + " |\n"
+        out += "\n"
+    verdicts = newest(read("verdicts.csv"), "config")
+    studies = {r["study"]: r for r in rows}
+    lines = []
+    for name, r in sorted(studies.items(), key=lambda kv: (kv[1]["mode"], kv[1]["diameter"], kv[1]["ref_cells"])):
+        v = [x for x in verdicts if x["config"] == f"configs/{name}.yaml"]
+        if not v:
+            continue
+        parts = []
+        for n in RESOLUTION_FINDINGS:
+            y, c = _verdict_pair(v, n)
+            parts.append(f"{n}: σ_y {y['verdict']}{_support(y)}, σ_c {c['verdict']}{_support(c)}")
+        lines.append(f"- `configs/{name}.yaml` ({r['mode']}, {num(r['ref_cells'])} cells, d = {r['diameter']:g} m): "
+                     + "; ".join(parts))
+    if lines:
+        out += ("Findings " + ", ".join(str(n) for n in RESOLUTION_FINDINGS) + " judged at each resolution (in "
+                "parentheses: the share of seed resamples that agree; "
+                + "; ".join(f"{n}: {FINDING_TEXT[n]}" for n in RESOLUTION_FINDINGS) + "):\n\n"
+                + "\n".join(lines) + "\n\n")
+    return out + f"Machine: {machine_of(rows)}, {date_of(rows)}.\n"
 
 
 def minutes(s: float) -> str:
@@ -539,6 +615,8 @@ BLOCKS = {
     "mesh": block_mesh,
     "verdicts": block_verdicts,
     "laws": block_laws,
+    "brittle": block_brittle,
+    "resolution": block_resolution,
 }
 
 

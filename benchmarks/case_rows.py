@@ -1,0 +1,60 @@
+"""One row per case of finished studies, for the docs' tables of studies that are not the paper's grid
+(the brittle limit, the resolution study): appended to benchmarks/results/NAME.csv with the machine,
+the date and the study, which benchmarks/doc_numbers.py aggregates (means and intervals over seeds).
+
+    python benchmarks/case_rows.py /work/remeasure/r_brittle_limit --csv brittle_limit.csv
+    python benchmarks/case_rows.py results/resolution_* --csv resolution.csv
+
+A study's rows replace the rows of the same study from an earlier date (doc_numbers reads the newest).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+from _results import RESULTS, append_rows, machine
+
+from rockcd.core.report.load import load_results
+
+COLUMNS = ("eta", "theta", "seed", "n_cells", "diameter", "sigma_y_over_Cn", "sigma_c_over_Cn", "sigma_c_censored",
+           "t_c", "disp_c", "disp_y", "Z_star", "steps", "sweeps", "wall_s", "tol_used")
+
+
+def rows_of(results_dir: str) -> list[dict]:
+    res = load_results(results_dir)
+    if res.df.empty:
+        raise SystemExit(f"{results_dir}: no readable case")
+    for p in res.problems:
+        print(f"left out: {p['case_id']}: {p['problem']}")
+    base = res.base
+    out = []
+    for r in res.df.to_dict("records"):
+        def cfg(key: str, default):
+            v = r.get(key)
+            return default if v is None or (isinstance(v, float) and math.isnan(v)) else v
+        row = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "study": res.name,
+               "ref_cells": base.sample.n_cells, "mode": cfg("loading.mode", base.loading.mode),
+               "delta_c": float(cfg("material.delta_c", base.material.delta_c or 2 * base.material.gamma
+                                    / base.material.cn)),
+               "tol": float(cfg("solver.tol", base.solver.tol))}
+        row.update({k: r.get(k) for k in COLUMNS})
+        row["flags"] = r.get("flags") if isinstance(r.get("flags"), str) else ""
+        out.append(row)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("results", nargs="+", help="results directories of finished sweeps")
+    ap.add_argument("--csv", required=True, help="file name under benchmarks/results/")
+    a = ap.parse_args()
+    rows = [row for d in a.results for row in rows_of(d)]
+    append_rows(RESULTS / a.csv, rows)
+    print(f"{len(rows)} rows from {len(a.results)} studies -> {RESULTS / a.csv}")
+
+
+if __name__ == "__main__":
+    main()
