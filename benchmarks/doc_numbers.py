@@ -541,6 +541,38 @@ def block_resolution() -> str:
     return out + f"Machine: {machine_of(rows)}, {date_of(rows)}.\n"
 
 
+SIZE_EFFECT = RESULTS / "size_effect" / "size_effect.csv"   # written by `rockcd size-effect ... --out`
+
+
+def block_size_effect() -> str:
+    """The two size-effect laws fitted over the resolution study's cell counts (rockcd size-effect)."""
+    with SIZE_EFFECT.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    fl = lambda x: float(x) if x not in ("", None) else math.nan  # noqa: E731
+
+    def iv(r, k):
+        v, lo, hi = fl(r[k]), fl(r[f"{k}_lo"]), fl(r[f"{k}_hi"])
+        if math.isnan(v):
+            return "–"
+        g = lambda x: "∞" if math.isinf(x) else f"{x:.3g}"  # noqa: E731
+        return f"{g(v)} [{g(lo)}, {g(hi)}]"
+
+    has_ratio = any(r.get("size_ratio") not in ("", None) for r in rows)
+    head = ("| loading | η | θ | strength | cases (sizes) | σ_∞/C_n [95 %] | n_b [95 %] | Weibull m [95 %] | "
+            + ("σ(d_large)/σ(d_small) at fixed cells [95 %] | " if has_ratio else "") + "lower bounds left out |\n"
+            + "|---|---|---|---|---|---|---|---|" + ("---|" if has_ratio else "") + "---|\n")
+    body = ""
+    for r in rows:
+        what = "σ_y" if r["strength"].startswith("sigma_y") else "σ_c"
+        ratio = ""
+        if has_ratio:
+            ratio = (f"{iv(r, 'size_ratio')} (d = {fl(r['d_large']):g} / {fl(r['d_small']):g} m, "
+                     f"{num(fl(r['ratio_ref_cells']))} cells) | " if r.get("size_ratio") not in ("", None) else "– | ")
+        body += (f"| {r['mode']} | {fl(r['eta']):g} | {fl(r['theta']):g}° | {what} | {r['n_cases']} ({r['n_sizes']}) | "
+                 f"{iv(r, 'sigma_inf')} | {iv(r, 'n_b')} | {iv(r, 'm')} | {ratio}{r['n_lower_bounds']} |\n")
+    return head + body
+
+
 def minutes(s: float) -> str:
     return f"{s:.0f} s" if s < 90 else f"{int(s // 60)} min {s % 60:02.0f} s"
 
@@ -617,6 +649,7 @@ BLOCKS = {
     "laws": block_laws,
     "brittle": block_brittle,
     "resolution": block_resolution,
+    "size-effect": block_size_effect,
 }
 
 

@@ -24,6 +24,7 @@ _COMMANDS = {
     "export": ("rockcd.cli.show", "export"),
     "sweep": ("rockcd.cli.sweep", "sweep"),
     "report": ("rockcd.cli.sweep", "report"),
+    "size-effect": ("rockcd.cli.sweep", "size_effect"),
     "limit": ("rockcd.cli.limit", "limit"),
     "bench": ("rockcd.cli.bench", "bench"),
     "export-fclib": ("rockcd.cli.fclib", "export_fclib"),

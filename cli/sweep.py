@@ -67,3 +67,36 @@ def report(results_dir):
 
 
 SHOWN_PROBLEMS = 10   # cases left out that `rockcd report` names on the terminal
+
+
+@click.command("size-effect")
+@click.argument("results_dirs", nargs=-1, required=True, type=click.Path(file_okay=False, exists=True))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="folder for size_points.csv, size_effect.csv and size_effect.png/.pdf")
+def size_effect(results_dirs, out_dir):
+    """Fit strength against size over finished sweeps of one grid at several cell counts (and diameters):
+    Bazant's size-effect law and Weibull's weakest link, with bootstrap intervals (docs/paper_study.md,
+    "At resolution")."""
+    import math
+
+    from rockcd.core.report.size_effect import size_effect as fit
+
+    with fail_cleanly():
+        written = fit(results_dirs, out_dir)
+        import pandas as pd
+
+        fits = pd.read_csv(written["fits"])
+
+    def iv(r, k, fmt="{:.3g}"):
+        v, lo, hi = r[k], r[f"{k}_lo"], r[f"{k}_hi"]
+        if not math.isfinite(v) and not (isinstance(v, float) and math.isinf(v)):
+            return "–"
+        return f"{fmt.format(v)} [{fmt.format(lo)}, {fmt.format(hi)}]"
+
+    click.echo("loading   eta  theta  strength  cases  sigma_inf/C_n [95 %]   n_b [95 %]          Weibull m [95 %]")
+    for r in fits.to_dict("records"):
+        what = "sigma_y" if r["strength"].startswith("sigma_y") else "sigma_c"
+        low = f"  ({r['n_lower_bounds']} lower bounds left out)" if r["n_lower_bounds"] else ""
+        click.echo(f"{r['mode']:<9} {r['eta']:>3g}  {r['theta']:>5g}  {what:<8}  {r['n_cases']:>5}  "
+                   f"{iv(r, 'sigma_inf'):<21} {iv(r, 'n_b'):<19} {iv(r, 'm')}{low}")
+    click.echo(f"written: {written['points']}, {written['fits']}, {written['figure']}")
