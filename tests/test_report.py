@@ -1,5 +1,6 @@
 """The report: each finding rule on synthetic tables with known answers; missing / corrupt case files."""
 
+import math
 import json
 from types import SimpleNamespace
 
@@ -111,6 +112,16 @@ def test_finding6_energies():
     f = R.finding6(table(Ec_over_2gamma_d=lambda e, t: float(e)))  # E_c grows with eta
     assert f.verdict == R.NOT_SUPPORTED and f.parts[0][1] is False
     assert verdict(6, table()[lambda d: d["eta"] == 1]) == R.NOT_ENOUGH
+
+
+def test_energy_findings_not_judged_on_a_strength_only_study():
+    # loading.energies: false reports the failure's energies only for the cases that split before the run
+    # stopped: a verdict on those alone would read the ones that split early, so 6 and 7 are not judged
+    few = table(E_n=lambda e, t: 40.0 if t == 0 else math.nan, E_t=lambda e, t: 60.0 if t == 0 else math.nan)
+    for n in (6, 7):
+        f = R.FINDINGS[n](few)
+        assert f.verdict == R.NOT_ENOUGH and "not measured in" in f.value and "loading.energies" in f.value
+    assert verdict(7, table()) == R.SUPPORTED   # every case measured: judged as before
 
 
 def test_finding7_progressive_consumption():

@@ -271,10 +271,27 @@ def finding5(df: pd.DataFrame) -> Finding:
     return _finding(5, parts, rule)
 
 
+def _energies_missing(df: pd.DataFrame) -> str | None:
+    """Why the energy findings (6, 7) cannot be judged on df, or None: a strength-only run
+    (loading.energies: false) reports the failure's energies only where the crack split the disc before it
+    stopped, and a verdict on those cases alone would read the ones that split early."""
+    if df.empty or "E_n" not in df or "sigma_c_over_Cn" not in df:
+        return None
+    has_strength = df["sigma_c_over_Cn"].notna()
+    gap = int((has_strength & df["E_n"].isna()).sum())
+    if not gap:
+        return None
+    return (f"the failure's energies not measured in {gap} of {int(has_strength.sum())} cases "
+            "(loading.energies: false)")
+
+
 def finding6(df: pd.DataFrame) -> Finding:
     rule = (f"CV across η of the mean E_c/(2γd) ≤ {F6_CV:g}; share of cases with E_t > E_n ≥ {F6_SHEAR_SHARE:g}; "
             f"CV of E_t/E_n over all (η, θ) ≤ {F6_RATIO_CV:g}; mean over η of the rank correlation of θ with E_n "
             "and with E_t > 0 (needs ≥ 2 values of η and of θ)")
+    missing = _energies_missing(df)
+    if missing:
+        return _finding(6, [("energies", None, missing)], rule)
     parts = []
     ec = _means(df, "Ec_over_2gamma_d").groupby("eta")["Ec_over_2gamma_d"].mean()
     if len(ec) < 2:
@@ -328,6 +345,9 @@ def finding7(df: pd.DataFrame) -> Finding:
     rule = (f"share of the energy consumed before t_c, (E_n + E_t at F_c) / (E_n + E_t of the failure, at the split), "
             f"median over the cases, must be ≥ {F7_MIN_BEFORE:g}; a share near 0 means the bonds break in a burst "
             "at/after t_c")
+    missing = _energies_missing(df)
+    if missing:
+        return _finding(7, [("consumed before t_c", None, missing)], rule)
     d = _energy_shares(df).dropna(subset=["share_before_tc"])
     if d.empty:
         return _finding(7, [("consumed before t_c", None, "no case with broken bonds")], rule)
