@@ -25,6 +25,7 @@ _COMMANDS = {
     "sweep": ("rockcd.cli.sweep", "sweep"),
     "report": ("rockcd.cli.sweep", "report"),
     "size-effect": ("rockcd.cli.sweep", "size_effect"),
+    "compare": ("rockcd.cli.sweep", "compare"),
     "limit": ("rockcd.cli.limit", "limit"),
     "bench": ("rockcd.cli.bench", "bench"),
     "export-fclib": ("rockcd.cli.fclib", "export_fclib"),

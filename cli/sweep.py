@@ -93,10 +93,33 @@ def size_effect(results_dirs, out_dir):
             return "–"
         return f"{fmt.format(v)} [{fmt.format(lo)}, {fmt.format(hi)}]"
 
-    click.echo("loading   eta  theta  strength  cases  sigma_inf/C_n [95 %]   n_b [95 %]          Weibull m [95 %]")
-    for r in fits.to_dict("records"):
-        what = "sigma_y" if r["strength"].startswith("sigma_y") else "sigma_c"
-        low = f"  ({r['n_lower_bounds']} lower bounds left out)" if r["n_lower_bounds"] else ""
-        click.echo(f"{r['mode']:<9} {r['eta']:>3g}  {r['theta']:>5g}  {what:<8}  {r['n_cases']:>5}  "
-                   f"{iv(r, 'sigma_inf'):<21} {iv(r, 'n_b'):<19} {iv(r, 'm')}{low}")
-    click.echo(f"written: {written['points']}, {written['fits']}, {written['figure']}")
+    for series, size, b in (("cells", "cells across n, at the smallest d", "n_b"),
+                            ("diameter", "d [m], at one cell size", "d_b")):
+        rows = [r for r in fits.to_dict("records") if r["series"] == series]
+        if not rows:
+            continue
+        click.echo(f"against {size}:")
+        click.echo(f"loading   eta  theta  strength  cases  sigma_inf/C_n [95 %]   {b + ' [95 %]':<19} Weibull m [95 %]")
+        for r in rows:
+            what = "sigma_y" if r["strength"].startswith("sigma_y") else "sigma_c"
+            low = f"  ({r['n_lower_bounds']} lower bounds left out)" if r["n_lower_bounds"] else ""
+            click.echo(f"{r['mode']:<9} {r['eta']:>3g}  {r['theta']:>5g}  {what:<8}  {r['n_cases']:>5}  "
+                       f"{iv(r, 'sigma_inf'):<21} {iv(r, b):<19} {iv(r, 'm')}{low}")
+    click.echo("written: " + ", ".join(str(v) for k, v in written.items()))
+
+
+@click.command("compare")
+@click.argument("results_dirs", nargs=-1, required=True, type=click.Path(file_okay=False, exists=True))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="folder for choices.csv and choices.md")
+def compare(results_dirs, out_dir):
+    """Which modelling choice gives which of the paper's findings: each finished sweep judged as
+    `rockcd report` judges it (both strengths, seed-resampled support), one row per study with its bond
+    law, loading, cell count, diameter and samples (docs/paper_study.md, "Which choice gives which
+    finding")."""
+    from rockcd.core.report.compare import compare as judge
+
+    with fail_cleanly():
+        written = judge(results_dirs, out_dir)
+    click.echo(written["table"], nl=False)
+    click.echo(f"written: {written['csv']}, {written['md']}")

@@ -11,7 +11,7 @@ import yaml
 from click.testing import CliRunner
 
 from rockcd.cli.main import main as cli
-from rockcd.core.report.size_effect import cells_across, fit_laws, read_studies, size_ratio
+from rockcd.core.report.size_effect import cells_across, fit_laws, read_studies, size_fits, size_ratio
 
 N = np.array([400, 800, 1600, 3200])
 
@@ -68,6 +68,27 @@ def test_size_ratio_is_the_mean_at_the_largest_d_over_the_smallest():
     r = size_ratio(d, s)
     assert r["size_ratio"] == pytest.approx(0.5) and r["size_ratio_lo"] <= 0.5 <= r["size_ratio_hi"]
     assert (r["d_small"], r["d_large"]) == (1.0, 4.0)
+
+
+def test_discs_of_one_cell_size_give_the_laws_in_d():
+    # d = 1, 2, 4 m at 100, 400, 1,600 cells: one cell size, so the laws are fitted in d (d_b in metres);
+    # a 4 m disc at 400 cells is of another cell size and stays out of that series
+    rows = []
+    for d, cells in ((1.0, 100), (2.0, 400), (4.0, 1600), (4.0, 400)):
+        for seed in (1, 2):
+            s = 1.2 * (1 + 0.5 / d) if cells == 100 * d * d else 9.0
+            rows.append({"mode": "force", "eta": 1.0, "theta": 0.0, "diameter": d, "ref_cells": cells, "seed": seed,
+                         "sigma_y_over_Cn": s, "sigma_c_over_Cn": s, "sigma_c_censored": False})
+    df = pd.DataFrame(rows)
+    df["n_across"] = cells_across(df["ref_cells"])
+    fits = size_fits(df)
+    by_d = fits[(fits["series"] == "diameter") & (fits["strength"] == "sigma_c_over_Cn")].iloc[0]
+    assert by_d["sigma_inf"] == pytest.approx(1.2, rel=1e-9) and by_d["d_b"] == pytest.approx(0.5, rel=1e-9)
+    assert by_d["n_sizes"] == 3 and by_d["cell_size"] == pytest.approx(1.0 / cells_across(100))
+    at_d1 = fits[(fits["series"] == "cells") & (fits["strength"] == "sigma_c_over_Cn")].iloc[0]
+    assert at_d1["n_sizes"] == 1 and math.isnan(at_d1["sigma_inf"])   # one cell count at d = 1 m: no fit
+    assert at_d1["ratio_ref_cells"] == 400   # 400 cells at d = 2 and 4 m: the ratio at fixed cells
+    assert at_d1["size_ratio"] == pytest.approx(9.0 / (1.2 * 1.25))
 
 
 def _sweep(tmp_path, name, cells, extra=None):

@@ -32,10 +32,19 @@ intervals. A peak read at a cut-off (sigma_c_censored, a lower bound) is left
 out of the fits and counted (``n_lower_bounds``). A fit needs values at
 MIN_SIZES cell counts or more; with fewer its numbers are NaN.
 
+The same two laws are fitted in d, the diameter, over discs of one cell size
+(d / n the same: d = 1, 2, 4 m at 100, 400, 1,600 cells), where the sample
+grows as a rock specimen does, grains and delta_c fixed: rows of series
+``diameter`` in ``size_effect.csv`` (d_b in metres for n_b, d_ref for n_ref;
+the rows of series ``cells`` hold the fits in n at the smallest d; ``sizes`` lists
+the reference cell counts, or the diameter:cells pairs, a fit read), and
+``size_effect_d.png``. Weibull's modulus is the same in both: at a fixed
+cell size the cell count grows as d^2.
+
 Discs of one cell count at several diameters (at fixed n: only d / delta_c
 changes) are compared by ``size_ratio`` in ``size_effect.csv``: the mean
 strength at the largest d over that at the smallest, with its bootstrap
-interval.
+interval, at the cell count whose diameters differ most.
 """
 
 from __future__ import annotations
@@ -194,60 +203,97 @@ def size_ratio(d: np.ndarray, sigma: np.ndarray, resamples: int = BOOTSTRAP, see
             "size_ratio_lo": lo, "size_ratio_hi": hi}
 
 
+def cell_size(df: pd.DataFrame) -> pd.Series:
+    """d / n: the diameter of a cell of the disc's mean cell area, rounded so that equal sizes compare equal."""
+    return (df["diameter"] / df["n_across"]).round(9)
+
+
+def _diameter_series(g: pd.DataFrame) -> pd.DataFrame:
+    """The cases of the cell size that the most diameters share (empty when no size has two)."""
+    h = cell_size(g)
+    per = g.groupby(h)["diameter"].nunique()
+    if per.empty or per.max() < 2:
+        return g.iloc[0:0]
+    return g[h == per.idxmax()]
+
+
 def size_fits(df: pd.DataFrame) -> pd.DataFrame:
-    """Per (mode, eta, theta, strength): the laws over the cell counts at the smallest diameter, and the
-    size ratio at the cell count that has more than one diameter (if any)."""
+    """Per (mode, eta, theta, strength): the laws over the cell counts at the smallest diameter (series
+    'cells', with the size ratio at a cell count that has more than one diameter, if any), and over the
+    diameters at one cell size (series 'diameter', where two or more diameters share one)."""
     rows = []
     for (mode, eta, theta), g in df.groupby(["mode", "eta", "theta"]):
         d0 = g["diameter"].min()
         at_d0 = g[g["diameter"] == d0]
+        by_d = _diameter_series(g)
         for c in STRENGTHS:
             low = censored_mask(at_d0, c)
-            row = {"mode": mode, "eta": eta, "theta": theta, "strength": c, "diameter": d0,
+            row = {"mode": mode, "eta": eta, "theta": theta, "strength": c, "series": "cells", "diameter": d0,
+                   "sizes": " ".join(f"{n:g}" for n in sorted(at_d0["ref_cells"].unique())),
                    "n_lower_bounds": int(low.sum())}
             row.update(fit_laws(at_d0["n_across"].to_numpy()[~low], at_d0[c].to_numpy()[~low]))
-            multi = g.groupby("ref_cells")["diameter"].nunique()
-            multi = multi[multi > 1]
-            if len(multi):
-                sub = g[g["ref_cells"] == multi.index[0]]
+            span = g.groupby("ref_cells")["diameter"].agg(lambda d: d.max() / d.min())
+            span = span[span > 1]
+            if len(span):   # the cell count whose diameters differ most (the larger count on a tie)
+                cells = max(span.index, key=lambda k: (span[k], k))
+                sub = g[g["ref_cells"] == cells]
                 sub = sub[~censored_mask(sub, c)]
-                row["ratio_ref_cells"] = int(multi.index[0])
+                row["ratio_ref_cells"] = int(cells)
                 row.update(size_ratio(sub["diameter"].to_numpy(), sub[c].to_numpy()))
+            rows.append(row)
+            if by_d.empty:
+                continue
+            low = censored_mask(by_d, c)
+            row = {"mode": mode, "eta": eta, "theta": theta, "strength": c, "series": "diameter",
+                   "cell_size": float(cell_size(by_d).iloc[0]),
+                   "sizes": " ".join(f"{d:g}:{n:g}" for d, n in sorted(set(zip(by_d["diameter"], by_d["ref_cells"])))),
+                   "n_lower_bounds": int(low.sum())}
+            fit = fit_laws(by_d["diameter"].to_numpy()[~low], by_d[c].to_numpy()[~low])
+            row.update({{"n_b": "d_b", "n_b_lo": "d_b_lo", "n_b_hi": "d_b_hi", "n_ref": "d_ref"}.get(k, k): v
+                        for k, v in fit.items()})
             rows.append(row)
     return pd.DataFrame(rows)
 
 
-def fig_size_effect(points: pd.DataFrame, fits: pd.DataFrame):
-    """Mean strength against cells across (log axes) per loading and strength, with both fitted laws."""
+def fig_size_effect(points: pd.DataFrame, fits: pd.DataFrame, series: str = "cells"):
+    """Mean strength against size (log axes) per loading and strength, with both fitted laws: against the
+    cells across at the smallest diameter (series 'cells'), or against d at one cell size ('diameter')."""
+    from matplotlib import colormaps
+
     from rockcd.core.figures import new_figure
 
+    x_col, b_col, ref_col = ("n_across", "n_b", "n_ref") if series == "cells" else ("diameter", "d_b", "d_ref")
+    fits = fits[fits["series"] == series]
     modes = sorted(points["mode"].unique())
     fig = new_figure((5.0 * len(STRENGTHS), 3.8 * len(modes)))
     axes = np.atleast_2d(fig.subplots(len(modes), len(STRENGTHS), squeeze=False))
     groups = sorted({(e, t) for e, t in zip(points["eta"], points["theta"])})
-    from matplotlib import colormaps
-
     cmap = colormaps["tab10"]
     for i, mode in enumerate(modes):
         for j, c in enumerate(STRENGTHS):
             ax = axes[i, j]
             for k, (eta, theta) in enumerate(groups):
                 p = points[(points["mode"] == mode) & (points["eta"] == eta) & (points["theta"] == theta)]
-                p = p[p["diameter"] == p["diameter"].min()].sort_values("n_across")
+                if series == "cells":
+                    p = p[p["diameter"] == p["diameter"].min()]
+                else:
+                    p = _diameter_series(p)
+                p = p.sort_values(x_col)
                 if p.empty:
                     continue
                 color = cmap(k % 10)
-                ax.errorbar(p["n_across"], p[f"{c}_mean"], yerr=p[f"{c}_ci"].fillna(0.0), fmt="o", color=color,
+                ax.errorbar(p[x_col], p[f"{c}_mean"], yerr=p[f"{c}_ci"].fillna(0.0), fmt="o", color=color,
                             ms=3, capsize=2, label=f"η = {eta:g}, θ = {theta:g}°")
                 f = fits[(fits["mode"] == mode) & (fits["eta"] == eta) & (fits["theta"] == theta)
                          & (fits["strength"] == c)]
                 if len(f) and math.isfinite(f["sigma_inf"].iloc[0]):
                     r = f.iloc[0]
-                    x = np.geomspace(p["n_across"].min(), p["n_across"].max(), 50)
-                    ax.plot(x, r["sigma_inf"] * (1 + r["n_b"] / x), "-", color=color, lw=0.8)
-                    ax.plot(x, r["sigma_1"] * (x / r["n_ref"]) ** r["slope"], ":", color=color, lw=0.8)
+                    x = np.geomspace(p[x_col].min(), p[x_col].max(), 50)
+                    ax.plot(x, r["sigma_inf"] * (1 + r[b_col] / x), "-", color=color, lw=0.8)
+                    ax.plot(x, r["sigma_1"] * (x / r[ref_col]) ** r["slope"], ":", color=color, lw=0.8)
             ax.set_xscale("log")
-            ax.set_xlabel("cells across the diameter, n = √(4N/π)")
+            ax.set_xlabel("cells across the diameter, n = √(4N/π)" if series == "cells"
+                          else "diameter d [m], at one cell size")
             ax.set_ylabel(("σ_y" if c.startswith("sigma_y") else "σ_c") + " / C_n")
             ax.set_title(f"{mode} loading: {'yield' if c.startswith('sigma_y') else 'peak'} strength "
                          "(solid: Bažant, dotted: Weibull)", fontsize=8)
@@ -265,5 +311,8 @@ def size_effect(results_dirs, out_dir) -> dict:
     points, fits = size_points(df), size_fits(df)
     _csv(points, out / "size_points.csv")
     _csv(fits, out / "size_effect.csv")
-    png = _save(fig_size_effect(points, fits), out, "size_effect")
-    return {"points": out / "size_points.csv", "fits": out / "size_effect.csv", "figure": png}
+    written = {"points": out / "size_points.csv", "fits": out / "size_effect.csv",
+               "figure": _save(fig_size_effect(points, fits), out, "size_effect")}
+    if (fits["series"] == "diameter").any():
+        written["figure_d"] = _save(fig_size_effect(points, fits, "diameter"), out, "size_effect_d")
+    return written
