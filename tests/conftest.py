@@ -8,6 +8,7 @@
   files work on a copy (``ci_sweep_copy``).
 - ``ci_report``: `rockcd report` run once on a copy of the ci sweep's results (the tests that read an
   undamaged report share it; those that damage cases first make their own).
+- ``cli_sweep``: a function that writes a small study config and sweeps it with `rockcd sweep`.
 """
 
 from __future__ import annotations
@@ -91,3 +92,27 @@ def ci_sweep_copy(ci_sweep, tmp_path):
     dst = tmp_path / "results"
     shutil.copytree(out, dst)
     return with_execution(cfg, out_dir=str(dst)), dst
+
+
+@pytest.fixture
+def cli_sweep(tmp_path):
+    """sweep(name, cfg, **settings): write cfg (a study config's dict) with settings ('section.key': value)
+    set in it to tmp_path/NAME.yaml, run `rockcd sweep` on it into tmp_path/NAME, return that folder."""
+    import yaml
+    from click.testing import CliRunner
+
+    from rockcd.cli.main import main as cli
+
+    def sweep(name: str, cfg: dict, **settings) -> str:
+        cfg = {**cfg, "output": {"progress": False}, "execution": {"n_jobs": 1, "out_dir": str(tmp_path / name)}}
+        for k, v in settings.items():
+            sec, key = k.split(".")
+            cfg[sec] = {**cfg.get(sec, {}), key: v}
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(yaml.safe_dump(cfg))
+        r = CliRunner().invoke(cli, ["sweep", str(path), "--no-progress"])
+        assert r.exit_code == 0, r.output
+        return str(tmp_path / name)
+
+    return sweep
+

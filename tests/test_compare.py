@@ -4,7 +4,6 @@ the energy findings where a strength-only study did not measure them."""
 
 import pandas as pd
 import pytest
-import yaml
 from click.testing import CliRunner
 
 from rockcd.cli.main import main as cli
@@ -37,24 +36,13 @@ def test_the_table_has_one_row_per_study_in_the_order_of_its_design():
     assert lines[3].endswith("| 400 | 1 | 60 × 1 | not, held |")
 
 
-def _sweep(tmp_path, name, extra):
-    cfg = {"sample": {"n_cells": 30}, "output": {"progress": False},
-           "grid": {"product": {"sample.eta": [1.0, 2.0], "loading.theta": [0.0, 90.0]}},
-           "execution": {"n_jobs": 1, "out_dir": str(tmp_path / name)}}
-    for k, v in extra.items():
-        sec, key = k.split(".")
-        cfg.setdefault(sec, {})[key] = v
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(cfg))
-    r = CliRunner().invoke(cli, ["sweep", str(path), "--no-progress"])
-    assert r.exit_code == 0, r.output
-    return str(tmp_path / name)
+STUDY = {"sample": {"n_cells": 30}, "grid": {"product": {"sample.eta": [1.0, 2.0], "loading.theta": [0.0, 90.0]}}}
 
 
 @pytest.mark.slow
-def test_compare_judges_each_study_and_writes_the_table(tmp_path):
-    rect = _sweep(tmp_path, "rect", {})
-    lin = _sweep(tmp_path, "lin", {"material.softening": "linear", "loading.energies": False})
+def test_compare_judges_each_study_and_writes_the_table(tmp_path, cli_sweep):
+    rect = cli_sweep("rect", STUDY)
+    lin = cli_sweep("lin", STUDY, **{"material.softening": "linear", "loading.energies": False})
     r = CliRunner().invoke(cli, ["compare", rect, lin, "--out", str(tmp_path / "cmp")])
     assert r.exit_code == 0, r.output
     table = (tmp_path / "cmp" / "choices.md").read_text()

@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
 from click.testing import CliRunner
 
 from rockcd.cli.main import main as cli
@@ -91,23 +90,14 @@ def test_discs_of_one_cell_size_give_the_laws_in_d():
     assert at_d1["size_ratio"] == pytest.approx(9.0 / (1.2 * 1.25))
 
 
-def _sweep(tmp_path, name, cells, extra=None):
-    cfg = {"sample": {"n_cells": cells}, "loading": {"energies": False}, "output": {"progress": False},
-           "grid": {"product": {"loading.theta": [0.0]}, "replicates": 2},
-           "execution": {"n_jobs": 1, "out_dir": str(tmp_path / name)}}
-    for k, v in (extra or {}).items():
-        sec, key = k.split(".")
-        cfg.setdefault(sec, {})[key] = v
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(cfg))
-    r = CliRunner().invoke(cli, ["sweep", str(path), "--no-progress"])
-    assert r.exit_code == 0, r.output
-    return str(tmp_path / name)
+def _study(cells):
+    return {"sample": {"n_cells": cells}, "loading": {"energies": False},
+            "grid": {"product": {"loading.theta": [0.0]}, "replicates": 2}}
 
 
 @pytest.mark.slow
-def test_size_effect_over_three_cell_counts_writes_the_fits_and_refuses_a_foreign_study(tmp_path):
-    dirs = [_sweep(tmp_path, f"c{n}", n) for n in (20, 40, 80)]
+def test_size_effect_over_three_cell_counts_writes_the_fits_and_refuses_a_foreign_study(tmp_path, cli_sweep):
+    dirs = [cli_sweep(f"c{n}", _study(n)) for n in (20, 40, 80)]
     out = tmp_path / "fit"
     r = CliRunner().invoke(cli, ["size-effect", *dirs, "--out", str(out)])
     assert r.exit_code == 0, r.output
@@ -119,7 +109,7 @@ def test_size_effect_over_three_cell_counts_writes_the_fits_and_refuses_a_foreig
     assert sorted(points["ref_cells"]) == [20, 40, 80] and (points["sigma_c_over_Cn_n"] == 2).all()
     assert (out / "size_effect.png").stat().st_size > 0 and "sigma_inf" in r.output
     # a study at another C_n is not a point of the same size series: refused, naming the setting
-    other = _sweep(tmp_path, "other", 20, {"material.cn": 20000.0})
+    other = cli_sweep("other", _study(20), **{"material.cn": 20000.0})
     r = CliRunner().invoke(cli, ["size-effect", dirs[0], other, "--out", str(tmp_path / "bad")])
     assert r.exit_code != 0 and "not one size series" in r.output and "material.cn" in r.output
     with pytest.raises(ValueError, match="material.cn"):
