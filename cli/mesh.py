@@ -49,6 +49,7 @@ def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png,
     """Make a sample: a centroidal Voronoi disc with cells elongated along the vertical axis."""
     # core is imported here, not at the top: `rockcd --help` and the other commands stay light
     from rockcd.core import sample as core
+    from rockcd.core.figures import save_figure
     from rockcd.core.files import json_text
 
     if source is not None and (eta is not None or cells is not None or bond_length is not None or exact_cells):
@@ -106,7 +107,7 @@ def mesh(eta, cells, exact_cells, bond_length, diameter, seed, source, out, png,
             core.save_any(sample, out)
         if png is not None:
             ax = core.plot_sample(sample, colorbar=True, title=core.sample_title(sample))
-            ax.figure.savefig(png, dpi=150)
+            save_figure(ax.figure, png, dpi=150)
     except (OSError, ValueError) as e:
         _fail(e, usage=False)
 

@@ -4,7 +4,7 @@ Every picture (case pictures, sample pictures, the report's figures, the
 limit-analysis mechanism) starts from :func:`new_figure`: no global pyplot
 state, no figure manager to close, no display or backend choice needed, so
 figures are safe in sweep workers and tests, and are freed with their last
-reference.
+reference. :func:`save_figure` is the one way one is written to a file.
 """
 
 from __future__ import annotations
@@ -24,3 +24,18 @@ def new_figure(figsize=None, layout: str | None = "constrained"):
     fig = Figure(figsize=figsize, layout=layout)
     FigureCanvasAgg(fig)
     return fig
+
+
+def save_figure(fig, path, what: str = "figure", **savefig_kw):
+    """Write ``fig`` to ``path`` (the format from its suffix) through a temporary file next to it, so that a
+    stopped or failed write leaves the old file or none, never a truncated picture (rockcd.core.files.
+    atomic_path; its parent folders are made). Returns the path."""
+    from pathlib import Path
+
+    from rockcd.core.files import atomic_path
+
+    path = Path(path)
+    savefig_kw.setdefault("format", path.suffix.lstrip(".").lower() or "png")
+    with atomic_path(path, what=what) as tmp:
+        fig.savefig(tmp, **savefig_kw)
+    return path

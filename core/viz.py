@@ -30,7 +30,7 @@ import numpy as np
 from rockcd.core.brazil import PLATEN_THICKNESS, PLATEN_WIDTH
 from rockcd.core.case_io import CaseFile
 from rockcd.core.failure import fragments  # noqa: F401 - drawn here, computed with the failure rules
-from rockcd.core.figures import new_figure
+from rockcd.core.figures import new_figure, save_figure
 from rockcd.solver_ext.binding import BOND_BROKEN_SHEAR as BOND_SHEAR
 from rockcd.solver_ext.binding import BOND_BROKEN_TRACTION as BOND_TRACTION
 from rockcd.solver_ext.binding import BOND_INTACT
@@ -322,8 +322,7 @@ def save_failure_png(case_path, png_path, which: str = "end", dpi: int = 150, in
     with _opened(case_path) as case:
         fig = new_figure((6.0, 5.6))
         draw_failure(case, fig.add_subplot(), which=which, intact_bonds=intact_bonds)
-        png_path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(png_path, dpi=dpi, format="png")
+        save_figure(fig, png_path, dpi=dpi, format="png")
     return png_path
 
 
@@ -427,6 +426,5 @@ def save_series_png(case_path, png_path, dpi: int = 150) -> Path:
                       f"$\\sigma_c/C_n$ = {s.get('sigma_c_over_Cn', float('nan')):.3f}", fontsize=9)
         ax1.tick_params(labelbottom=False)
         ax1.set_xlabel("")
-        png_path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(png_path, dpi=dpi, format="png")
+        save_figure(fig, png_path, dpi=dpi, format="png")
     return png_path

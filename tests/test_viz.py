@@ -289,3 +289,26 @@ def test_show_bad_case_file_is_one_clean_line(case_path, tmp_path, damage):
     lines = r.output.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("Error:") and str(bad) in lines[0]
     assert not (tmp_path / "x.png").exists()
+
+
+def test_a_failed_figure_write_leaves_the_old_picture_and_no_temporary_file(tmp_path):
+    # savefig is stopped half-way (a full disk, a Ctrl-C): the picture already there stays whole
+    from rockcd.core.figures import new_figure, save_figure
+
+    fig = new_figure((2, 2))
+    fig.add_subplot().plot([0, 1], [0, 1])
+    png = save_figure(fig, tmp_path / "fig.png", dpi=50)
+    good = png.read_bytes()
+    assert good.startswith(b"\x89PNG")
+
+    def half_then_fail(target, **kw):
+        with open(target, "wb") as f:
+            f.write(good[:100])
+        raise KeyboardInterrupt
+
+    fig.savefig = half_then_fail
+    with pytest.raises(KeyboardInterrupt):
+        save_figure(fig, png)
+    assert png.read_bytes() == good and sorted(p.name for p in tmp_path.iterdir()) == ["fig.png"]
+    pdf = save_figure(new_figure((2, 2)), tmp_path / "sub" / "fig.pdf")   # format from the suffix, folder made
+    assert pdf.read_bytes().startswith(b"%PDF")

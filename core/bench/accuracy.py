@@ -11,7 +11,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from rockcd.core.bench.variants import RATE, _rel, _resolve_key, _resolve_value, label_log_axis, run_variants
-from rockcd.core.figures import new_figure
+from rockcd.core.figures import new_figure, save_figure
 from rockcd.core.limit import limit_load_for
 from rockcd.core.progress import say
 from rockcd.core.sample import load_or_generate_sample
@@ -183,9 +183,6 @@ def plot_accuracy(rows: Sequence[Mapping], info: Mapping, path: str | Path, titl
     fig.suptitle((title + "\n" if title else "") + f"errors against {ref_text} "
                  f"(F_c,ref = {info.get('F_c_ref', math.nan):.5g} N/m, F_LA = {info.get('F_LA', math.nan):.5g} N/m); "
                  f"errors below {lo:g} drawn at {lo:g}", fontsize=9)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from rockcd.core.bench.variants import _rel, label_log_axis, run_variants
 from rockcd.core.config import CaseConfig
-from rockcd.core.figures import new_figure
+from rockcd.core.figures import new_figure, save_figure
 from rockcd.core.progress import say
 from rockcd.core.sample import load_or_generate_sample
 
@@ -350,9 +350,6 @@ def plot_stability(rows: Sequence[Mapping], path: str | Path) -> Path:
                                     (r["cells"], r["cpu_s"]), fontsize=7, textcoords="offset points", xytext=(4, -10))
             _loglog(ax, "cells", "CPU time of the run [s]", f"(d) {PARTS['d']}\nlabels: ΔF_c vs the size's "
                     "reference; ✗ untrusted")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from rockcd.core.figures import new_figure
+from rockcd.core.figures import new_figure, save_figure
 from rockcd.core.limit.lp import LimitResult, active_points, point_velocity
 
 __all__ = ["draw_mechanism", "save_mechanism_png"]
@@ -71,6 +69,4 @@ def save_mechanism_png(result: LimitResult, path, dpi: int = 150):
     """Draw :func:`draw_mechanism` into a PNG (rockcd.core.figures.new_figure). Returns the path."""
     fig = new_figure((6.5, 6))
     draw_mechanism(result, fig.add_subplot())
-    path = Path(path)
-    fig.savefig(path, dpi=dpi)
-    return path
+    return save_figure(fig, path, dpi=dpi)

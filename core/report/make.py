@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from rockcd.core.figures import save_figure
 from rockcd.core.files import atomic_write_text, json_text
 from rockcd.core.report.figures import (fig_coordination, fig_energy_evolution, fig_energy_totals,
                                         fig_failure_patterns, fig_replicates, fig_samples, fig_strength)
@@ -23,8 +24,8 @@ def _save(fig, report_dir: Path, name: str) -> Path:
     with warnings.catch_warnings():
         # cosmetic: a crowded panel (long legends) only loses the automatic layout
         warnings.filterwarnings("ignore", message="constrained_layout not applied", category=UserWarning)
-        fig.savefig(png, dpi=120)
-        fig.savefig(report_dir / f"{name}.pdf")
+        save_figure(fig, png, dpi=120)
+        save_figure(fig, report_dir / f"{name}.pdf")
     return png
 
 

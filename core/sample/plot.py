@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from rockcd.core.figures import new_figure
+from rockcd.core.figures import new_figure, save_figure
 from rockcd.core.sample.model import Sample
 
 
@@ -84,5 +84,5 @@ def samples_grid_figure(samples, ncols: int | None = None, color_by: str | None 
 def plot_samples_grid(samples, path, ncols: int | None = None, color_by: str | None = "eta", dpi: int = 150):
     """:func:`samples_grid_figure` saved to ``path``. Returns the Figure."""
     fig = samples_grid_figure(samples, ncols=ncols, color_by=color_by)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return fig
