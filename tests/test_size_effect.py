@@ -55,6 +55,15 @@ def test_the_intervals_cover_the_truth_on_noisy_data():
     assert f["sigma_inf_hi"] - f["sigma_inf_lo"] > 0.01   # a real interval, not a point
 
 
+def test_a_size_of_the_boundary_layer_is_unbounded_when_the_large_size_strength_may_be_zero():
+    # sigma ~ 30 / n: sigma_inf is 0 within its interval, and n_b = b / sigma_inf has no finite bounds
+    rng = np.random.default_rng(3)
+    n = np.repeat(cells_across(N), 5)
+    f = fit_laws(n, 30.0 / n * (1 + 0.2 * rng.standard_normal(n.size)))
+    assert f["sigma_inf_lo"] < 0 < f["sigma_inf_hi"]
+    assert (f["n_b_lo"], f["n_b_hi"]) == (-math.inf, math.inf)
+
+
 def test_fewer_than_three_sizes_fit_nothing():
     n = np.repeat(cells_across([400, 800]), 3)
     f = fit_laws(n, 1.0 + 1.0 / n)

@@ -19,7 +19,7 @@ d / n is its diameter). Both laws are stated in n:
   notch; r = 1): sigma(n) = sigma_inf (1 + n_b / n). Linear in 1/n, fitted by
   least squares over the cases: sigma_inf is the strength of an infinitely
   fine disc, n_b the size (in cells across) at which the boundary layer
-  doubles it.
+  doubles it (its interval unbounded where sigma_inf's holds 0).
 - **Weibull's weakest link** in 2D: sigma(n) = sigma_1 (n / n_ref)^(-2/m), the
   cell count (n^2) the number of links; fitted as a line in log-log. m is the
   Weibull modulus the size effect implies (n_ref: the smallest n fitted); a
@@ -181,6 +181,10 @@ def fit_laws(n, sigma, resamples: int = BOOTSTRAP, seed: int = BOOTSTRAP_SEED) -
         boot[k] = (*fit_bazant(n[idx], sigma[idx]), *fit_weibull(n[idx], sigma[idx], n_ref))
     for j, k in enumerate(names):
         out[f"{k}_lo"], out[f"{k}_hi"] = _interval(boot[:, j])
+    # n_b = b / sigma_inf: where sigma_inf's interval holds 0 the resampled ratios change sign through
+    # infinity, and no percentile of them bounds n_b
+    if out["sigma_inf_lo"] <= 0.0 <= out["sigma_inf_hi"]:
+        out["n_b_lo"], out["n_b_hi"] = -math.inf, math.inf
     # m falls as the slope steepens: its interval is the slope's, mapped
     out["m"] = modulus(out["slope"])
     out["m_lo"], out["m_hi"] = modulus(out["slope_lo"]), modulus(out["slope_hi"])
