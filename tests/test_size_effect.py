@@ -123,3 +123,7 @@ def test_size_effect_over_three_cell_counts_writes_the_fits_and_refuses_a_foreig
     assert r.exit_code != 0 and "not one size series" in r.output and "material.cn" in r.output
     with pytest.raises(ValueError, match="material.cn"):
         read_studies([dirs[0], other])
+    # two studies of one size (here at two platen speeds) are not two points of a series
+    faster = cli_sweep("faster", _study(20), **{"loading.velocity": 0.08})
+    with pytest.raises(ValueError, match="same size"):
+        read_studies([dirs[0], dirs[1], faster])

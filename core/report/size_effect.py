@@ -86,9 +86,10 @@ def _flat(d: dict, prefix: str = "") -> dict:
 
 def read_studies(results_dirs) -> pd.DataFrame:
     """One row per readable case of the studies: mode, ref_cells, diameter, eta, theta, seed, the
-    strengths and sigma_c_censored. ValueError when a study has no readable case, or when two studies'
-    base cases differ in a setting other than SIZE_KEYS (their strengths would not be one size series)."""
-    frames, first = [], None
+    strengths and sigma_c_censored. ValueError when a study has no readable case, when two studies'
+    base cases differ in a setting other than SIZE_KEYS (their strengths would not be one size series), or
+    when two are of the same size and loading (e.g. one disc at two loading rates)."""
+    frames, first, points = [], None, {}
     for d in results_dirs:
         res = load_results(d)
         if res.df.empty:
@@ -105,6 +106,11 @@ def read_studies(results_dirs) -> pd.DataFrame:
                 raise ValueError(f"{d} and {first[0]} are not one size series: they differ in {k} "
                                  f"({flat.get(k)!r} against {first[1].get(k)!r})"
                                  + (f" and {len(diff) - 1} more setting(s)" if len(diff) > 1 else ""))
+        point = (base.loading.mode, base.sample.n_cells, base.sample.diameter)
+        if point in points:
+            raise ValueError(f"{d} and {points[point]} are the same size ({point[1]} cells, d = {point[2]:g} m, "
+                             f"{point[0]} loading): one size series holds one study a size")
+        points[point] = d
         df = res.df.copy()
         df["study"] = res.name
         df["mode"] = base.loading.mode
