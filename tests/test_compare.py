@@ -9,8 +9,8 @@ from click.testing import CliRunner
 from rockcd.cli.main import main as cli
 from rockcd.core.report.compare import choices_markdown, verdict_cell
 
-FULL = {"law": "rectangular, δ_c = 10 mm", "mode": "velocity", "energies": True, "cells": 400, "diameter": 1.0,
-        "seeds": 1, "points": 60}
+FULL = {"law": "rectangular, δ_c = 10 mm", "mode": "velocity", "rate": 0.04, "energies": True, "cells": 400,
+        "diameter": 1.0, "seeds": 1, "points": 60}
 
 
 def test_a_verdict_cell_says_both_strengths_once_when_they_agree():
@@ -27,12 +27,13 @@ def test_a_strength_only_study_has_no_verdict_on_cracks_and_energies():
 
 
 def test_the_table_has_one_row_per_study_in_the_order_of_its_design():
-    coarse = {**FULL, "cells": 100, "mode": "force"}
+    coarse = {**FULL, "cells": 100, "mode": "force", "rate": 20000.0}
     table = choices_markdown([("b", FULL, {1: ("not supported", "supported")}),
                               ("a", coarse, {1: ("supported", "supported")})])
     lines = table.splitlines()
     assert len(lines) == 4 and "1: σ_y, σ_c" in lines[0]
-    assert lines[2].startswith("| rectangular, δ_c = 10 mm | force ramp | 100 | 1 | 60 × 1 | held |")
+    assert lines[2].startswith("| rectangular, δ_c = 10 mm | force ramp 20,000 N/(m s) | 100 | 1 | 60 × 1 | held |")
+    assert "| velocity 0.04 m/s | 400 |" in lines[3]
     assert lines[3].endswith("| 400 | 1 | 60 × 1 | not, held |")
 
 

@@ -27,7 +27,8 @@ def study_design(base, cases) -> dict:
     ``base`` is the sweep's base CaseConfig, ``cases`` its (case_id, CaseConfig, grid values) list."""
     m = base.material
     delta_c = m.delta_c or 2.0 * m.gamma / m.cn
-    return {"law": f"{m.softening}, δ_c = {1000 * delta_c:g} mm", "mode": base.loading.mode,
+    rate = base.loading.velocity if base.loading.mode == "velocity" else base.loading.force_rate
+    return {"law": f"{m.softening}, δ_c = {1000 * delta_c:g} mm", "mode": base.loading.mode, "rate": float(rate),
             "energies": bool(base.loading.energies), "cells": int(base.sample.n_cells),
             "diameter": float(base.sample.diameter), "seeds": len({c.sample.seed for _, c, _ in cases}),
             "points": len({tuple(sorted((k, v) for k, v in values.items() if k != "sample.seed"))
@@ -45,7 +46,14 @@ def verdict_cell(design: dict, number: int, on_yield: str | None, on_peak: str |
 
 
 def _order(design: dict) -> tuple:
-    return design["law"], design["mode"], design["diameter"], design["cells"], design["seeds"]
+    return design["law"], design["mode"], design["diameter"], design["rate"], design["cells"], design["seeds"]
+
+
+def loading_text(design: dict) -> str:
+    """The loading and its rate: 'velocity 0.04 m/s', 'force ramp 20,000 N/(m s)'."""
+    if design["mode"] == "velocity":
+        return f"velocity {design['rate']:g} m/s"
+    return f"force ramp {design['rate']:,.0f} N/(m s)"
 
 
 def choices_markdown(studies: list[tuple[str, dict, dict]]) -> str:
@@ -57,7 +65,7 @@ def choices_markdown(studies: list[tuple[str, dict, dict]]) -> str:
            + "---|" * len(numbers) + "\n")
     for _, d, v in studies:
         cells = [verdict_cell(d, n, *v.get(n, (None, None))) for n in numbers]
-        out += (f"| {d['law']} | {'force ramp' if d['mode'] == 'force' else 'velocity'} | {d['cells']:,} | "
+        out += (f"| {d['law']} | {loading_text(d)} | {d['cells']:,} | "
                 f"{d['diameter']:g} | {d['points']} × {d['seeds']} | " + " | ".join(cells) + " |\n")
     return out
 
