@@ -269,6 +269,7 @@ def fig_size_effect(points: pd.DataFrame, fits: pd.DataFrame, series: str = "cel
     """Mean strength against size (log axes) per loading and strength, with both fitted laws: against the
     cells across at the smallest diameter (series 'cells'), or against d at one cell size ('diameter')."""
     from matplotlib import colormaps
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
 
     from rockcd.core.figures import new_figure
 
@@ -302,6 +303,12 @@ def fig_size_effect(points: pd.DataFrame, fits: pd.DataFrame, series: str = "cel
                     ax.plot(x, r["sigma_inf"] * (1 + r[b_col] / x), "-", color=color, lw=0.8)
                     ax.plot(x, r["sigma_1"] * (x / r[ref_col]) ** r["slope"], ":", color=color, lw=0.8)
             ax.set_xscale("log")
+            ax.set_yscale("log")   # both laws' power-law tails are lines; the layered discs' 90° points span decades
+            sizes = sorted(points.loc[points["mode"] == mode, x_col].unique())
+            if series == "diameter" or len(sizes) <= 8:
+                ax.set_xticks(sizes)
+                ax.xaxis.set_major_formatter(ScalarFormatter())
+                ax.xaxis.set_minor_formatter(NullFormatter())
             ax.set_xlabel("cells across the diameter, n = √(4N/π)" if series == "cells"
                           else "diameter d [m], at one cell size")
             ax.set_ylabel(("σ_y" if c.startswith("sigma_y") else "σ_c") + " / C_n")
