@@ -119,11 +119,13 @@ def atomic_path(path, make_dirs: bool = True, what: str = "file") -> Iterator[Pa
     _remove_stale_siblings(path)
 
 
-def remove_temp_files(folder) -> list[str]:
+def remove_temp_files(folder, names: Sequence[str] | None = None) -> list[str]:
     """Remove every .*.tmp file directly in ``folder`` (none may have a live writer: the caller knows
-    that its writers are gone); returns the names removed."""
+    that its writers are gone), or only those of the files ``names`` (``.<name>.*.tmp``); returns the
+    names removed."""
     gone = []
-    for p in Path(folder).glob(".*.tmp"):
+    patterns = [".*.tmp"] if names is None else [f".{glob.escape(n)}.*.tmp" for n in names]
+    for p in (p for pat in patterns for p in Path(folder).glob(pat)):
         with contextlib.suppress(OSError):
             p.unlink()
             gone.append(p.name)

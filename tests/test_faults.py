@@ -129,6 +129,23 @@ def test_a_temporary_file_a_killed_writer_left_is_removed_by_the_next_write(tmp_
     assert out.exists() and not stale.exists()
 
 
+def test_a_sweep_removes_the_index_temporary_files_of_a_sweep_killed_there_a_moment_ago(tmp_path):
+    # the directory's lock makes the sweep the one writer of index.csv and sweep.yaml: their temporary
+    # files are a killed sweep's even when seconds old (other writers' are removed after STALE_TMP_S)
+    res = tmp_path / "res"
+    res.mkdir()
+    left = [res / ".index.csv.k1ll3d.tmp", res / ".sweep.yaml.k1ll3d.tmp"]
+    other = res / ".notes.txt.abc.tmp"          # not the sweep's: left alone
+    for p in (*left, other):
+        p.write_bytes(b"x")
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"sample": {"n_cells": 20, "exact_cells": True}, "output": {"progress": False},
+                                   "execution": {"n_jobs": 1, "out_dir": str(res)}}))
+    r = CliRunner().invoke(rockcd, ["sweep", str(cfg), "--no-progress"])
+    assert r.exit_code == 0, r.output
+    assert (res / "index.csv").exists() and not any(p.exists() for p in left) and other.exists()
+
+
 def test_sweep_on_a_full_disk_keeps_the_other_cases_and_records_the_error(tmp_path, monkeypatch):
     from rockcd.core.case_io import CaseFile
 
