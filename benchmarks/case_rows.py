@@ -5,18 +5,20 @@ the date and the study, which benchmarks/doc_numbers.py aggregates (means and in
     python benchmarks/case_rows.py /work/remeasure/r_brittle_limit --csv brittle_limit.csv
     python benchmarks/case_rows.py results/resolution_* --csv resolution.csv
 
-A study's rows replace the rows of the same study from an earlier date (doc_numbers reads the newest).
+A study's rows replace the rows the file holds of the same study.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import math
 import time
 from pathlib import Path
 
-from _results import RESULTS, append_rows, machine
+from _results import RESULTS, machine
 
+from rockcd.core.files import write_csv
 from rockcd.core.report.load import load_results
 
 COLUMNS = ("eta", "theta", "seed", "n_cells", "diameter", "sigma_y_over_Cn", "sigma_c_over_Cn", "sigma_c_censored",
@@ -39,7 +41,9 @@ def rows_of(results_dir: str) -> list[dict]:
                "ref_cells": base.sample.n_cells, "mode": cfg("loading.mode", base.loading.mode),
                "delta_c": float(cfg("material.delta_c", base.material.delta_c or 2 * base.material.gamma
                                     / base.material.cn)),
-               "tol": float(cfg("solver.tol", base.solver.tol))}
+               "tol": float(cfg("solver.tol", base.solver.tol)),
+               "velocity": float(cfg("loading.velocity", base.loading.velocity)),
+               "force_rate": float(cfg("loading.force_rate", base.loading.force_rate))}
         row.update({k: r.get(k) for k in COLUMNS})
         row["flags"] = r.get("flags") if isinstance(r.get("flags"), str) else ""
         out.append(row)
@@ -52,7 +56,12 @@ def main() -> None:
     ap.add_argument("--csv", required=True, help="file name under benchmarks/results/")
     a = ap.parse_args()
     rows = [row for d in a.results for row in rows_of(d)]
-    append_rows(RESULTS / a.csv, rows)
+    path = RESULTS / a.csv
+    kept = []
+    if path.exists():   # a study's new rows replace its old ones (the same day's included)
+        with path.open(newline="") as f:
+            kept = [r for r in csv.DictReader(f) if r["study"] not in {row["study"] for row in rows}]
+    write_csv(kept + rows, path, cell=lambda v: "" if v is None else v)   # atomic: a stopped run leaves the old file
     print(f"{len(rows)} rows from {len(a.results)} studies -> {RESULTS / a.csv}")
 
 

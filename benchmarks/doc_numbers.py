@@ -146,6 +146,12 @@ def default_run() -> dict:
     return next(r for r in runs() if r["cells"] == 400 and r["settings"] == "defaults")
 
 
+def verdict_rows() -> list[dict]:
+    """The verdicts of each study's last run: benchmarks/study_time.py appends a run's rows, and a study
+    re-run the same day must replace, not join, the earlier run's rows."""
+    return one_run_per_key(read("verdicts.csv"), "config", "strength", "number")
+
+
 def studies() -> list[dict]:
     return one_run_per_key(read("studies.csv"), "config")
 
@@ -425,7 +431,7 @@ def block_verdicts() -> str:
     """The paper's findings judged on each study of the paper's law: verdict and bootstrap support."""
     from rockcd.core.report.findings import FINDING_TEXT
 
-    rows = [r for r in newest(read("verdicts.csv"), "config")
+    rows = [r for r in verdict_rows()
             if r["config"] not in LAW_STUDIES and r["config"] not in UNJUDGED_STUDIES
             and not r["config"].startswith("configs/resolution_")]   # shown by block_resolution
     out = ""
@@ -445,7 +451,7 @@ def block_laws() -> str:
     """The paper's grid under each bond law: the verdicts side by side, one table per design."""
     from rockcd.core.report.findings import FINDING_TEXT
 
-    rows = newest(read("verdicts.csv"), "config")
+    rows = verdict_rows()
     out, used = "", []
     for design, studies in LAW_DESIGNS.items():
         by = {c: [r for r in rows if r["config"] == c] for c in studies}
@@ -474,21 +480,45 @@ def block_brittle() -> str:
     """The brittle limit: the default case's strengths as delta_c falls, both loadings, two tolerances."""
     rows = newest(read("brittle_limit.csv"), "study")
     rows = sorted(rows, key=lambda r: (r["mode"], -r["delta_c"], -r["tol"]))
-    head = ("| loading | δ_c [mm] | tol | σ_y/C_n | σ_c/C_n | travel at F_c / δ_c | t_c [s] | steps | sweeps | flags |\n"
-            "|---|---|---|---|---|---|---|---|---|---|\n")
+    head = ("| loading | δ_c [mm] | platen speed [m/s] | tol | σ_y/C_n | σ_c/C_n | travel at F_c / δ_c | t_c [s] | "
+            "steps | sweeps | flags |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
     f = lambda x: "NaN" if not math.isfinite(x) else f"{x:.3f}"  # noqa: E731
+    speed = lambda r: f"{r['velocity']:g}" if r["mode"] == "velocity" else "–"  # noqa: E731
     body = "".join(
-        f"| {r['mode']} | {1000 * r['delta_c']:g} | {r['tol']:.2g} | {f(r['sigma_y_over_Cn'])} | "
+        f"| {r['mode']} | {1000 * r['delta_c']:g} | {speed(r)} | {r['tol']:.2g} | {f(r['sigma_y_over_Cn'])} | "
         f"{f(r['sigma_c_over_Cn'])} | {r['disp_c'] / r['delta_c']:.2f} | {r['t_c']:.3f} | {num(r['steps'])} | "
         f"{num(r['sweeps'])} | {str(r['flags']).replace(';', ', ') or '–'} |\n" for r in rows)
     return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+def block_choices() -> str:
+    """One table: bond law x loading x resolution x finding, held / not / undecided, over every study judged
+    (rockcd.core.report.compare, the table `rockcd compare` prints, from the verdicts study_time recorded)."""
+    from rockcd.core.config.sweep import load_sweep
+    from rockcd.core.report.compare import choices_markdown, study_design
+
+    rows = [r for r in verdict_rows() if r["config"] not in UNJUDGED_STUDIES and r["config"] != f"configs/{TOL_CHECK}.yaml"]
+    studies = []
+    for config in dict.fromkeys(r["config"] for r in rows):
+        sw = load_sweep(ROOT / config)
+        verdicts = {}
+        for r in rows:
+            if r["config"] == config:
+                verdicts.setdefault(int(r["number"]), [None, None])[0 if r["strength"] == "sigma_y" else 1] = r["verdict"]
+        studies.append((config, study_design(sw.base, sw.cases()), {n: tuple(v) for n, v in verdicts.items()}))
+    return choices_markdown(studies) + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
 
 
 RESOLUTION_FINDINGS = (1, 2, 3)   # the strength findings the resolution study judges
 
 
 def _resolution_point(r: dict) -> tuple:
-    return (r["ref_cells"], r["diameter"])
+    """A study's size and loading rate: (reference cells, diameter, the rate of its loading mode)."""
+    return (r["ref_cells"], r["diameter"], r["velocity"] if r["mode"] == "velocity" else r["force_rate"])
+
+
+def _rate_text(mode: str, rate: float) -> str:
+    return f"{rate:g} m/s" if mode == "velocity" else f"{num(rate)} N/(m s)"
 
 
 def block_resolution() -> str:
@@ -498,13 +528,16 @@ def block_resolution() -> str:
     from rockcd.core.report.stats import mean_interval
 
     rows = newest(read("resolution.csv"), "study")
+    check = [r for r in rows if r["study"] == TOL_CHECK]
+    rows = [r for r in rows if r["study"] != TOL_CHECK]
     out = ""
     for mode in ("force", "velocity"):
         g = [r for r in rows if r["mode"] == mode]
         if not g:
             continue
-        points = sorted({_resolution_point(r) for r in g}, key=lambda x: (x[1], x[0]))
-        label = {pt: f"{num(pt[0])} cells" + ("" if pt[1] == 1 else f", d = {pt[1]:g} m") for pt in points}
+        points = sorted({_resolution_point(r) for r in g}, key=lambda x: (x[1], x[0], x[2]))
+        label = {pt: f"{num(pt[0])} cells" + ("" if pt[1] == 1 else f", d = {pt[1]:g} m, {_rate_text(mode, pt[2])}")
+                 for pt in points}
         out += (f"{'Force ramp (the paper' + chr(39) + 's loading)' if mode == 'force' else 'Constant platen speed'}: "
                 "mean over seeds ± the 95 % interval of the mean (seeds)\n\n| η | θ | "
                 + " | ".join(f"{label[pt]}: σ_y/C_n | σ_c/C_n" for pt in points) + " |\n|---|---|"
@@ -519,8 +552,10 @@ def block_resolution() -> str:
                     cells.append("–" if not n else f"{m:.3f}" + (f" ± {h:.3f}" if math.isfinite(h) else "")
                                  + f" ({n})" + (f", {low} lower bounds" if low else ""))
             out += f"| {eta:g} | {theta:g}° | " + " | ".join(cells) + " |\n"
-        out += "\n"
-    verdicts = newest(read("verdicts.csv"), "config")
+        out += "\nFlagged cases (docs/run.md, \"Flags\")" + (
+            ", besides `force_ramp_inertia` on every force-ramp case" if mode == "force" else "") + ": " + "; ".join(
+            f"{label[pt]}: " + _flag_counts([r for r in g if _resolution_point(r) == pt]) for pt in points) + ".\n\n"
+    verdicts = verdict_rows()
     studies = {r["study"]: r for r in rows}
     lines = []
     for name, r in sorted(studies.items(), key=lambda kv: (kv[1]["mode"], kv[1]["diameter"], kv[1]["ref_cells"])):
@@ -538,14 +573,51 @@ def block_resolution() -> str:
                 "parentheses: the share of seed resamples that agree; "
                 + "; ".join(f"{n}: {FINDING_TEXT[n]}" for n in RESOLUTION_FINDINGS) + "):\n\n"
                 + "\n".join(lines) + "\n\n")
-    return out + f"Machine: {machine_of(rows)}, {date_of(rows)}.\n"
+    if check:
+        out += _tol_check(check, rows) + "\n\n"
+    return out + f"Machine: {machine_of(rows + check)}, {date_of(rows + check)}.\n"
+
+
+def _flag_counts(rows: list[dict]) -> str:
+    """How many of the rows carry each flag (but the force ramp's, which every force-ramp case carries)."""
+    from collections import Counter
+
+    c = Counter(f for r in rows for f in str(r["flags"] or "").split(";") if f and f != "force_ramp_inertia")
+    return (", ".join(f"{k} {v}" for k, v in sorted(c.items())) or "none") + f" of {len(rows)}"
+
+
+TOL_CHECK = "resolution_tol_check"   # the resolution study's cases again at half the tolerance
+
+
+def _tol_check(check: list[dict], rows: list[dict]) -> str:
+    """The largest change of each strength, per loading, from the default tol to half of it."""
+    key = lambda r: (r["mode"], r["ref_cells"], r["diameter"], r["eta"], r["theta"], r["seed"])  # noqa: E731
+    base = {key(r): r for r in rows}
+    parts = []
+    for mode in ("force", "velocity"):
+        pairs = [(c, base[key(c)]) for c in check if c["mode"] == mode and key(c) in base]
+        if not pairs:
+            continue
+        d = {k: [abs(c[k] / b[k] - 1) for c, b in pairs if math.isfinite(c[k]) and math.isfinite(b[k])]
+             for k in ("sigma_y_over_Cn", "sigma_c_over_Cn")}
+        one = sum(math.isfinite(c["sigma_c_over_Cn"]) != math.isfinite(b["sigma_c_over_Cn"]) for c, b in pairs)
+        moved = lambda k: (f"by at most {pct(max(d[k], default=math.nan), False)} (median "  # noqa: E731
+                           f"{pct(statistics.median(d[k]) if d[k] else math.nan, False)})")
+        parts.append(f"under the {'force ramp' if mode == 'force' else 'velocity test'} ({len(pairs)} cases) σ_y "
+                     f"moves {moved('sigma_y_over_Cn')} and σ_c {moved('sigma_c_over_Cn')}"
+                     + (f", and {one} case(s) have a σ_c at one tolerance only (a runaway or no failure at the "
+                        "other)" if one else ""))
+    cells = sorted({num(r["ref_cells"]) for r in check})
+    return (f"Halving the tolerance (`configs/{TOL_CHECK}.yaml`: seed 1 of the {', '.join(cells)}-cell points, "
+            "η = 1, 3, 6 × θ = 0, 90°): " + "; ".join(parts) + ".")
 
 
 SIZE_EFFECT = RESULTS / "size_effect" / "size_effect.csv"   # written by `rockcd size-effect ... --out`
 
 
 def block_size_effect() -> str:
-    """The two size-effect laws fitted over the resolution study's cell counts (rockcd size-effect)."""
+    """The two size-effect laws fitted over the resolution study (rockcd size-effect): in the cells across
+    the diameter at d = 1 m, and in d at one cell size."""
     with SIZE_EFFECT.open(newline="") as f:
         rows = list(csv.DictReader(f))
     fl = lambda x: float(x) if x not in ("", None) else math.nan  # noqa: E731
@@ -554,27 +626,46 @@ def block_size_effect() -> str:
         v, lo, hi = fl(r[k]), fl(r[f"{k}_lo"]), fl(r[f"{k}_hi"])
         if math.isnan(v):
             return "–"
-        g = lambda x: "∞" if math.isinf(x) else f"{x:.3g}"  # noqa: E731
+        g = lambda x: ("∞" if x > 0 else "−∞") if math.isinf(x) else f"{x:.3g}"  # noqa: E731
         return f"{g(v)} [{g(lo)}, {g(hi)}]"
 
-    has_ratio = any(r.get("size_ratio") not in ("", None) for r in rows)
-    head = ("| loading | η | θ | strength | cases (sizes) | σ_∞/C_n [95 %] | n_b [95 %] | Weibull m [95 %] | "
-            + ("σ(d_large)/σ(d_small) at fixed cells [95 %] | " if has_ratio else "") + "lower bounds left out |\n"
-            + "|---|---|---|---|---|---|---|---|" + ("---|" if has_ratio else "") + "---|\n")
-    body = ""
-    for r in rows:
-        what = "σ_y" if r["strength"].startswith("sigma_y") else "σ_c"
-        ratio = ""
-        if has_ratio:
-            ratio = (f"{iv(r, 'size_ratio')} (d = {fl(r['d_large']):g} / {fl(r['d_small']):g} m, "
-                     f"{num(fl(r['ratio_ref_cells']))} cells) | " if r.get("size_ratio") not in ("", None) else "– | ")
-        body += (f"| {r['mode']} | {fl(r['eta']):g} | {fl(r['theta']):g}° | {what} | {r['n_cases']} ({r['n_sizes']}) | "
-                 f"{iv(r, 'sigma_inf')} | {iv(r, 'n_b')} | {iv(r, 'm')} | {ratio}{r['n_lower_bounds']} |\n")
-    return head + body
+    out = ""
+    for series in ("cells", "diameter"):
+        g = [r for r in rows if r["series"] == series]
+        if not g:
+            continue
+        has_ratio = series == "cells" and any(r.get("size_ratio") not in ("", None) for r in g)
+        b = "n_b" if series == "cells" else "d_b"
+        sizes = g[0]["sizes"].split()
+        if series == "cells":
+            out += (f"Against n, the cells across the diameter, at d = {fl(g[0]['diameter']):g} m ("
+                    + ", ".join(num(float(x)) for x in sizes) + " reference cells):\n\n")
+        else:
+            pairs = [x.split(":") for x in sizes]
+            out += (f"Against d at one cell size (d/n = {fl(g[0]['cell_size']):.4g} m: d = "
+                    + ", ".join(f"{float(d):g}" for d, _ in pairs) + " m at "
+                    + ", ".join(num(float(n)) for _, n in pairs) + " reference cells):\n\n")
+        out += ("| loading | η | θ | strength | cases (sizes) | σ_∞/C_n [95 %] | "
+                + ("n_b [95 %]" if series == "cells" else "d_b [m] [95 %]") + " | Weibull m [95 %] | "
+                + ("σ(d_large)/σ(d_small) at fixed cells [95 %] | " if has_ratio else "") + "lower bounds left out |\n"
+                + "|---|---|---|---|---|---|---|---|" + ("---|" if has_ratio else "") + "---|\n")
+        for r in g:
+            what = "σ_y" if r["strength"].startswith("sigma_y") else "σ_c"
+            ratio = ""
+            if has_ratio:
+                ratio = (f"{iv(r, 'size_ratio')} (d = {fl(r['d_large']):g} / {fl(r['d_small']):g} m, "
+                         f"{num(fl(r['ratio_ref_cells']))} cells) | " if r.get("size_ratio") not in ("", None)
+                         else "– | ")
+            out += (f"| {r['mode']} | {fl(r['eta']):g} | {fl(r['theta']):g}° | {what} | {r['n_cases']} "
+                    f"({r['n_sizes']}) | {iv(r, 'sigma_inf')} | {iv(r, b)} | {iv(r, 'm')} | {ratio}"
+                    f"{r['n_lower_bounds']} |\n")
+        out += "\n"
+    return out
 
 
 def minutes(s: float) -> str:
-    return f"{s:.0f} s" if s < 90 else f"{int(s // 60)} min {s % 60:02.0f} s"
+    s = round(s)   # whole seconds first: 239.6 s is 4 min 00 s, not 3 min 60 s
+    return f"{s} s" if s < 90 else f"{s // 60} min {s % 60:02d} s"
 
 
 def block_expect() -> str:
@@ -649,6 +740,7 @@ BLOCKS = {
     "laws": block_laws,
     "brittle": block_brittle,
     "resolution": block_resolution,
+    "choices": block_choices,
     "size-effect": block_size_effect,
 }
 

@@ -10,7 +10,8 @@ import pytest
 from click.testing import CliRunner
 
 from rockcd.cli.main import main as cli
-from rockcd.core.report.size_effect import cells_across, fit_laws, read_studies, size_fits, size_ratio
+from rockcd.core.report.size_effect import (SIZE_COLUMNS, cells_across, fit_laws, read_studies, size_fits, size_ratio,
+                                          write_size_effect)
 
 N = np.array([400, 800, 1600, 3200])
 
@@ -117,6 +118,13 @@ def test_size_effect_over_three_cell_counts_writes_the_fits_and_refuses_a_foreig
     points = pd.read_csv(out / "size_points.csv")
     assert sorted(points["ref_cells"]) == [20, 40, 80] and (points["sigma_c_over_Cn_n"] == 2).all()
     assert (out / "size_effect.png").stat().st_size > 0 and "sigma_inf" in r.output
+    # the cases saved as rows (benchmarks/results/resolution.csv) give the same fits as the studies
+    read_studies(dirs)[list(SIZE_COLUMNS)].to_csv(tmp_path / "rows.csv", index=False)
+    write_size_effect(pd.read_csv(tmp_path / "rows.csv"), tmp_path / "from_rows")
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "from_rows" / "size_effect.csv"), fits)
+    with pytest.raises(ValueError, match="same size"):
+        write_size_effect(pd.concat([pd.read_csv(tmp_path / "rows.csv"),
+                                     pd.read_csv(tmp_path / "rows.csv").assign(study="again")]), tmp_path / "x")
     # a study at another C_n is not a point of the same size series: refused, naming the setting
     other = cli_sweep("other", _study(20), **{"material.cn": 20000.0})
     r = CliRunner().invoke(cli, ["size-effect", dirs[0], other, "--out", str(tmp_path / "bad")])

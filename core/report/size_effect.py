@@ -318,11 +318,23 @@ def fig_size_effect(points: pd.DataFrame, fits: pd.DataFrame, series: str = "cel
     return fig
 
 
-def size_effect(results_dirs, out_dir) -> dict:
-    """Write size_points.csv, size_effect.csv and size_effect.png/.pdf to out_dir; returns their paths."""
+SIZE_COLUMNS = ("study", "mode", "ref_cells", "diameter", "eta", "theta", "seed") + STRENGTHS + ("sigma_c_censored",)
+
+
+def write_size_effect(df: pd.DataFrame, out_dir) -> dict:
+    """Write size_points.csv, size_effect.csv and size_effect.png/.pdf to out_dir from one row per case
+    (SIZE_COLUMNS: read_studies' frame, or the same columns saved from it); returns their paths."""
     from rockcd.core.report.make import _csv, _save
 
-    df = read_studies(results_dirs)
+    missing = [c for c in SIZE_COLUMNS if c not in df]
+    if missing:
+        raise ValueError(f"the cases lack the column(s) {', '.join(missing)}")
+    per_size = df.groupby(["mode", "ref_cells", "diameter"])["study"].unique()
+    for (mode, cells, d), studies in per_size.items():
+        if len(studies) > 1:
+            raise ValueError(f"{' and '.join(map(str, studies))} are the same size ({cells:g} cells, d = {d:g} m, "
+                             f"{mode} loading): one size series holds one study a size")
+    df = df.assign(n_across=cells_across(df["ref_cells"]))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     points, fits = size_points(df), size_fits(df)
@@ -333,3 +345,8 @@ def size_effect(results_dirs, out_dir) -> dict:
     if (fits["series"] == "diameter").any():
         written["figure_d"] = _save(fig_size_effect(points, fits, "diameter"), out, "size_effect_d")
     return written
+
+
+def size_effect(results_dirs, out_dir) -> dict:
+    """Write size_points.csv, size_effect.csv and size_effect.png/.pdf to out_dir; returns their paths."""
+    return write_size_effect(read_studies(results_dirs), out_dir)
