@@ -144,11 +144,14 @@ def _run_todo(sweep_cfg: SweepConfig, report: SweepReport, statuses: list[CaseSt
             # their folders is one a killed worker left mid-write
             for folder in ("cases", "errors"):
                 remove_temp_files(out_dir / folder)
-        write_index(out_dir, statuses)
-        # this process holds the directory's lock, so it is the only writer of these two files: a temporary
-        # file of theirs is one a killed sweep left, or one a stop cut off (CI once found a
-        # .index.csv.*.tmp after a SIGTERM, not reproduced in 70 stressed stops since)
-        remove_temp_files(out_dir, names=("index.csv", "sweep.yaml"))
+        try:
+            write_index(out_dir, statuses)
+        finally:
+            # this process holds the directory's lock, so it is the only writer of these two files: a
+            # temporary file of theirs is one a killed sweep left, or one a stop cut off (CI once found a
+            # .index.csv.*.tmp after a SIGTERM, not reproduced in 70 stressed stops since); removed even
+            # when a second signal cuts write_index short
+            remove_temp_files(out_dir, names=("index.csv", "sweep.yaml"))
 
 
 def case_cores(ex, n_workers: int) -> int:
