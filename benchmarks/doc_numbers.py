@@ -97,7 +97,9 @@ def machine_of(rows: list[dict]) -> str:
 
 
 def date_of(rows: list[dict]) -> str:
-    return max(str(r["date"]) for r in rows)
+    """The day the rows were measured, or the first and last day when they span several."""
+    days = sorted({str(r["date"]) for r in rows})
+    return days[0] if len(days) == 1 else f"{days[0]} to {days[-1]}"
 
 
 def spread(values: list[float]) -> float:
