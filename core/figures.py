@@ -29,13 +29,17 @@ def new_figure(figsize=None, layout: str | None = "constrained"):
 def save_figure(fig, path, what: str = "figure", **savefig_kw):
     """Write ``fig`` to ``path`` (the format from its suffix) through a temporary file next to it, so that a
     stopped or failed write leaves the old file or none, never a truncated picture (rockcd.core.files.
-    atomic_path; its parent folders are made). Returns the path."""
+    atomic_path; its parent folders are made). A PDF carries no creation date, so the same figure gives
+    the same bytes (a re-made report or benchmark figure shows no change where nothing changed). Returns
+    the path."""
     from pathlib import Path
 
     from rockcd.core.files import atomic_path
 
     path = Path(path)
     savefig_kw.setdefault("format", path.suffix.lstrip(".").lower() or "png")
+    if savefig_kw["format"] == "pdf":
+        savefig_kw.setdefault("metadata", {"CreationDate": None})
     with atomic_path(path, what=what) as tmp:
         fig.savefig(tmp, **savefig_kw)
     return path

@@ -312,3 +312,20 @@ def test_a_failed_figure_write_leaves_the_old_picture_and_no_temporary_file(tmp_
     assert png.read_bytes() == good and sorted(p.name for p in tmp_path.iterdir()) == ["fig.png"]
     pdf = save_figure(new_figure((2, 2)), tmp_path / "sub" / "fig.pdf")   # format from the suffix, folder made
     assert pdf.read_bytes().startswith(b"%PDF")
+
+
+def test_a_figure_saved_twice_as_pdf_gives_the_same_bytes(tmp_path):
+    # a PDF's creation date made every re-made figure a changed file
+    import time
+
+    from rockcd.core.figures import new_figure, save_figure
+
+    def made_and_saved(name):                    # a figure made again, as a re-made report makes it
+        fig = new_figure((2, 2))
+        fig.add_subplot().plot([0, 1], [1, 0])
+        return save_figure(fig, tmp_path / name).read_bytes()
+
+    a = made_and_saved("a.pdf")
+    time.sleep(1.1)                              # the date has a resolution of one second
+    b = made_and_saved("b.pdf")
+    assert a.startswith(b"%PDF") and a == b
