@@ -1,9 +1,10 @@
 """One row per case of finished studies, for the docs' tables of studies that are not the paper's grid
-(the brittle limit, the resolution study): appended to benchmarks/results/NAME.csv with the machine,
+(the brittle limit, the resolution study, the loose solver): appended to benchmarks/results/NAME.csv with the machine,
 the date and the study, which benchmarks/doc_numbers.py aggregates (means and intervals over seeds).
 
     python benchmarks/case_rows.py /work/remeasure/r_brittle_limit --csv brittle_limit.csv
     python benchmarks/case_rows.py results/resolution_* --csv resolution.csv
+    python benchmarks/case_rows.py results/paper_loose_solver --csv loose_solver.csv
 
 A study's rows replace the rows the file holds of the same study.
 """
@@ -22,7 +23,8 @@ from rockcd.core.files import write_csv
 from rockcd.core.report.load import load_results
 
 COLUMNS = ("eta", "theta", "seed", "n_cells", "diameter", "sigma_y_over_Cn", "sigma_c_over_Cn", "sigma_c_censored",
-           "t_c", "disp_c", "disp_y", "Z_star", "steps", "sweeps", "wall_s", "tol_used")
+           "t_c", "disp_c", "disp_y", "Z_star", "steps", "sweeps", "wall_s", "tol_used",
+           "F_peak_raw")   # the largest reaction, kept where sigma_c is refused (a runaway): what it would have read
 
 
 def rows_of(results_dir: str) -> list[dict]:
@@ -42,6 +44,8 @@ def rows_of(results_dir: str) -> list[dict]:
                "delta_c": float(cfg("material.delta_c", base.material.delta_c or 2 * base.material.gamma
                                     / base.material.cn)),
                "tol": float(cfg("solver.tol", base.solver.tol)),
+               "max_sweeps": int(cfg("solver.max_sweeps", base.solver.max_sweeps)),
+               "cn": float(cfg("material.cn", base.material.cn)),
                "velocity": float(cfg("loading.velocity", base.loading.velocity)),
                "force_rate": float(cfg("loading.force_rate", base.loading.force_rate))}
         row.update({k: r.get(k) for k in COLUMNS})

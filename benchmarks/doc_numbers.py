@@ -406,7 +406,8 @@ LAW_STUDIES = {c: law for design in LAW_DESIGNS.values() for c, law in design.it
                if not law.startswith("rectangular")}
 # studies whose verdicts no table shows: their strengths are not physics (docs/accuracy.md, "Mohr-Coulomb bonds")
 UNJUDGED_STUDIES = {"configs/paper_mohr_coulomb.yaml",
-                    "configs/brittle_limit.yaml"}   # not the paper's grid: one case at five delta_c
+                    "configs/brittle_limit.yaml",   # not the paper's grid: one case at five delta_c
+                    "configs/paper_loose_solver.yaml"}   # three solver settings in one study: no one verdict
 
 
 def _verdict_pair(g: list[dict], n: int) -> tuple[dict, dict]:
@@ -491,6 +492,30 @@ def block_brittle() -> str:
         f"{f(r['sigma_c_over_Cn'])} | {r['disp_c'] / r['delta_c']:.2f} | {r['t_c']:.3f} | {num(r['steps'])} | "
         f"{num(r['sweeps'])} | {str(r['flags']).replace(';', ', ') or '–'} |\n" for r in rows)
     return head + body + f"\nMachine: {machine_of(rows)}, {date_of(rows)}.\n"
+
+
+def block_loose() -> str:
+    """The paper's force ramp with the solver run loose: what each (tol, sweep cap) reports, and what a refused
+    runaway would have read (its largest reaction)."""
+    rows = newest(read("loose_solver.csv"), "study")
+    settings = sorted({(r["tol"], r["max_sweeps"]) for r in rows})
+    head = ("| η | θ | " + " | ".join(f"tol {t:g}, {num(m)} sweeps: σ_y/C_n | σ_c/C_n" for t, m in settings)
+            + " |\n|---|---|" + "---|---|" * len(settings) + "\n")
+    f = lambda x: "–" if not math.isfinite(x) else f"{x:.3f}"  # noqa: E731
+
+    def peak(r):
+        if "runaway" in str(r["flags"]).split(";"):
+            return f"runaway ({2 * r['F_peak_raw'] / (math.pi * r['diameter'] * r['cn']):.2f})"
+        return f(r["sigma_c_over_Cn"])
+
+    body = ""
+    for eta, theta in dict.fromkeys((r["eta"], r["theta"]) for r in sorted(rows, key=lambda r: (r["eta"], r["theta"]))):
+        by = {(r["tol"], r["max_sweeps"]): r for r in rows if r["eta"] == eta and r["theta"] == theta}
+        body += f"| {eta:g} | {theta:g}° | " + " | ".join(
+            f"{f(by[k]['sigma_y_over_Cn'])} | {peak(by[k])}" if k in by else "– | –" for k in settings) + " |\n"
+    return (head + body + "\nIn parentheses: the largest reaction before a runaway, as 2F/(πd)/C_n: what a code "
+            "without the runaway refusal would report as the strength; rockcd reports no σ_c there (flag `runaway`). "
+            f"Machine: {machine_of(rows)}, {date_of(rows)}.\n")
 
 
 def block_choices() -> str:
@@ -743,6 +768,7 @@ BLOCKS = {
     "brittle": block_brittle,
     "resolution": block_resolution,
     "choices": block_choices,
+    "loose": block_loose,
     "size-effect": block_size_effect,
 }
 
