@@ -15,6 +15,7 @@ fraction of a millimetre (a tighter solver tolerance), moves. The spread is the 
 from __future__ import annotations
 
 import argparse
+import copy
 import math
 import statistics
 import sys
@@ -23,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 import rockcd
-from rockcd.core.brazil import brazilian_stress
-from rockcd.core.measure import yield_point
+from rockcd.core.config import CaseConfig
+from rockcd.core.measure import yield_fields
 
 
 def _case_files(paths: list[str]) -> list[Path]:
@@ -43,23 +44,27 @@ def _case_files(paths: list[str]) -> list[Path]:
 
 
 def offset_readings(path: Path, probe: float) -> tuple[list[float], float]:
-    """sigma_y/C_n at (1 - probe, 1, 1 + probe) x the case's offset (NaN where the rule finds no yield point
-    before the collapse), and the spread (NaN when there is no sigma_y at the case's own offset)."""
+    """sigma_y/C_n at (1 - probe, 1, 1 + probe) x the case's offset, read by the run's own rule
+    (rockcd.core.measure.yield_fields, NaN where it finds no yield point before the collapse), and the
+    spread (NaN when there is no sigma_y at the case's own offset)."""
     r = rockcd.load(path)
-    s, summ = r.series, r.summary
-    u = s["disp"].to_numpy()
-    f = s["F_fixed"].to_numpy() - float(summ.get("F_dead") or 0.0)
-    t = s["time"].to_numpy()
-    t_fail = summ.get("t_fail")
-    t_fail = math.inf if t_fail is None or (isinstance(t_fail, float) and math.isnan(t_fail)) else t_fail
-    upto = int(np.nonzero(t <= t_fail)[0][-1])
-    cn = float(r.config["material"]["cn"])
-    d = float(r.sample.diameter)
+    if r.config["output"]["record_every"] != 1:
+        sys.exit(f"{path}: its time series keeps every {r.config['output']['record_every']}-th step "
+                 "(output.record_every), not the curve the run read sigma_y on")
+    cols = list(r.series.columns)
+    rows = r.series.to_numpy(dtype=np.float64, copy=True)
+    rows[:, cols.index("F_fixed")] -= float(r.summary.get("F_dead") or 0.0)   # as the run reads it
     vals = []
     for k in (1.0 - probe, 1.0, 1.0 + probe):
-        hit = yield_point(u, f, k * float(summ["yield_offset"]), upto=upto)
-        vals.append(math.nan if hit is None else brazilian_stress(hit[1], d) / cn)
+        raw = copy.deepcopy(r.config)
+        raw["loading"]["yield_offset"] *= k
+        y = yield_fields(CaseConfig.from_dict(raw), cols, rows, r.summary["t_fail"], r.sample.diameter,
+                         r.summary["n_cells"])
+        vals.append(y["sigma_y_over_Cn"])
     own = vals[1]
+    if not (own == r.summary["sigma_y_over_Cn"] or (math.isnan(own) and math.isnan(r.summary["sigma_y_over_Cn"]))):
+        sys.exit(f"{path}: sigma_y read again ({own}) is not the run's ({r.summary['sigma_y_over_Cn']}): "
+                 "the file was written by another version of the rule")
     others = [v for v in (vals[0], vals[2]) if not math.isnan(v)]
     spread = max((abs(v - own) / own for v in others), default=math.nan) if not math.isnan(own) else math.nan
     return vals, spread
