@@ -1,0 +1,235 @@
+"""A globalised semismooth Newton on the natural map (Siconos' NSN family) against NSGS, on one exported step.
+
+    rockcd export-fclib case.h5 --step N --out step.h5 --include-bonds
+    OPENBLAS_NUM_THREADS=1 python benchmarks/nsn_step.py step.h5 [more steps ...] --case case.h5 \
+        [--eps 1e-3 3e-3] [--fallback 10] [--max-iter 200] [--pre 0 20] [--pcg 30] [--adaptive]
+
+The problem is the step's whole local problem with rockcd's own laws (the /rockcd group: every row, cohesive
+bond points included), u = W r + q, laws on u - b. Its residual is the natural map of those laws,
+F(r) = rockcd.core.fclib.solve.law_residual(r, W r + q) (per row, scaled by 1 / W_cc: zero exactly when every law
+holds); the error reported is max |F| / max |r|, the `law_residual` of `rockcd solve-fclib`.
+
+- NSGS: `solve_fclib(laws="rockcd", start="warm", acceleration="momentum")` at the run's own tol (the step as the
+  run solved it: its law residual is the target), then at tol / 10 and / 100.
+- NSN: from the same warm start, a generalised-Jacobian Newton step on F, the rows at a bound fixed on it and the
+  rows inside solved from (W_II + eps diag W_II) d_I = -(diag W_II F_I + W_IO d_O) (W_II is singular on a
+  hyperstatic disc: eps is a proximal term on the direction only, the residual is the exact one), through the
+  bodies' space (Woodbury: one sparse LU of the (3 N)-square matrix Lambda^-1 + H_I (eps D_I)^-1 H_I^T per
+  iteration, Lambda the bodies' inverse masses; SuperLU in symmetric mode on minimum degree of A^T + A,
+  2.5 x faster here than its default); then an Armijo backtracking on theta = |F|^2 / 2. A friction
+  bound's dependence on r_n is lagged in the direction (the line search is on the exact merit). It stops at the
+  NSGS target residual, at --max-iter iterations (50), or when no step length down to 2^-30 decreases theta
+  (with --fallback K: K NSGS sweeps from the iterate instead, and on).
+
+NSGS's time here is that of `solve-fclib` on the assembled W, 3-4 x slower a sweep than a run's own body-based
+sweep; with --case the row also gives the run's time for the step, estimated as its sweeps x the case's wall
+time per sweep (`run_step_s_est`): compare NSN's time with that.
+
+Prints one JSON line per method and step (iterations or sweeps, time, residual reached, rows that changed
+state per iteration) and appends the rows to benchmarks/results/nsn_step.csv. docs/solver.md, "Measured and
+removed", gives the measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import h5py
+import numpy as np
+from scipy import sparse
+from scipy.sparse.linalg import LinearOperator, cg, splu
+
+from _results import RESULTS, append_rows, machine
+from rockcd.core.fclib.problem import _reduced_dofs, contact_matrix
+from rockcd.core.fclib.read import read_fclib
+from rockcd.core.fclib.solve import law_residual, solve_fclib
+from rockcd.solver_ext import binding as B
+
+MAX_ITER = 50  # default of --max-iter
+ARMIJO = 1e-4
+
+
+class Step:
+    """One exported step's whole problem with rockcd's laws, and its bodies' space."""
+
+    def __init__(self, path: str):
+        p = read_fclib(path)
+        x = p.rockcd
+        if x is None or not x["attrs"].get("include_bonds"):
+            raise SystemExit(f"{path}: export the step with --include-bonds (the whole problem, rockcd's laws)")
+        self.path, self.x = path, x
+        self.W, self.q = x["W"], x["q"].astype(float)
+        self.law, self.b = x["law"].astype(float), x["target"].astype(float)
+        self.w = self.W.diagonal().reshape(-1, 2)
+        with h5py.File(path, "r") as f:
+            g = f["rockcd"]
+            inv_mass = g["inv_mass"][()]
+        H = contact_matrix({"jac": x["jac"], "bodies": x["bodies"]}, len(inv_mass))
+        E, lam = _reduced_dofs(inv_mass)
+        self.Hr = (E.T @ H).tocsc()              # reduced body coordinates x contact rows: W = Hr^T diag(lam) Hr
+        self.lam = lam
+        self.r0 = x["start"].astype(float).reshape(-1)
+
+    def residual(self, r):
+        u = self.W @ r + self.q
+        F = law_residual(r, u, law=self.law, target=self.b, wdiag=self.w)
+        return F, u
+
+    def error(self, r, F) -> float:
+        return float(np.abs(F).max() / max(np.abs(r).max(), 1e-300))
+
+
+def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptive: bool = False,
+           fallback: int = 0, pcg: int = 0, pre: int = 0) -> dict:
+    """NSN from the warm start. adaptive: the proximal term shrinks with the residual (eps * error / error_0,
+    Levenberg-Marquardt's choice for non-isolated solutions); fallback: on a failed line search, that many
+    NSGS sweeps (momentum) from the iterate instead of stopping (counted in the row); pcg > 0: the bodies'
+    system is factored once and later iterations solve theirs by conjugate gradients preconditioned by that
+    factorization (their matrix differs from it by the rows that changed state), refactored when CG needs more
+    than pcg iterations; pre: that many NSGS sweeps (momentum) from the warm start before the first Newton
+    iteration (timed and counted)."""
+    t0 = time.perf_counter()
+    r = s.r0.copy()
+    if pre:
+        r, _, _ = B.solve_local_problem(s.W, s.q, r0=r, tol=1e-300, max_sweeps=pre, min_sweeps=pre,
+                                        acceleration="momentum", law=s.law, target=s.b)
+    F, u = s.residual(r)
+    theta = 0.5 * float(np.sum(F * F))
+    A, T0, muT = s.law[:, 0], s.law[:, 1], s.law[:, 2]
+    wflat = s.w.reshape(-1)
+    prev_in = None
+    changes, lengths, factor_s = [], [], 0.0
+    it, why = 0, "max_iter"
+    start_error = s.error(r, F)
+    sweeps = pre
+    lu, n_factor, cg_its, refactor = None, 0, 0, True
+    while it < max_iter:
+        if s.error(r, F) <= target:
+            why = "target"
+            break
+        R = r.reshape(-1, 2)
+        U = u.reshape(-1, 2)
+        zn = R[:, 0] + A - (U[:, 0] - s.b[:, 0]) / s.w[:, 0]
+        T = T0 + muT * np.maximum(R[:, 0], 0.0)
+        y = R[:, 1] - (U[:, 1] - s.b[:, 1]) / s.w[:, 1]
+        inside = np.column_stack([zn > 0.0, np.abs(y) < T]).reshape(-1)
+        if prev_in is not None:
+            changes.append(int(np.count_nonzero(inside != prev_in)))
+        prev_in = inside
+        Ff = F.reshape(-1)
+        d = np.zeros_like(r)
+        out = ~inside
+        d[out] = -Ff[out]                        # rows at a bound: onto the bound (a lagged friction bound)
+        I = np.flatnonzero(inside)
+        if I.size:
+            rhs = -(wflat[I] * Ff[I]) - (s.W[I][:, out] @ d[out])
+            e_k = eps * min(1.0, s.error(r, F) / start_error) if adaptive else eps
+            D = e_k * wflat[I]                   # the proximal term eps diag(W_II)
+            HI = s.Hr[:, I]
+            tf = time.perf_counter()
+            K = (sparse.diags(1.0 / s.lam) + HI @ sparse.diags(1.0 / D) @ HI.T).tocsc()
+            y1 = rhs / D
+            g = HI @ y1
+            if pcg == 0 or refactor:
+                lu = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+                n_factor += 1
+                z = lu.solve(g)
+                refactor = False
+            else:
+                its = [0]
+                z, info = cg(K, g, rtol=1e-10, maxiter=pcg, M=LinearOperator(K.shape, lu.solve),
+                             callback=lambda _: its.__setitem__(0, its[0] + 1))
+                cg_its += its[0]
+                if info != 0:                    # not converged within pcg iterations: factor this one
+                    lu = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                              options=dict(SymmetricMode=True))
+                    n_factor += 1
+                    z = lu.solve(g)
+            d[I] = y1 - (HI.T @ z) / D
+            factor_s += time.perf_counter() - tf
+        t, ok = 1.0, False
+        while t >= 2.0 ** -30:
+            rn = r + t * d
+            Fn, un = s.residual(rn)
+            th = 0.5 * float(np.sum(Fn * Fn))
+            if th <= (1.0 - 2.0 * ARMIJO * t) * theta:
+                ok = True
+                break
+            t *= 0.5
+        it += 1
+        if not ok and fallback:
+            r, _, _ = B.solve_local_problem(s.W, s.q, r0=r, tol=1e-300, max_sweeps=fallback, min_sweeps=fallback,
+                                            acceleration="momentum", law=s.law, target=s.b)
+            sweeps += fallback
+            F, u = s.residual(r)
+            theta = 0.5 * float(np.sum(F * F))
+            continue
+        if not ok:
+            why = "stalled"
+            break
+        lengths.append(t)
+        r, F, u, theta = rn, Fn, un, th
+    wall = time.perf_counter() - t0
+    name = (f"nsn eps={eps:g}" + (" adaptive" if adaptive else "") + (f" fallback={fallback}" if fallback else "")
+            + (f" pcg={pcg}" if pcg else "") + (f" pre={pre}" if pre else ""))
+    return {"method": name, "iterations": it, "nsgs_sweeps": sweeps, "factorizations": n_factor, "cg_iterations": cg_its, "stop": why, "time_s": round(wall, 4),
+            "factor_s": round(factor_s, 4), "start_residual": start_error, "law_residual": s.error(r, F),
+            "median_step_length": float(np.median(lengths)) if lengths else None,
+            "median_state_changes": float(np.median(changes)) if changes else None,
+            "rows": int(r.size)}
+
+
+def nsgs(s: Step, tol: float) -> dict:
+    res = solve_fclib(s.path, tol=tol, max_sweeps=200000, laws="rockcd", start="warm", acceleration="momentum")
+    rep = res.report
+    return {"method": f"nsgs momentum tol={tol:.3g}", "iterations": rep["sweeps"],
+            "stop": "converged" if rep["converged"] else "cap", "time_s": round(rep["time_s"], 4),
+            "law_residual": rep["law_residual"], "rows": int(len(s.q))}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("steps", nargs="+")
+    ap.add_argument("--eps", type=float, nargs="+", default=[1e-3], help="the proximal term(s), one NSN run each")
+    ap.add_argument("--max-iter", type=int, default=MAX_ITER)
+    ap.add_argument("--adaptive", action="store_true", help="the proximal term shrinks with the residual")
+    ap.add_argument("--fallback", type=int, default=0, help="NSGS sweeps on a failed line search (0: stop)")
+    ap.add_argument("--pcg", type=int, default=0, help="CG iterations preconditioned by the last factorization "
+                    "before refactoring (0: a factorization every iteration)")
+    ap.add_argument("--pre", type=int, nargs="+", default=[0], help="NSGS sweeps before the first Newton iteration")
+    ap.add_argument("--target-scale", type=float, default=1.0, help="NSN's target: this times the law residual "
+                    "NSGS reaches at the run's tol (0.05: about that of NSGS at tol / 10)")
+    ap.add_argument("--no-reference", action="store_true", help="skip the tighter NSGS solves")
+    ap.add_argument("--case", nargs="+", default=[], help="the case file(s) the steps came from, in the same order "
+                    "(or one for all): the run's own time for the step is estimated as its sweeps x the case's "
+                    "wall time per sweep (the assembled-W NSGS of solve-fclib is slower than a run's sweep)")
+    ap.add_argument("--no-csv", action="store_true")
+    a = ap.parse_args()
+    rows = []
+    for k, path in enumerate(a.steps):
+        s = Step(path)
+        attrs = s.x["attrs"]
+        tol = float(attrs["tol"])
+        base = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "file": path,
+                "step": attrs.get("step"), "n_cells": int(np.count_nonzero(s.lam > 0) // 3),
+                "run_sweeps": attrs.get("sweeps")}
+        if a.case:
+            with h5py.File(a.case[min(k, len(a.case) - 1)], "r") as f:
+                summ = f["summary"].attrs
+                base["run_step_s_est"] = round(float(attrs["sweeps"]) * float(summ["wall_s"]) / float(summ["sweeps"]), 4)
+        ref = nsgs(s, tol)
+        target = ref["law_residual"] * a.target_scale
+        tight = [] if a.no_reference else [nsgs(s, tol / 10), nsgs(s, tol / 100)]
+        for row in [ref] + tight + [newton(s, target, e, a.max_iter, a.adaptive, a.fallback, a.pcg, k)
+                                for e in a.eps for k in a.pre]:
+            row = {**base, "target_residual": target, **row}
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    if not a.no_csv:
+        append_rows(RESULTS / "nsn_step.csv", rows)
+
+
+if __name__ == "__main__":
+    main()
