@@ -1,8 +1,9 @@
-"""A globalised semismooth Newton on the natural map (Siconos' NSN family) against NSGS, on one exported step.
+"""Step methods against NSGS on one exported step: a globalised semismooth Newton on the natural map (Siconos' NSN
+family), the same with PCG on the changed set, and APGD (Nesterov's accelerated projected gradient)
 
     rockcd export-fclib case.h5 --step N --out step.h5 --include-bonds
-    OPENBLAS_NUM_THREADS=1 python benchmarks/nsn_step.py step.h5 [more steps ...] --case case.h5 \
-        [--eps 1e-3 3e-3] [--fallback 10] [--max-iter 200] [--pre 0 20] [--pcg 30] [--adaptive]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/step_methods.py step.h5 [more steps ...] --case case.h5 \
+        [--methods nsn apgd] [--eps 1e-3 3e-3] [--fallback 10] [--max-iter 200] [--pre 0 20] [--pcg 30] [--adaptive]
 
 The problem is the step's whole local problem with rockcd's own laws (the /rockcd group: every row, cohesive
 bond points included), u = W r + q, laws on u - b. Its residual is the natural map of those laws,
@@ -20,13 +21,15 @@ holds); the error reported is max |F| / max |r|, the `law_residual` of `rockcd s
   bound's dependence on r_n is lagged in the direction (the line search is on the exact merit). It stops at the
   NSGS target residual, at --max-iter iterations (50), or when no step length down to 2^-30 decreases theta
   (with --fallback K: K NSGS sweeps from the iterate instead, and on).
+- APGD: see `apgd` (one product with W an iteration, about the cost of a sweep: its iterations compare with
+  NSGS's sweeps).
 
 NSGS's time here is that of `solve-fclib` on the assembled W, 3-4 x slower a sweep than a run's own body-based
 sweep; with --case the row also gives the run's time for the step, estimated as its sweeps x the case's wall
 time per sweep (`run_step_s_est`): compare NSN's time with that.
 
 Prints one JSON line per method and step (iterations or sweeps, time, residual reached, rows that changed
-state per iteration) and appends the rows to benchmarks/results/nsn_step.csv. docs/solver.md, "Measured and
+state per iteration) and appends the rows to benchmarks/results/step_methods.csv. docs/solver.md, "Measured and
 removed", gives the measurement.
 """
 
@@ -39,7 +42,7 @@ import time
 import h5py
 import numpy as np
 from scipy import sparse
-from scipy.sparse.linalg import LinearOperator, cg, splu
+from scipy.sparse.linalg import LinearOperator, cg, eigsh, splu
 
 from _results import RESULTS, append_rows, machine
 from rockcd.core.fclib.problem import _reduced_dofs, contact_matrix
@@ -181,6 +184,72 @@ def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptiv
             "rows": int(r.size)}
 
 
+def apgd(s: Step, target: float, max_iter: int) -> dict:
+    """APGD (Nesterov's accelerated projected gradient with adaptive step and restart, as in Project Chrono) on
+    1/2 r.W r + (q - b).r over rockcd's bounds, from the warm start, in the variables x = sqrt(diag W) r (a
+    Jacobi scaling). The bounds: r_n >= -A, |r_t| <= T0 + mu_T max(r_n, 0), the friction bound taken at the
+    projected r_n (Coulomb is not a convex set's projection; on the few frictional rows this is a lag). One
+    product with W an iteration (W y carried by linearity), plus one per backtrack; the law residual is
+    read every 10 iterations."""
+    t0 = time.perf_counter()
+    d = s.W.diagonal()
+    sq = np.sqrt(np.where(d > 0, d, 1.0))
+    A, T0, muT = s.law[:, 0], s.law[:, 1], s.law[:, 2]
+    c = s.q - s.b.reshape(-1)
+
+    def proj(x):
+        r = (x / sq).reshape(-1, 2)
+        rn = np.maximum(r[:, 0], -A)
+        T = T0 + muT * np.maximum(rn, 0.0)
+        rt = np.clip(r[:, 1], -T, T)
+        return (np.column_stack([rn, rt]).reshape(-1)) * sq
+
+    def grad_obj(x, Wr):          # gradient in x and the objective, from W r with r = x / sq
+        r = x / sq
+        return (Wr + c) / sq, 0.5 * float(r @ Wr) + float(c @ r)
+
+    x = proj(s.r0 * sq)
+    Wx = s.W @ (x / sq)
+    y, Wy = x.copy(), Wx.copy()
+    Ws = sparse.diags(1.0 / sq) @ s.W @ sparse.diags(1.0 / sq)
+    L = float(eigsh(Ws, k=1, return_eigenvectors=False, tol=1e-2)[0])  # the first step length 1 / L
+    th, products, restarts, it, why = 1.0, 1, 0, 0, "max_iter"
+    F, _ = s.residual(x / sq)
+    start_error = s.error(x / sq, F)
+    while it < max_iter:
+        g, fy = grad_obj(y, Wy)
+        while True:
+            xn = proj(y - g / L)
+            Wxn = s.W @ (xn / sq)
+            products += 1
+            _, fx = grad_obj(xn, Wxn)
+            dx = xn - y
+            if fx <= fy + float(g @ dx) + 0.5 * L * float(dx @ dx) + 1e-14 * abs(fy):
+                break
+            L *= 2.0
+        thn = 0.5 * (-th * th + th * np.sqrt(th * th + 4.0))
+        beta = th * (1.0 - th) / (th * th + thn)
+        if float(g @ (xn - x)) > 0.0:             # the gradient restart of O'Donoghue and Candes
+            y, Wy, thn = xn.copy(), Wxn.copy(), 1.0
+            restarts += 1
+        else:
+            y = xn + beta * (xn - x)
+            Wy = Wxn + beta * (Wxn - Wx)
+        x, Wx, th = xn, Wxn, thn
+        L *= 0.9
+        it += 1
+        if it % 10 == 0:
+            F, _ = s.residual(x / sq)
+            if s.error(x / sq, F) <= target:
+                why = "target"
+                break
+    r = x / sq
+    F, _ = s.residual(r)
+    return {"method": "apgd", "iterations": it, "products": products, "restarts": restarts, "stop": why,
+            "time_s": round(time.perf_counter() - t0, 4), "start_residual": start_error,
+            "law_residual": s.error(r, F), "rows": int(r.size)}
+
+
 def nsgs(s: Step, tol: float) -> dict:
     res = solve_fclib(s.path, tol=tol, max_sweeps=200000, laws="rockcd", start="warm", acceleration="momentum")
     rep = res.report
@@ -205,6 +274,9 @@ def main() -> None:
     ap.add_argument("--case", nargs="+", default=[], help="the case file(s) the steps came from, in the same order "
                     "(or one for all): the run's own time for the step is estimated as its sweeps x the case's "
                     "wall time per sweep (the assembled-W NSGS of solve-fclib is slower than a run's sweep)")
+    ap.add_argument("--methods", nargs="+", choices=("nsn", "apgd"), default=["nsn"])
+    ap.add_argument("--apgd-factor", type=float, default=20.0,
+                    help="APGD's iteration cap: this times the sweeps NSGS took at the run's tol")
     ap.add_argument("--no-csv", action="store_true")
     a = ap.parse_args()
     rows = []
@@ -222,13 +294,16 @@ def main() -> None:
         ref = nsgs(s, tol)
         target = ref["law_residual"] * a.target_scale
         tight = [] if a.no_reference else [nsgs(s, tol / 10), nsgs(s, tol / 100)]
-        for row in [ref] + tight + [newton(s, target, e, a.max_iter, a.adaptive, a.fallback, a.pcg, k)
-                                for e in a.eps for k in a.pre]:
+        runs = [newton(s, target, e, a.max_iter, a.adaptive, a.fallback, a.pcg, k)
+                for e in a.eps for k in a.pre] if "nsn" in a.methods else []
+        if "apgd" in a.methods:
+            runs.append(apgd(s, target, int(a.apgd_factor * ref["iterations"])))
+        for row in [ref] + tight + runs:
             row = {**base, "target_residual": target, **row}
             rows.append(row)
             print(json.dumps(row), flush=True)
     if not a.no_csv:
-        append_rows(RESULTS / "nsn_step.csv", rows)
+        append_rows(RESULTS / "step_methods.csv", rows)
 
 
 if __name__ == "__main__":
