@@ -54,6 +54,11 @@ MAX_ITER = 50  # default of --max-iter
 ARMIJO = 1e-4
 
 
+def _factor(K):
+    """SuperLU of the SPD bodies' matrix, in symmetric mode on minimum degree of A^T + A."""
+    return splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+
+
 class Step:
     """One exported step's whole problem with rockcd's laws, and its bodies' space."""
 
@@ -136,7 +141,7 @@ def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptiv
             y1 = rhs / D
             g = HI @ y1
             if pcg == 0 or refactor:
-                lu = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+                lu = _factor(K)
                 n_factor += 1
                 z = lu.solve(g)
                 refactor = False
@@ -146,8 +151,7 @@ def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptiv
                              callback=lambda _: its.__setitem__(0, its[0] + 1))
                 cg_its += its[0]
                 if info != 0:                    # not converged within pcg iterations: factor this one
-                    lu = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                              options=dict(SymmetricMode=True))
+                    lu = _factor(K)
                     n_factor += 1
                     z = lu.solve(g)
             d[I] = y1 - (HI.T @ z) / D
@@ -177,7 +181,8 @@ def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptiv
     wall = time.perf_counter() - t0
     name = (f"nsn eps={eps:g}" + (" adaptive" if adaptive else "") + (f" fallback={fallback}" if fallback else "")
             + (f" pcg={pcg}" if pcg else "") + (f" pre={pre}" if pre else ""))
-    return {"method": name, "iterations": it, "nsgs_sweeps": sweeps, "factorizations": n_factor, "cg_iterations": cg_its, "stop": why, "time_s": round(wall, 4),
+    return {"method": name, "iterations": it, "nsgs_sweeps": sweeps, "factorizations": n_factor,
+            "cg_iterations": cg_its, "stop": why, "time_s": round(wall, 4),
             "factor_s": round(factor_s, 4), "start_residual": start_error, "law_residual": s.error(r, F),
             "median_step_length": float(np.median(lengths)) if lengths else None,
             "median_state_changes": float(np.median(changes)) if changes else None,
@@ -290,7 +295,8 @@ def main() -> None:
         if a.case:
             with h5py.File(a.case[min(k, len(a.case) - 1)], "r") as f:
                 summ = f["summary"].attrs
-                base["run_step_s_est"] = round(float(attrs["sweeps"]) * float(summ["wall_s"]) / float(summ["sweeps"]), 4)
+                per_sweep = float(summ["wall_s"]) / float(summ["sweeps"])
+                base["run_step_s_est"] = round(float(attrs["sweeps"]) * per_sweep, 4)
         ref = nsgs(s, tol)
         target = ref["law_residual"] * a.target_scale
         tight = [] if a.no_reference else [nsgs(s, tol / 10), nsgs(s, tol / 100)]
