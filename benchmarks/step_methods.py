@@ -183,7 +183,7 @@ def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptiv
             + (f" pcg={pcg}" if pcg else "") + (f" pre={pre}" if pre else ""))
     return {"method": name, "iterations": it, "nsgs_sweeps": sweeps, "factorizations": n_factor,
             "cg_iterations": cg_its, "stop": why, "time_s": round(wall, 4),
-            "factor_s": round(factor_s, 4), "start_residual": start_error, "law_residual": s.error(r, F),
+            "factor_s": round(factor_s, 4),   # the bodies' system: assembly, factorization or CG, solves "start_residual": start_error, "law_residual": s.error(r, F),
             "median_step_length": float(np.median(lengths)) if lengths else None,
             "median_state_changes": float(np.median(changes)) if changes else None,
             "rows": int(r.size)}
@@ -194,8 +194,8 @@ def apgd(s: Step, target: float, max_iter: int) -> dict:
     1/2 r.W r + (q - b).r over rockcd's bounds, from the warm start, in the variables x = sqrt(diag W) r (a
     Jacobi scaling). The bounds: r_n >= -A, |r_t| <= T0 + mu_T max(r_n, 0), the friction bound taken at the
     projected r_n (Coulomb is not a convex set's projection; on the few frictional rows this is a lag). One
-    product with W an iteration (W y carried by linearity), plus one per backtrack; the law residual is
-    read every 10 iterations."""
+    product with W an iteration (W y carried by linearity), plus one per backtrack and those of the first step
+    length's eigenvalue estimate; the law residual is read every 10 iterations."""
     t0 = time.perf_counter()
     d = s.W.diagonal()
     sq = np.sqrt(np.where(d > 0, d, 1.0))
@@ -217,8 +217,17 @@ def apgd(s: Step, target: float, max_iter: int) -> dict:
     Wx = s.W @ (x / sq)
     y, Wy = x.copy(), Wx.copy()
     Ws = sparse.diags(1.0 / sq) @ s.W @ sparse.diags(1.0 / sq)
-    L = float(eigsh(Ws, k=1, return_eigenvectors=False, tol=1e-2)[0])  # the first step length 1 / L
-    th, products, restarts, it, why = 1.0, 1, 0, 0, "max_iter"
+    n_eig = [0]
+
+    def ws_matvec(v):
+        n_eig[0] += 1
+        return Ws @ v
+
+    # the first step length 1 / L; the products the estimate takes are counted with the iterations'
+    # (from a fixed start vector: ARPACK's random one made the iteration counts differ from run to run)
+    L = float(eigsh(LinearOperator(Ws.shape, ws_matvec, dtype=float), k=1, return_eigenvectors=False,
+                    tol=1e-2, v0=np.ones(Ws.shape[0]))[0])
+    th, products, restarts, it, why = 1.0, 1 + n_eig[0], 0, 0, "max_iter"
     F, _ = s.residual(x / sq)
     start_error = s.error(x / sq, F)
     while it < max_iter:
@@ -300,8 +309,8 @@ def main() -> None:
         ref = nsgs(s, tol)
         target = ref["law_residual"] * a.target_scale
         tight = [] if a.no_reference else [nsgs(s, tol / 10), nsgs(s, tol / 100)]
-        runs = [newton(s, target, e, a.max_iter, a.adaptive, a.fallback, a.pcg, k)
-                for e in a.eps for k in a.pre] if "nsn" in a.methods else []
+        runs = [newton(s, target, e, a.max_iter, a.adaptive, a.fallback, a.pcg, pre)
+                for e in a.eps for pre in a.pre] if "nsn" in a.methods else []
         if "apgd" in a.methods:
             runs.append(apgd(s, target, int(a.apgd_factor * ref["iterations"])))
         for row in [ref] + tight + runs:
