@@ -45,7 +45,7 @@ from scipy import sparse
 from scipy.sparse.linalg import LinearOperator, cg, eigsh, splu
 
 from _results import RESULTS, append_rows, machine
-from rockcd.core.fclib.problem import _reduced_dofs, contact_matrix
+from rockcd.core.fclib.problem import reduced_dofs, contact_matrix
 from rockcd.core.fclib.read import read_fclib
 from rockcd.core.fclib.solve import law_residual, solve_fclib
 from rockcd.solver_ext import binding as B
@@ -71,11 +71,9 @@ class Step:
         self.W, self.q = x["W"], x["q"].astype(float)
         self.law, self.b = x["law"].astype(float), x["target"].astype(float)
         self.w = self.W.diagonal().reshape(-1, 2)
-        with h5py.File(path, "r") as f:
-            g = f["rockcd"]
-            inv_mass = g["inv_mass"][()]
+        inv_mass = x["inv_mass"]
         H = contact_matrix({"jac": x["jac"], "bodies": x["bodies"]}, len(inv_mass))
-        E, lam = _reduced_dofs(inv_mass)
+        E, lam = reduced_dofs(inv_mass)
         self.Hr = (E.T @ H).tocsc()              # reduced body coordinates x contact rows: W = Hr^T diag(lam) Hr
         self.lam = lam
         self.r0 = x["start"].astype(float).reshape(-1)

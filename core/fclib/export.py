@@ -14,7 +14,7 @@ from rockcd import __version__
 from rockcd.core.case_io import CaseFile, CaseFileError
 from rockcd.core.config import CaseConfig
 from rockcd.core.failure import lower_sweep_cap, sweep_cap_step
-from rockcd.core.fclib.problem import (FORMAT, FORMAT_VERSION, FclibError, _reduced_dofs, contact_matrix, delassus,
+from rockcd.core.fclib.problem import (FORMAT, FORMAT_VERSION, FclibError, reduced_dofs, contact_matrix, delassus,
                                        inverse_mass_matrix)
 from rockcd.core.files import atomic_h5
 from rockcd.core.run import case_world
@@ -191,7 +191,7 @@ def write_problem(rows: dict, n_bodies: int, out_path, *, include_bonds: bool = 
     u_guess = W @ r_guess + q
 
     # global form over the coordinates in which M is invertible
-    E, lam = _reduced_dofs(rows["inv_mass"])
+    E, lam = reduced_dofs(rows["inv_mass"])
     Hr = (E.T @ H).tocsr()                             # (nd, 2m)
     v_red = E.T @ v_free
     f_red = v_red / np.where(lam > 0, lam, 1.0)        # M v_free

@@ -59,7 +59,7 @@ def delassus(H: sparse.spmatrix, Minv: sparse.spmatrix) -> sparse.csr_matrix:
     return W
 
 
-def _reduced_dofs(inv_mass: np.ndarray):
+def reduced_dofs(inv_mass: np.ndarray):
     """Coordinates in which M is invertible: per body, the eigenvectors of its M^-1 block
     with a non-zero eigenvalue (3 for a free body, 1 along the drive for a force-driven
     platen, none for fixed or velocity-driven ones). Returns E (3 nb, nd) and lam (nd,)."""

@@ -41,7 +41,7 @@ class FclibProblem:
     math_info: str | None = None
     global_problem: GlobalProblem | None = None
     guess: dict | None = None       # /guesses/1: r, u (and v)
-    rockcd: dict | None = None      # /rockcd extras: arrays, W (csr), q, attrs
+    rockcd: dict | None = None      # /rockcd extras: every array the export writes, W (csr), q, attrs
     attrs: dict = field(default_factory=dict)
 
     @property
@@ -170,7 +170,8 @@ def _read_rockcd(x: h5py.Group, where: str, n_exported: int) -> dict:
     if version > FORMAT_VERSION:
         raise FclibError(f"{where}: /rockcd format version {version} is newer than this rockcd reads")
     out = {k: np.asarray(_need(x, k, where)[()]) for k in
-           ("bodies", "kind", "bond", "jac", "law", "target", "impulse", "start", "q", "fclib_rows")}
+           ("bodies", "kind", "bond", "jac", "law", "target", "impulse", "start", "wdiag", "inv_mass", "v_free", "q",
+            "fclib_rows")}
     gw = _need(x, "W", where)
     shape = tuple(int(s) for s in gw.attrs["shape"])
     try:
@@ -183,6 +184,10 @@ def _read_rockcd(x: h5py.Group, where: str, n_exported: int) -> dict:
                    ("q", (2 * m,))):
         if out[k].shape != shp:
             raise FclibError(f"{where}: /rockcd/{k} has shape {out[k].shape}, expected {shp}")
+    nb = len(out["inv_mass"])
+    if out["inv_mass"].shape != (nb, 4) or out["v_free"].shape != (nb, 3):
+        raise FclibError(f"{where}: /rockcd/inv_mass has shape {out['inv_mass'].shape} and /rockcd/v_free "
+                         f"{out['v_free'].shape}, expected (n_bodies, 4) and (n_bodies, 3)")
     if shape != (2 * m, 2 * m) or len(out["fclib_rows"]) != n_exported:
         raise FclibError(f"{where}: /rockcd does not match /fclib_local (rows or W size)")
     out["attrs"] = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in x.attrs.items()}
