@@ -34,6 +34,8 @@ def reread(path: Path, dry: bool) -> tuple[dict, dict] | None:
         summary = json.loads(f.attrs["summary_json"])
         cols = f["series"].attrs["columns"].split(",")
         series = np.column_stack([f["series"][c][()] for c in cols])
+    if summary.get("F_dead"):   # a gravity run: the rule reads the reaction less the dead weight (measure.summarize)
+        series[:, cols.index("F_fixed")] -= float(summary["F_dead"])
     new = yield_fields(cfg, cols, series, summary.get("t_fail"), float(cfg.sample.diameter),
                        n_cells=int(summary["n_cells"]))
     old = {k: summary.get(k) for k in new}

@@ -1,0 +1,158 @@
+"""sigma_y re-read at other yield offsets from a case's stored series (rockcd.core.yield_offset,
+`rockcd yield-offsets`): the summary's own number at the run's own offset, the offset rule's
+window mean on a staircase, clear errors on bad input."""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from rockcd.cli.main import main as cli
+from rockcd.core.case_io import write_case
+from rockcd.core.config import load_case
+from rockcd.core.run import run_case
+from rockcd.core.yield_offset import OffsetRead, case_files, probe_offsets, read_offsets, sigma_y_at
+
+from conftest import TINY
+
+COLUMNS = ["time", "disp", "F_fixed", "E_n", "E_t", "n_intact_bonds"]
+
+
+def _curve(step_at: float | None, u_off: float, F0: float = 1000.0, rows: int = 40001):
+    """Platen travel 0 .. 3 u_off in equal steps; the reaction 0 at rest, F0 once loaded (rigid cells:
+    a vertical loading line), 2 F0 past travel ``step_at`` (a staircase's riser; None: no riser)."""
+    u = np.linspace(0.0, 3.0 * u_off, rows)
+    F = np.where(u > 0, F0, 0.0)
+    if step_at is not None:
+        F = np.where(u > step_at, 2.0 * F0, F)
+    series = np.zeros((rows, len(COLUMNS)))
+    series[:, 0], series[:, 1], series[:, 2] = np.arange(rows) * 1e-3, u, F
+    return series
+
+
+def _window_mean_at(o: float, step_at: float, F0: float = 1000.0) -> float:
+    """What the offset rule reads on that staircase at offset o (travel): the reaction's mean over the
+    travel window (o/2, 3o/2] where the vertical loading line, shifted by o, meets it."""
+    past = min(max(1.5 * o - step_at, 0.0), o) / o
+    return F0 * (1.0 + past)
+
+
+def test_a_riser_inside_the_probes_moves_sigma_y_by_the_window_mean_and_a_flat_curve_not_at_all():
+    cfg = load_case(None)
+    u_off = cfg.loading.yield_offset * cfg.delta_c
+    shares = probe_offsets(cfg.loading.yield_offset)
+    to_cn = 2.0 / (math.pi * 1.0) / cfg.material.cn
+    riser = 1.2 * u_off            # inside the own offset's window and both probes'
+    got = sigma_y_at(cfg, COLUMNS, _curve(riser, u_off), None, 0.0, 1.0, 400, shares)
+    for share, value in zip(shares, got):
+        o = share * cfg.delta_c
+        assert value == pytest.approx(_window_mean_at(o, riser) * to_cn, rel=2e-3)
+    # the probes differ from the run's own by about 16 %: the number is the offset's, not the sample's
+    assert max(abs(v - got[1]) for v in got) / got[1] == pytest.approx(0.163, abs=0.005)
+    flat = sigma_y_at(cfg, COLUMNS, _curve(None, u_off), None, 0.0, 1.0, 400, shares)
+    assert max(flat) - min(flat) <= 1e-3 * flat[1]
+    assert flat[1] == pytest.approx(1000.0 * to_cn, rel=1e-3)
+
+
+def test_the_dead_weight_is_taken_off_as_the_summary_takes_it():
+    cfg = load_case(None)
+    u_off = cfg.loading.yield_offset * cfg.delta_c
+    series = _curve(None, u_off)
+    heavy = series.copy()
+    heavy[:, 2] += 250.0
+    shares = probe_offsets(cfg.loading.yield_offset)
+    assert sigma_y_at(cfg, COLUMNS, heavy, None, 250.0, 1.0, 400, shares) == \
+        sigma_y_at(cfg, COLUMNS, series, None, 0.0, 1.0, 400, shares)
+
+
+def test_spread_over_the_offsets_that_find_a_yield_point_and_a_lost_one_named():
+    def read(values):
+        return OffsetRead("c", 1.0, 0.0, 1, 40, 0.3, values[1], (0.255, 0.3, 0.345), values)
+
+    assert read((1.0, 1.25, 1.5)).spread == pytest.approx(0.2)
+    assert not read((1.0, 1.25, 1.5)).lost_yield
+    lost = read((1.0, 1.25, math.nan))
+    assert lost.spread == pytest.approx(0.2) and lost.lost_yield
+    none = read((1.0, math.nan, 1.5))                 # no sigma_y of its own: nothing to move
+    assert math.isnan(none.spread) and not none.lost_yield
+
+
+def test_every_case_of_a_sweep_rereads_its_own_summary_exactly(ci_sweep):
+    _, out, _ = ci_sweep
+    files = case_files([out])
+    assert len(files) == 4
+    for f in files:
+        r = read_offsets(f)
+        assert r.values[r.offsets.index(r.offset)] == r.reported or math.isnan(r.reported)
+        assert r.offsets == pytest.approx(probe_offsets(r.offset))
+
+
+def test_a_gravity_run_rereads_its_own_summary_exactly(tmp_path):
+    res = run_case(load_case(None, TINY + ["loading.gravity=true"]), progress=False)
+    assert res.summary["F_dead"] > 0
+    r = read_offsets(write_case(res, tmp_path / "g.h5"))
+    assert r.values[r.offsets.index(r.offset)] == r.reported == res.summary["sigma_y_over_Cn"]
+
+
+def test_cli_table_csv_and_a_damaged_case_skipped_by_name(ci_sweep_copy, tmp_path):
+    _, out = ci_sweep_copy
+    damaged = sorted((out / "cases").glob("*.h5"))[0]
+    damaged.write_bytes(damaged.read_bytes()[:2000])           # truncated
+    csv = tmp_path / "y.csv"
+    res = CliRunner().invoke(cli, ["yield-offsets", str(out), "--csv", str(csv)])
+    assert res.exit_code == 1
+    assert "4 case(s)" not in res.output and "3 case(s)" in res.output
+    assert damaged.name in res.output                          # named, the others still read
+    table = pd.read_csv(csv)
+    assert len(table) == 3 * 3
+    own = table[table.offset == table.own_offset]
+    assert np.allclose(own.sigma_y_over_Cn, own.reported_sigma_y_over_Cn, equal_nan=True)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--offsets", "0.2,x"], "comma-separated"),
+    (["--offsets", "0.2,-1"], "positive"),
+    (["--share", "1.5"], "share"),
+])
+def test_cli_bad_options_are_named(ci_sweep, args, words):
+    _, out, _ = ci_sweep
+    res = CliRunner().invoke(cli, ["yield-offsets", str(out), *args])
+    assert res.exit_code == 2 and words in res.output
+
+
+def test_cli_missing_path_and_empty_directory(tmp_path):
+    res = CliRunner().invoke(cli, ["yield-offsets", str(tmp_path / "nope.h5")])
+    assert res.exit_code == 1 and "no such file" in res.output
+    res = CliRunner().invoke(cli, ["yield-offsets", str(tmp_path)])
+    assert res.exit_code == 1 and "no case files" in res.output
+
+
+def test_explicit_offsets_include_the_runs_own(tiny_case_file, tmp_path):
+    case = shutil.copy(tiny_case_file, tmp_path / "c.h5")
+    r = read_offsets(case, offsets=(0.1, 0.5))
+    assert r.offsets == (0.1, r.offset, 0.5)
+
+
+def test_a_thinned_series_or_another_rules_summary_is_refused_by_name(tiny_case_file, tmp_path):
+    import json
+
+    import h5py
+
+    thin, other = (shutil.copy(tiny_case_file, tmp_path / n) for n in ("thin.h5", "other.h5"))
+    with h5py.File(thin, "r+") as f:
+        cfg = json.loads(f.attrs["config_json"])
+        cfg["output"]["record_every"] = 5
+        f.attrs["config_json"] = json.dumps(cfg)
+    with h5py.File(other, "r+") as f:
+        s = json.loads(f.attrs["summary_json"])
+        s["sigma_y_over_Cn"] = 1.5 * s["sigma_y_over_Cn"]
+        f.attrs["summary_json"] = json.dumps(s)
+    with pytest.raises(ValueError, match="every 5-th step"):
+        read_offsets(thin)
+    with pytest.raises(ValueError, match="another version of the yield rule"):
+        read_offsets(other)
