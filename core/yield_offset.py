@@ -25,6 +25,7 @@ from rockcd.core.config import CaseConfig
 from rockcd.core.measure import yield_fields
 
 DEFAULT_SHARE = 0.15   # default probes: the run's own offset times 1 - DEFAULT_SHARE and 1 + DEFAULT_SHARE
+MOVED = 0.10           # a sigma_y that moves by more than this share at a probe is shown as depending on the offset
 
 
 @dataclass(frozen=True)
@@ -74,17 +75,27 @@ def read_offsets(path, offsets=None, share: float = DEFAULT_SHARE) -> OffsetRead
     run's own and +/- ``share`` of it; the run's own is always added). Raises CaseFileError for a file
     that is not a readable case, ValueError for one whose series is not the run's curve (see above) and
     for a limit-analysis case (it has no force-travel curve)."""
-    from rockcd.core.case_io import CaseFile, CaseFileError
+    from rockcd.core.case_io import CaseFile
 
     with CaseFile(path) as cf:
-        cfg = CaseConfig.from_dict(cf.config)
-        s = cf.summary
-        if cfg.method != "cd":
-            raise ValueError(f"{path}: a {cfg.method!r} case has no force-travel curve to read sigma_y from")
-        if cfg.output.record_every != 1:
-            raise ValueError(f"{path}: its time series keeps every {cfg.output.record_every}-th step "
-                             "(output.record_every), not the curve the run read sigma_y on")
-        frame = cf.series()
+        return offsets_of(cf, offsets, share)
+
+
+def offsets_of(cf, offsets=None, share: float = DEFAULT_SHARE, diameter: float | None = None) -> OffsetRead:
+    """:func:`read_offsets` of an open CaseFile (``diameter``: the sample's, when the caller has loaded
+    it already; else it is read from the file)."""
+    from rockcd.core.case_io import CaseFileError
+
+    path = cf.path
+    cfg = CaseConfig.from_dict(cf.config)
+    s = cf.summary
+    if cfg.method != "cd":
+        raise ValueError(f"{path}: a {cfg.method!r} case has no force-travel curve to read sigma_y from")
+    if cfg.output.record_every != 1:
+        raise ValueError(f"{path}: its time series keeps every {cfg.output.record_every}-th step "
+                         "(output.record_every), not the curve the run read sigma_y on")
+    frame = cf.series()
+    if diameter is None:
         diameter = float(cf.sample().diameter)
     columns = list(frame.columns)
     for need in ("time", "disp", "F_fixed"):
@@ -134,7 +145,7 @@ def case_files(paths) -> list[Path]:
     return out
 
 
-def spread_counts(reads: list[OffsetRead], above: float = 0.10) -> dict:
+def spread_counts(reads: list[OffsetRead], above: float = MOVED) -> dict:
     """Of ``reads``: how many cases, how many with a yield point at their own offset, the median and the
     largest spread over those, how many spread above ``above``, and how many lose their yield point at
     some other offset (:attr:`OffsetRead.lost_yield`)."""

@@ -156,3 +156,18 @@ def test_a_thinned_series_or_another_rules_summary_is_refused_by_name(tiny_case_
         read_offsets(thin)
     with pytest.raises(ValueError, match="another version of the yield rule"):
         read_offsets(other)
+
+
+def test_the_report_carries_each_cases_spread_and_counts_the_moved_ones(ci_report):
+    from rockcd.core.report.html import offset_moved
+
+    _, out, _ = ci_report
+    table = pd.read_csv(out / "report" / "strength.csv")
+    for _, row in table.iterrows():
+        r = read_offsets(out / "cases" / f"{row.case_id}.h5")
+        assert row.sigma_y_offset_spread == pytest.approx(r.spread, nan_ok=True)
+        assert bool(row.sigma_y_offset_lost) == r.lost_yield
+    df = pd.DataFrame({"sigma_y_offset_spread": [0.01, 0.2, math.nan, 0.05],
+                       "sigma_y_offset_lost": [False, False, False, True]})
+    assert offset_moved(df) == 2                               # one moved above 10 %, one lost its yield point
+    assert offset_moved(df.drop(columns=["sigma_y_offset_spread", "sigma_y_offset_lost"])) == 0

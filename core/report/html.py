@@ -16,6 +16,7 @@ from rockcd.core.report.findings import (BOOTSTRAP, NOT_ENOUGH, NOT_SUPPORTED, S
                                          spread_texts, strength_view)
 from rockcd.core.report.load import Results
 from rockcd.core.report.tables import TABLES
+from rockcd.core.yield_offset import DEFAULT_SHARE, MOVED as OFFSET_MOVED
 
 # ---------------------------------------------------------------------------
 # HTML
@@ -112,6 +113,14 @@ _CAPTIONS = {
 }
 
 
+def offset_moved(df: pd.DataFrame) -> int:
+    """Cases whose sigma_y moves by more than OFFSET_MOVED, or is lost, at the probe offsets (report/load.py)."""
+    if "sigma_y_offset_spread" not in df:
+        return 0
+    lost = df["sigma_y_offset_lost"].fillna(False).astype(bool) if "sigma_y_offset_lost" in df else False
+    return int(((df["sigma_y_offset_spread"].astype(float) > OFFSET_MOVED) | lost).sum())
+
+
 def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -> str:
     df = res.df
     n_flagged = int((df["flags"].fillna("") != "").sum()) if "flags" in df else 0
@@ -125,6 +134,15 @@ def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -
            + (f"; {n_flagged} flagged (included, listed below)" if n_flagged else "") + ".</p>"]
     for note in res.notes:
         out.append(f"<p class='note'>{_e(note)}</p>")
+    moved = offset_moved(df)
+    if moved:
+        out.append(f"<p class='note'><b>σ_y of {moved} of the {len(df)} cases depends on the yield offset</b>: "
+                   f"read again at "
+                   f"{1 - DEFAULT_SHARE:g} and {1 + DEFAULT_SHARE:g} × the offset, σ_y moves by more than "
+                   f"{OFFSET_MOVED:.0%} or the rule finds no yield point (the curve climbs in steps, or the "
+                   "collapse comes within that travel). Columns sigma_y_offset_spread and sigma_y_offset_lost of "
+                   "strength.csv; <code>rockcd yield-offsets</code> case by case (docs/run.md, 'Two strengths')."
+                   "</p>")
     out.append("<h2 id='findings'>Findings of the paper (docs/model.md §6)</h2>")
     out.append(_findings_html(both, df, len(df), n_flagged))
     out.append("<h2>Figures</h2>")

@@ -23,6 +23,7 @@ from rockcd.core.case_io import CaseFile, CaseFileError
 from rockcd.core.config import ConfigError, load_sweep
 from rockcd.core.report.findings import CENTRAL_BAND, PLATEN_BAND
 from rockcd.core.sweep import INDEX_SUMMARY_KEYS, read_index
+from rockcd.core.yield_offset import offsets_of
 from rockcd.solver_ext.binding import BOND_BROKEN_SHEAR, BOND_INTACT
 
 # ---------------------------------------------------------------------------
@@ -90,10 +91,25 @@ def _case_row(case_id: str, cf, grid: dict) -> dict:
     row["gamma"] = float(cfg["material"]["gamma"])
     row["diameter"] = float(cfg["sample"]["diameter"])
     try:
-        row.update(crack_measures(cf.sample(), cf.state("end")["bond_state"]))
+        sample = cf.sample()
+        row.update(crack_measures(sample, cf.state("end")["bond_state"]))
     except Exception as exc:  # noqa: BLE001 - a crack measure must not hide the rest of the case
+        sample = None
         row["crack_error"] = f"{type(exc).__name__}: {exc}"
+    row.update(_offset_fields(cf, sample))
     return row
+
+
+def _offset_fields(cf, sample) -> dict:
+    """How far sigma_y moves when the yield offset moves by +/- DEFAULT_SHARE (rockcd.core.yield_offset):
+    NaN where there is no sigma_y, or the stored series cannot give it (thinned, another rule)."""
+    if cf.config.get("method", "cd") != "cd":
+        return {}
+    try:
+        r = offsets_of(cf, diameter=None if sample is None else float(sample.diameter))
+    except (CaseFileError, ValueError) as exc:
+        return {"sigma_y_offset_spread": math.nan, "sigma_y_offset_lost": False, "offset_error": str(exc)}
+    return {"sigma_y_offset_spread": r.spread, "sigma_y_offset_lost": bool(r.lost_yield)}
 
 
 def _number(text: str):
