@@ -34,7 +34,9 @@ ABOVE = 0.10
 
 
 def study(results: Path, probe: float) -> dict:
-    files = case_files([results])
+    files, notes = case_files([results])
+    for line in notes:
+        print(line, flush=True)
     reads = [read_offsets(f, share=probe) for f in files]
     with CaseFile(files[0]) as cf:
         cpu = (cf.machine or {}).get("cpu", "")

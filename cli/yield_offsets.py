@@ -28,7 +28,8 @@ def _pct(x: float) -> str:
 def yield_offsets(paths, share, offsets, above, csv_out):
     """sigma_y of finished cases re-read at other yield offsets, from their stored series.
 
-    PATHS: case files, or results directories (their cases/*.h5). The
+    PATHS: case files, or results directories (the cases their index.csv
+    lists, else every file in their cases/). The
     summary's own rule, collapse time and dead weight are used; no summary is
     changed. The spread is the largest change of sigma_y against the case's
     own offset, as a share of it, over the offsets at which the rule finds a
@@ -50,7 +51,9 @@ def yield_offsets(paths, share, offsets, above, csv_out):
             if not wanted or any(not (o > 0 and math.isfinite(o)) for o in wanted):
                 raise click.BadParameter(f"offsets must be positive numbers, got {offsets!r}",
                                          param_hint="--offsets")
-        files = case_files(paths)
+        files, notes = case_files(paths)
+    for line in notes:
+        click.echo(f"note      {line}", err=True)
     reads, bad = [], []
     for p in files:   # one unreadable case is named and skipped; the others are still read
         try:

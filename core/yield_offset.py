@@ -129,12 +129,30 @@ def sigma_y_at(cfg, columns, series: np.ndarray, t_fail, f_dead: float, diameter
                                     diameter, n_cells=n_cells)["sigma_y_over_Cn"]) for o in offsets)
 
 
-def case_files(paths) -> list[Path]:
-    """Case files named, or those under a results directory's cases/ (sorted), in the order given."""
+def case_files(paths) -> tuple[list[Path], list[str]]:
+    """The case files named, and those of each results directory: the cases its index.csv lists (what
+    the sweep ran, as `rockcd report` reads it), else every file in its cases/; in the order given.
+    Also returns notes on what a directory holds beside them (files the index does not list, listed
+    cases without a file)."""
+    from rockcd.core.sweep import read_index
+
     out: list[Path] = []
+    notes: list[str] = []
     for p in map(Path, paths):
         if p.is_dir():
-            found = sorted((p / "cases").glob("*.h5")) if (p / "cases").is_dir() else sorted(p.glob("*.h5"))
+            cases = p / "cases" if (p / "cases").is_dir() else p
+            index = read_index(p)
+            if index:
+                listed = [cases / f"{r['case_id']}.h5" for r in index]
+                found = [f for f in listed if f.exists()]
+                missing = len(listed) - len(found)
+                extra = len(set(cases.glob("*.h5")) - set(listed))
+                if missing:
+                    notes.append(f"{p}: {missing} case(s) of index.csv have no case file (failed or not run)")
+                if extra:
+                    notes.append(f"{p}: {extra} case file(s) in {cases.name}/ are not in index.csv: left out")
+            else:
+                found = sorted(cases.glob("*.h5"))
             if not found:
                 raise FileNotFoundError(f"{p}: no case files (*.h5) in it or in its cases/")
             out.extend(found)
@@ -142,7 +160,7 @@ def case_files(paths) -> list[Path]:
             out.append(p)
         else:
             raise FileNotFoundError(f"{p}: no such file or directory")
-    return out
+    return out, notes
 
 
 def spread_counts(reads: list[OffsetRead], above: float = MOVED) -> dict:

@@ -84,8 +84,8 @@ def test_spread_over_the_offsets_that_find_a_yield_point_and_a_lost_one_named():
 
 def test_every_case_of_a_sweep_rereads_its_own_summary_exactly(ci_sweep):
     _, out, _ = ci_sweep
-    files = case_files([out])
-    assert len(files) == 4
+    files, notes = case_files([out])
+    assert len(files) == 4 and not notes
     for f in files:
         r = read_offsets(f)
         assert r.values[r.offsets.index(r.offset)] == r.reported or math.isnan(r.reported)
@@ -171,3 +171,14 @@ def test_the_report_carries_each_cases_spread_and_counts_the_moved_ones(ci_repor
                        "sigma_y_offset_lost": [False, False, False, True]})
     assert offset_moved(df) == 2                               # one moved above 10 %, one lost its yield point
     assert offset_moved(df.drop(columns=["sigma_y_offset_spread", "sigma_y_offset_lost"])) == 0
+
+
+def test_a_results_directory_is_read_as_its_index_lists_it(ci_sweep_copy):
+    _, out = ci_sweep_copy
+    stray = out / "cases" / "stray-0123456789abcdef.h5"
+    first = sorted((out / "cases").glob("*.h5"))[0]
+    shutil.copy(first, stray)                                   # a file the sweep did not run
+    first.unlink()                                              # a case the index lists, its file gone
+    files, notes = case_files([out])
+    assert len(files) == 3 and stray not in files
+    assert any("not in index.csv" in n for n in notes) and any("no case file" in n for n in notes)
