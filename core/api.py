@@ -62,6 +62,19 @@ class Result:
     def flags(self) -> list[str]:
         return list(self.summary.get("flags", []))
 
+    def yield_offsets(self, offsets=None, share: float | None = None):
+        """sigma_y read again at other yield offsets (rockcd.core.yield_offset.OffsetRead: .offsets,
+        .values, .spread, .lost_yield): at (1 -/+ share) x the run's own offset, or at ``offsets``
+        (shares of delta_c). From the run in memory, else from the case file."""
+        from rockcd.core.yield_offset import DEFAULT_SHARE, offsets_of_run, read_offsets
+
+        share = DEFAULT_SHARE if share is None else share
+        if self.case is not None:
+            return offsets_of_run(self.case, offsets, share)
+        if self.path is not None:
+            return read_offsets(self.path, offsets, share)
+        raise ValueError("this Result has neither the run nor a case file to read sigma_y from")
+
     def __repr__(self) -> str:
         s = self.summary
         key = "F_LA" if s.get("method") == "limit" else "F_c"

@@ -86,31 +86,47 @@ def offsets_of(cf, offsets=None, share: float = DEFAULT_SHARE, diameter: float |
     it already; else it is read from the file)."""
     from rockcd.core.case_io import CaseFileError
 
-    path = cf.path
     cfg = CaseConfig.from_dict(cf.config)
-    s = cf.summary
-    if cfg.method != "cd":
-        raise ValueError(f"{path}: a {cfg.method!r} case has no force-travel curve to read sigma_y from")
-    if cfg.output.record_every != 1:
-        raise ValueError(f"{path}: its time series keeps every {cfg.output.record_every}-th step "
-                         "(output.record_every), not the curve the run read sigma_y on")
+    _check(cfg, cf.path)
     frame = cf.series()
+    for need in ("time", "disp", "F_fixed"):
+        if need not in frame.columns:
+            raise CaseFileError(f"{cf.path}: the stored series has no column {need!r}")
     if diameter is None:
         diameter = float(cf.sample().diameter)
-    columns = list(frame.columns)
-    for need in ("time", "disp", "F_fixed"):
-        if need not in columns:
-            raise CaseFileError(f"{path}: the stored series has no column {need!r}")
+    return offsets_of_series(cfg, list(frame.columns), frame.to_numpy(dtype=np.float64), cf.summary, diameter,
+                             offsets, share, name=Path(cf.path).stem, where=str(cf.path))
+
+
+def offsets_of_run(result, offsets=None, share: float = DEFAULT_SHARE) -> OffsetRead:
+    """:func:`read_offsets` of a run in memory (a rockcd.core.result.CaseResult, as `rockcd run` holds it)."""
+    _check(result.config, "the run")
+    return offsets_of_series(result.config, list(result.columns), result.series, result.summary,
+                             float(result.sample.diameter), offsets, share, name="run")
+
+
+def _check(cfg: CaseConfig, where) -> None:
+    if cfg.method != "cd":
+        raise ValueError(f"{where}: a {cfg.method!r} case has no force-travel curve to read sigma_y from")
+    if cfg.output.record_every != 1:
+        raise ValueError(f"{where}: its time series keeps every {cfg.output.record_every}-th step "
+                         "(output.record_every), not the curve the run read sigma_y on")
+
+
+def offsets_of_series(cfg: CaseConfig, columns: list, series: np.ndarray, s: dict, diameter: float, offsets=None,
+                      share: float = DEFAULT_SHARE, name: str = "case", where: str | None = None) -> OffsetRead:
+    """The reading of one run from its series and summary ``s``; ValueError when the re-read at the run's
+    own offset is not the summary's sigma_y."""
     own = float(cfg.loading.yield_offset)
     wanted = tuple(sorted(set(probe_offsets(own, share) if offsets is None else (*offsets, own))))
-    values = sigma_y_at(cfg, columns, frame.to_numpy(dtype=np.float64), s.get("t_fail"),
-                        float(s.get("F_dead") or 0.0), diameter, int(s["n_cells"]), wanted)
+    values = sigma_y_at(cfg, columns, series, s.get("t_fail"), float(s.get("F_dead") or 0.0), diameter,
+                        int(s["n_cells"]), wanted)
     reported = float(s["sigma_y_over_Cn"]) if s.get("sigma_y_over_Cn") is not None else math.nan
     mine = values[wanted.index(own)]
     if not ((math.isnan(mine) and math.isnan(reported)) or mine == reported):
-        raise ValueError(f"{path}: sigma_y read again at the run's own offset ({mine!r} C_n) is not the "
+        raise ValueError(f"{where or name}: sigma_y read again at the run's own offset ({mine!r} C_n) is not the "
                          f"summary's ({reported!r}): the file was written by another version of the yield rule")
-    return OffsetRead(case=Path(path).stem, eta=float(cfg.sample.eta), theta=float(cfg.loading.theta),
+    return OffsetRead(case=name, eta=float(cfg.sample.eta), theta=float(cfg.loading.theta),
                       seed=int(cfg.sample.seed), n_cells=int(s["n_cells"]), offset=own, reported=reported,
                       offsets=wanted, values=values)
 

@@ -182,3 +182,38 @@ def test_a_results_directory_is_read_as_its_index_lists_it(ci_sweep_copy):
     files, notes = case_files([out])
     assert len(files) == 3 and stray not in files
     assert any("not in index.csv" in n for n in notes) and any("no case file" in n for n in notes)
+
+
+def _fake_run(step_at):
+    """A run in memory (what `rockcd run` holds) whose curve is the staircase above, its summary's sigma_y
+    the rule's own reading of it."""
+    from types import SimpleNamespace
+
+    cfg = load_case(None)
+    u_off = cfg.loading.yield_offset * cfg.delta_c
+    series = _curve(step_at, u_off)
+    own = sigma_y_at(cfg, COLUMNS, series, None, 0.0, 1.0, 400, (cfg.loading.yield_offset,))[0]
+    summary = {"t_fail": None, "F_dead": 0.0, "n_cells": 400, "sigma_y_over_Cn": own}
+    return SimpleNamespace(config=cfg, columns=tuple(COLUMNS), series=series, summary=summary,
+                           sample=SimpleNamespace(diameter=1.0))
+
+
+def test_rockcd_run_prints_a_caution_only_when_sigma_y_depends_on_the_offset():
+    from rockcd.cli.run import _yield_offset_caution
+
+    cfg = load_case(None)
+    u_off = cfg.loading.yield_offset * cfg.delta_c
+    line = _yield_offset_caution(_fake_run(1.2 * u_off))
+    assert line is not None and "depends on the yield offset" in line and "at 1.15 x" in line
+    assert _yield_offset_caution(_fake_run(None)) is None                 # a flat curve: nothing to say
+
+
+def test_the_api_reads_a_run_in_memory_as_its_case_file(tmp_path):
+    import rockcd
+
+    r = rockcd.run(config={"sample": {"n_cells": 40, "exact_cells": True}, "solver": {"h": 4e-3}},
+                   out=tmp_path / "c.h5")
+    mem, disk = r.yield_offsets(), rockcd.load(tmp_path / "c.h5").yield_offsets()
+    assert mem.offsets == disk.offsets and mem.values == disk.values
+    assert mem.values[mem.offsets.index(mem.offset)] == r.summary["sigma_y_over_Cn"] or \
+        math.isnan(r.summary["sigma_y_over_Cn"])
