@@ -1,9 +1,11 @@
 """Step methods against NSGS on one exported step: a globalised semismooth Newton on the natural map (Siconos' NSN
-family), the same with PCG on the changed set, and APGD (Nesterov's accelerated projected gradient)
+family), the same with PCG on the changed set, APGD (Nesterov's accelerated projected gradient), and NSGS with an
+aggregation coarse correction (tnn-amg)
 
     rockcd export-fclib case.h5 --step N --out step.h5 --include-bonds
     OPENBLAS_NUM_THREADS=1 python benchmarks/step_methods.py step.h5 [more steps ...] --case case.h5 \
-        [--methods nsn apgd] [--eps 1e-3 3e-3] [--fallback 10] [--max-iter 200] [--pre 0 20] [--pcg 30] [--adaptive]
+        [--methods nsn apgd tnn-amg] [--eps 1e-3 3e-3] [--fallback 10] [--max-iter 200] [--pre 0 20] [--pcg 30] \
+        [--adaptive] [--sweeps momentum none] [--nu 30] [--cg-its 0 10] [--kappa 1e-2] [--levels 1]
 
 The problem is the step's whole local problem with rockcd's own laws (the /rockcd group: every row, cohesive
 bond points included), u = W r + q, laws on u - b. Its residual is the natural map of those laws,
@@ -23,6 +25,9 @@ holds); the error reported is max |F| / max |r|, the `law_residual` of `rockcd s
   (with --fallback K: K NSGS sweeps from the iterate instead, and on).
 - APGD: see `apgd` (one product with W an iteration, about the cost of a sweep: its iterations compare with
   NSGS's sweeps).
+- tnn-amg: see `tnn_amg` (NSGS sweeps called --nu at a time, a truncated Newton correction after each, its
+  bodies' system solved by CG with a two-level smoothed-aggregation preconditioner; --cg-its 0 gives the same
+  sweeping without the correction, the baseline to compare it with).
 
 NSGS's time here is that of `solve-fclib` on the assembled W, 3-4 x slower a sweep than a run's own body-based
 sweep; with --case the row also gives the run's time for the step, estimated as its sweeps x the case's wall
@@ -262,6 +267,156 @@ def apgd(s: Step, target: float, max_iter: int) -> dict:
             "law_residual": s.error(r, F), "rows": int(r.size)}
 
 
+def aggregates(pairs: np.ndarray, n: int, levels: int = 1) -> np.ndarray:
+    """Plain aggregation of the n bodies on the graph of the rows' body pairs (Vanek's two passes: a root
+    whose neighbours are all free takes them; a body left over joins a neighbour's aggregate, else its
+    own), repeated ``levels`` times on the aggregates' graph. Returns each body's aggregate (0 .. n_agg-1)."""
+    agg = np.arange(n)
+    for _ in range(levels):
+        m = int(agg.max()) + 1
+        a, b = agg[pairs[:, 0]], agg[pairs[:, 1]]
+        keep = a != b
+        G = sparse.coo_matrix((np.ones(int(keep.sum())), (a[keep], b[keep])), shape=(m, m)).tocsr()
+        G = ((G + G.T) > 0).tocsr()
+        lab = np.full(m, -1)
+        k = 0
+        for i in range(m):                     # pass 1: roots with free neighbourhoods
+            nb = G.indices[G.indptr[i]:G.indptr[i + 1]]
+            if lab[i] < 0 and np.all(lab[nb] < 0):
+                lab[i] = k
+                lab[nb] = k
+                k += 1
+        for i in np.flatnonzero(lab < 0):      # pass 2: the rest join a neighbour's aggregate
+            nb = G.indices[G.indptr[i]:G.indptr[i + 1]]
+            got = lab[nb][lab[nb] >= 0]
+            if got.size:
+                lab[i] = got[0]
+            else:
+                lab[i] = k
+                k += 1
+        agg = lab[agg]
+    return agg
+
+
+class TwoLevel:
+    """A symmetric two-level preconditioner for the bodies' SPD matrix K: damped Jacobi before and after a
+    Galerkin coarse solve on smoothed aggregation (P = (I - 4/(3 rho) D^-1 K) P0, P0 piecewise constant on
+    each aggregate per body coordinate, mapped to the reduced coordinates). Counts its products with K."""
+
+    def __init__(self, K, P0):
+        self.K = K
+        self.dinv = 1.0 / K.diagonal()
+        DK = sparse.diags(self.dinv) @ K
+        v = np.ones(K.shape[0])
+        for _ in range(15):                    # rho(D^-1 K) by power iteration
+            v = DK @ v
+            v /= np.linalg.norm(v)
+        rho = float(v @ (DK @ v))
+        self.omega = 1.0 / rho
+        P = (P0 - (4.0 / (3.0 * rho)) * (DK @ P0)).tocsc()
+        self.P = P
+        Kc = (P.T @ K @ P).tocsc()
+        self.coarse = _factor(Kc + sparse.identity(Kc.shape[0]) * 1e-14 * abs(Kc.diagonal()).max())
+        self.products = 0
+
+    def apply(self, g):
+        x = self.omega * self.dinv * g
+        r = g - self.K @ x
+        x = x + self.P @ self.coarse.solve(self.P.T @ r)
+        r = g - self.K @ x
+        self.products += 2
+        return x + self.omega * self.dinv * r
+
+
+def tnn_amg(s: Step, target: float, nu: int, kappa: float, cg_its: int, levels: int, max_cycles: int,
+            acceleration: str = "momentum") -> dict:
+    """NSGS with a truncated Newton correction every ``nu`` sweeps (TNNMG's shape), the correction's linear
+    system solved inexactly by ``cg_its`` iterations of CG preconditioned by a two-level aggregation
+    (TwoLevel) instead of a direct solve: the coarse correction docs/solver.md listed as untried. The
+    direction is newton()'s with the proximal term kappa diag W_II; Armijo on |F|^2 / 2, the correction
+    skipped when no step length decreases it. Sweeps on the assembled W are timed apart from the linear
+    algebra (la_s: K's assembly, the preconditioner's setup, CG)."""
+    t0 = time.perf_counter()
+    nb = s.Hr.shape[0]
+    # the aggregates, over the full body coordinates, mapped to the reduced ones (E^T P0)
+    inv_mass = s.x["inv_mass"]
+    E, _ = reduced_dofs(inv_mass)
+    agg = aggregates(np.asarray(s.x["bodies"]), len(inv_mass), levels)
+    n_agg = int(agg.max()) + 1
+    rows_ = np.arange(3 * len(inv_mass))
+    P0full = sparse.csr_matrix((np.ones(rows_.size), (rows_, 3 * agg[rows_ // 3] + rows_ % 3)),
+                               shape=(3 * len(inv_mass), 3 * n_agg))
+    P0 = (E.T @ P0full).tocsr()
+    P0 = P0[:, np.flatnonzero(np.asarray(abs(P0).sum(axis=0)).ravel() > 0)]
+    A, T0 = s.law[:, 0], s.law[:, 1]
+    muT = s.law[:, 2]
+    wflat = s.w.reshape(-1)
+    r = s.r0.copy()
+    sweeps, cycles, accepted, products, cg_total, la_s, sweep_s = 0, 0, 0, 0, 0, 0.0, 0.0
+    F, u = s.residual(r)
+    start_error = s.error(r, F)
+    why = "max_cycles"
+    while cycles < max_cycles:
+        ts = time.perf_counter()
+        r, _, _ = B.solve_local_problem(s.W, s.q, r0=r, tol=1e-300, max_sweeps=nu, min_sweeps=nu,
+                                        acceleration=acceleration, law=s.law, target=s.b)
+        sweep_s += time.perf_counter() - ts
+        sweeps += nu
+        F, u = s.residual(r)
+        if s.error(r, F) <= target:
+            why = "target"
+            break
+        cycles += 1
+        if cg_its == 0:                        # the baseline: the same sweeps, called nu at a time, no correction
+            continue
+        tl = time.perf_counter()
+        R, U = r.reshape(-1, 2), u.reshape(-1, 2)
+        zn = R[:, 0] + A - (U[:, 0] - s.b[:, 0]) / s.w[:, 0]
+        T = T0 + muT * np.maximum(R[:, 0], 0.0)
+        y = R[:, 1] - (U[:, 1] - s.b[:, 1]) / s.w[:, 1]
+        inside = np.column_stack([zn > 0.0, np.abs(y) < T]).reshape(-1)
+        Ff = F.reshape(-1)
+        d = np.zeros_like(r)
+        out = ~inside
+        d[out] = -Ff[out]
+        I = np.flatnonzero(inside)
+        if I.size:
+            rhs = -(wflat[I] * Ff[I]) - (s.W[I][:, out] @ d[out])
+            D = kappa * wflat[I]
+            HI = s.Hr[:, I]
+            K = (sparse.diags(1.0 / s.lam) + HI @ sparse.diags(1.0 / D) @ HI.T).tocsr()
+            y1 = rhs / D
+            g = HI @ y1
+            pre = TwoLevel(K, P0)
+            its = [0]
+            z, _ = cg(K, g, rtol=1e-12, maxiter=cg_its, M=LinearOperator(K.shape, pre.apply),
+                      callback=lambda _: its.__setitem__(0, its[0] + 1))
+            products += pre.products + its[0] + 1
+            cg_total += its[0]
+            d[I] = y1 - (HI.T @ z) / D
+        theta = 0.5 * float(np.sum(F * F))
+        t = 1.0
+        while t >= 2.0 ** -10:
+            rn = r + t * d
+            Fn, un = s.residual(rn)
+            if 0.5 * float(np.sum(Fn * Fn)) <= (1.0 - 2.0 * ARMIJO * t) * theta:
+                r, F, u = rn, Fn, un
+                accepted += 1
+                break
+            t *= 0.5
+        la_s += time.perf_counter() - tl
+        if s.error(r, F) <= target:
+            why = "target"
+            break
+    name = f"tnn-amg nu={nu} kappa={kappa:g} cg={cg_its} levels={levels}" + (
+        "" if acceleration == "momentum" else f" sweeps={acceleration}")
+    return {"method": name, "iterations": sweeps,
+            "nsgs_sweeps": sweeps, "corrections": cycles if cg_its else 0, "accepted": accepted, "cg_iterations": cg_total,
+            "K_products": products, "aggregates": n_agg, "stop": why, "time_s": round(time.perf_counter() - t0, 4),
+            "sweep_s": round(sweep_s, 4), "la_s": round(la_s, 4), "start_residual": start_error,
+            "law_residual": s.error(r, F), "rows": int(r.size), "dofs": nb}
+
+
 def nsgs(s: Step, tol: float) -> dict:
     res = solve_fclib(s.path, tol=tol, max_sweeps=200000, laws="rockcd", start="warm", acceleration="momentum")
     rep = res.report
@@ -286,9 +441,18 @@ def main() -> None:
     ap.add_argument("--case", nargs="+", default=[], help="the case file(s) the steps came from, in the same order "
                     "(or one for all): the run's own time for the step is estimated as its sweeps x the case's "
                     "wall time per sweep (the assembled-W NSGS of solve-fclib is slower than a run's sweep)")
-    ap.add_argument("--methods", nargs="+", choices=("nsn", "apgd"), default=["nsn"])
+    ap.add_argument("--methods", nargs="+", choices=("nsn", "apgd", "tnn-amg"), default=["nsn"])
+    ap.add_argument("--nu", type=int, nargs="+", default=[10], help="tnn-amg: NSGS sweeps between corrections")
+    ap.add_argument("--kappa", type=float, nargs="+", default=[1e-2], help="tnn-amg: the proximal term")
+    ap.add_argument("--cg-its", type=int, nargs="+", default=[10], help="tnn-amg: CG iterations a correction "
+                    "(0: no correction, the sweeps alone called nu at a time: the baseline)")
+    ap.add_argument("--sweeps", nargs="+", choices=("momentum", "none"), default=["momentum"],
+                    help="tnn-amg: the NSGS between corrections (none: plain Gauss-Seidel, which keeps no state "
+                    "across calls; momentum restarts its extrapolation at each call)")
+    ap.add_argument("--levels", type=int, nargs="+", default=[1], help="tnn-amg: aggregation passes (aggregates "
+                    "of about 7, 50, ... cells)")
     ap.add_argument("--apgd-factor", type=float, default=20.0,
-                    help="APGD's iteration cap: this times the sweeps NSGS took at the run's tol")
+                    help="APGD's iteration cap and tnn-amg's sweep cap: this times the sweeps NSGS took at the run's tol")
     ap.add_argument("--no-csv", action="store_true")
     a = ap.parse_args()
     rows = []
@@ -311,6 +475,10 @@ def main() -> None:
                 for e in a.eps for pre in a.pre] if "nsn" in a.methods else []
         if "apgd" in a.methods:
             runs.append(apgd(s, target, int(a.apgd_factor * ref["iterations"])))
+        if "tnn-amg" in a.methods:
+            cap = int(a.apgd_factor * ref["iterations"])
+            runs += [tnn_amg(s, target, nu, kap, its, lev, max(cap // nu, 1), acc) for acc in a.sweeps
+                     for nu in a.nu for kap in a.kappa for its in a.cg_its for lev in a.levels]
         for row in [ref] + tight + runs:
             row = {**base, "target_residual": target, **row}
             rows.append(row)
