@@ -139,6 +139,13 @@ def sigma_y_at(cfg, columns, series: np.ndarray, t_fail, f_dead: float, diameter
     if any(not (o > 0 and math.isfinite(o)) for o in offsets):
         raise ValueError(f"offsets must be positive shares of delta_c, got {list(offsets)!r}")
     rows = np.array(series, dtype=np.float64)
+    if rows.ndim != 2 or len(rows) == 0 or rows.shape[1] != len(columns):
+        raise ValueError(f"the time series has shape {rows.shape} for {len(columns)} columns: no curve to read")
+    t0 = rows[0, list(columns).index("time")]
+    if isinstance(t_fail, float) and math.isnan(t_fail):
+        t_fail = None                                          # no collapse: the whole series, as None
+    if t_fail is not None and not (isinstance(t_fail, (int, float)) and t_fail >= t0):
+        raise ValueError(f"the summary's t_fail ({t_fail!r}) is not a time of the series (from {t0:g} s)")
     if f_dead:
         rows[:, list(columns).index("F_fixed")] -= f_dead     # as the summary reads it (measure.summarize)
     return tuple(float(yield_fields(cfg.with_overrides({"loading.yield_offset": float(o)}), columns, rows, t_fail,

@@ -217,3 +217,13 @@ def test_the_api_reads_a_run_in_memory_as_its_case_file(tmp_path):
     assert mem.offsets == disk.offsets and mem.values == disk.values
     assert mem.values[mem.offsets.index(mem.offset)] == r.summary["sigma_y_over_Cn"] or \
         math.isnan(r.summary["sigma_y_over_Cn"])
+
+
+def test_an_empty_series_or_a_t_fail_before_it_is_refused_by_name():
+    cfg = load_case(None)
+    with pytest.raises(ValueError, match="no curve"):
+        sigma_y_at(cfg, COLUMNS, np.zeros((0, len(COLUMNS))), None, 0.0, 1.0, 400, (0.3,))
+    series = _curve(None, 3e-3, rows=101)
+    series[:, 0] += 1.0                                          # the series starts at t = 1 s
+    with pytest.raises(ValueError, match="t_fail"):
+        sigma_y_at(cfg, COLUMNS, series, 0.5, 0.0, 1.0, 400, (0.3,))

@@ -107,8 +107,9 @@ def _offset_fields(cf, sample) -> dict:
         return {}
     try:
         r = offsets_of(cf, diameter=None if sample is None else float(sample.diameter))
-    except (CaseFileError, ValueError) as exc:
-        return {"sigma_y_offset_spread": math.nan, "sigma_y_offset_lost": False, "offset_error": str(exc)}
+    except Exception as exc:  # noqa: BLE001 - a re-read must not hide the rest of the case
+        return {"sigma_y_offset_spread": math.nan, "sigma_y_offset_lost": False,
+                "offset_error": f"{type(exc).__name__}: {exc}"}
     return {"sigma_y_offset_spread": r.spread, "sigma_y_offset_lost": bool(r.lost_yield)}
 
 
