@@ -358,22 +358,32 @@ def block_studies() -> str:
     return head + body + f"\nMachine: {machine_of(rows)}.\n"
 
 
-def block_yield_offset() -> str:
-    """sigma_y read again at the offset moved by the probe share either way, per study (benchmarks/yield_offset.py)."""
+def block_strength_checks() -> str:
+    """Per study: sigma_y read again at the offset moved by the probe share either way, and sigma_c against the
+    collapse rule's near misses (benchmarks/strength_checks.py)."""
     order = ("paper", "paper_replicates", "resolution_1600_force", "resolution_d4_unscaled_force",
              "resolution_3200_velocity")
-    rows = sorted(newest(read("yield_offset.csv"), "study"),
+    rows = sorted(newest(read("strength_checks.csv"), "study"),
                   key=lambda r: (order.index(r["study"]) if r["study"] in order else len(order), r["study"]))
     head = ("| study | cells | loading | cases with a σ_y | median spread | largest | above 10 % | no σ_y at a "
-            "probe | worst case: σ_y/C_n at 0.85 / 1 / 1.15 × u_off |\n|---|---|---|---|---|---|---|---|---|\n")
+            "probe | worst case: σ_y/C_n at 0.85 / 1 / 1.15 × u_off | cases with a σ_c | σ_c on a near miss "
+            "(more than 10 % above) | largest rise | worst case: σ_c/C_n at the near miss against the run's |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     body = "".join(
         f"| `{r['study']}` | {num(r['cells'])} | {r['mode']} | {r['with_yield']:.0f} of {r['cases']:.0f} | "
         f"{pct(r['median'], signed=False)} | {pct(r['max'], signed=False)} | {r['above']:.0f} | "
-        f"{r['probe_no_yield']:.0f} | {r['worst']}: {r['worst_values']} |\n" for r in rows)
+        f"{r['probe_no_yield']:.0f} | {r['worst']}: {r['worst_values']} | {r['with_sigma_c']:.0f} | "
+        f"{r['near_miss']:.0f} | {pct(r['near_miss_max'], signed=False)} | {r['near_miss_worst'] or '–'} |\n"
+        for r in rows)
     probes = sorted({r["probe"] for r in rows})
     versions = sorted({int(r["results_version"]) for r in rows})
-    return head + body + (f"\nOffset moved by ±{', '.join(f'{100 * p:g}' for p in probes)} %; cases run at results "
-                          f"version {', '.join(map(str, versions))} on {machine_of(rows)}, read {date_of(rows)}.\n")
+    moved = ", ".join(f"{100 * p:g}" for p in probes)
+    below = ", ".join(f"{100 * b:g}" for b in sorted({r["near_miss_below"] for r in rows}))
+    return head + body + (f"\nYield offset moved by ±{moved} %; a near miss: a dip "
+                          f"below {below} % of the running peak that recovered to a new peak before the collapse. "
+                          "Cases "
+                          f"run at results version {', '.join(map(str, versions))} on {machine_of(rows)}, read "
+                          f"{date_of(rows)}.\n")
 
 
 def block_yade() -> str:
@@ -780,7 +790,7 @@ BLOCKS = {
     "banded-runs": block_banded_runs,
     "studies": block_studies,
     "yade": block_yade,
-    "yield-offset": block_yield_offset,
+    "strength-checks": block_strength_checks,
     "mesh": block_mesh,
     "verdicts": block_verdicts,
     "laws": block_laws,

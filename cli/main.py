@@ -30,7 +30,7 @@ _COMMANDS = {
     "bench": ("rockcd.cli.bench", "bench"),
     "export-fclib": ("rockcd.cli.fclib", "export_fclib"),
     "solve-fclib": ("rockcd.cli.fclib", "solve_fclib"),
-    "yield-offsets": ("rockcd.cli.yield_offsets", "yield_offsets"),
+    "check": ("rockcd.cli.check", "check"),
 }
 
 

@@ -40,29 +40,22 @@ def run(config_path, overrides, out, as_json, progress, threads, **shortcuts):
         click.echo(json_text(result.summary, sort_keys=True))
     else:
         click.echo(format_summary(result.summary, out))
-        caution = _yield_offset_caution(result)
-        if caution:
-            click.echo(caution)
+        for line in _cautions(result):
+            click.echo(f"caution   {line}")
     if write_error is not None:
         raise write_error
     sys.exit(0)
 
 
-def _yield_offset_caution(result) -> str | None:
-    """A line when sigma_y moves by more than MOVED, or is lost, at the yield offset moved by +/- DEFAULT_SHARE
-    (rockcd.core.yield_offset; nothing when the run has no sigma_y or its series cannot give the reading)."""
-    from rockcd.core.yield_offset import MOVED, offsets_of_run
+def _cautions(result) -> list[str]:
+    """The strengths of the run that depend on more than physics (rockcd.core.check: sigma_y on the yield
+    offset, sigma_c on a near miss of the collapse rule); none when its series cannot give the readings."""
+    from rockcd.core.check import check_run
 
     if getattr(result.config, "method", "cd") != "cd":
-        return None
+        return []
     try:
-        r = offsets_of_run(result)
+        c = check_run(result)
     except ValueError:
-        return None
-    if not (r.spread > MOVED or r.lost_yield):
-        return None
-    at = " and ".join(f"{'none' if v != v else f'{v:.4g}'} at {o / r.offset:g} x" for o, v in zip(r.offsets, r.values)
-                      if o != r.offset)
-    return (f"caution   sigma_y/C_n {r.reported:.4g} depends on the yield offset: {at} loading.yield_offset (a "
-            "curve climbing in steps, or the collapse within that travel; rockcd yield-offsets, docs/run.md, "
-            "'Two strengths')")
+        return []
+    return c.cautions()

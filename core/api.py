@@ -62,18 +62,24 @@ class Result:
     def flags(self) -> list[str]:
         return list(self.summary.get("flags", []))
 
-    def yield_offsets(self, offsets=None, share: float | None = None):
-        """sigma_y read again at other yield offsets (rockcd.core.yield_offset.OffsetRead: .offsets,
-        .values, .spread, .lost_yield): at (1 -/+ share) x the run's own offset, or at ``offsets``
-        (shares of delta_c). From the run in memory, else from the case file."""
-        from rockcd.core.yield_offset import DEFAULT_SHARE, offsets_of_run, read_offsets
+    def check(self, offsets=None, share: float | None = None, margin: float | None = None):
+        """How much the two strengths depend on the rules that read them (rockcd.core.check.CaseCheck:
+        .yield_offsets, sigma_y at (1 -/+ share) x the run's own yield offset or at ``offsets``;
+        .near_miss, the collapse rule's near miss; .cautions()). From the run in memory, else from the
+        case file."""
+        from rockcd.core.case_io import CaseFile
+        from rockcd.core.check import check_case, check_run
+        from rockcd.core.near_miss import MARGIN
+        from rockcd.core.yield_offset import DEFAULT_SHARE
 
         share = DEFAULT_SHARE if share is None else share
+        margin = MARGIN if margin is None else margin
         if self.case is not None:
-            return offsets_of_run(self.case, offsets, share)
+            return check_run(self.case, offsets, share, margin)
         if self.path is not None:
-            return read_offsets(self.path, offsets, share)
-        raise ValueError("this Result has neither the run nor a case file to read sigma_y from")
+            with CaseFile(self.path) as cf:
+                return check_case(cf, offsets, share, margin)
+        raise ValueError("this Result has neither the run nor a case file to read its strengths from")
 
     def __repr__(self) -> str:
         s = self.summary

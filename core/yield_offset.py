@@ -84,33 +84,41 @@ def read_offsets(path, offsets=None, share: float = DEFAULT_SHARE) -> OffsetRead
 def offsets_of(cf, offsets=None, share: float = DEFAULT_SHARE, diameter: float | None = None) -> OffsetRead:
     """:func:`read_offsets` of an open CaseFile (``diameter``: the sample's, when the caller has loaded
     it already; else it is read from the file)."""
-    from rockcd.core.case_io import CaseFileError
-
-    cfg = CaseConfig.from_dict(cf.config)
-    _check(cfg, cf.path)
-    frame = cf.series()
-    for need in ("time", "disp", "F_fixed"):
-        if need not in frame.columns:
-            raise CaseFileError(f"{cf.path}: the stored series has no column {need!r}")
-    if diameter is None:
-        diameter = float(cf.sample().diameter)
-    return offsets_of_series(cfg, list(frame.columns), frame.to_numpy(dtype=np.float64), cf.summary, diameter,
-                             offsets, share, name=Path(cf.path).stem, where=str(cf.path))
+    cfg, columns, series, diameter = stored_series(cf, diameter)
+    return offsets_of_series(cfg, columns, series, cf.summary, diameter, offsets, share, name=Path(cf.path).stem,
+                             where=str(cf.path))
 
 
 def offsets_of_run(result, offsets=None, share: float = DEFAULT_SHARE) -> OffsetRead:
     """:func:`read_offsets` of a run in memory (a rockcd.core.result.CaseResult, as `rockcd run` holds it)."""
-    _check(result.config, "the run")
+    check_series_source(result.config, "the run")
     return offsets_of_series(result.config, list(result.columns), result.series, result.summary,
                              float(result.sample.diameter), offsets, share, name="run")
 
 
-def _check(cfg: CaseConfig, where) -> None:
+def check_series_source(cfg: CaseConfig, where) -> None:
+    """ValueError unless the case's stored series is the curve its summary was read on (a contact-dynamics
+    run that kept every step)."""
     if cfg.method != "cd":
-        raise ValueError(f"{where}: a {cfg.method!r} case has no force-travel curve to read sigma_y from")
+        raise ValueError(f"{where}: a {cfg.method!r} case has no force-travel curve to read a strength from")
     if cfg.output.record_every != 1:
         raise ValueError(f"{where}: its time series keeps every {cfg.output.record_every}-th step "
-                         "(output.record_every), not the curve the run read sigma_y on")
+                         "(output.record_every), not the curve the run read its strengths on")
+
+
+def stored_series(cf, diameter: float | None = None):
+    """(config, columns, series array, the sample's diameter) of an open CaseFile, checked."""
+    from rockcd.core.case_io import CaseFileError
+
+    cfg = CaseConfig.from_dict(cf.config)
+    check_series_source(cfg, cf.path)
+    frame = cf.series()
+    for need in ("time", "disp", "F_fixed", "n_intact_points"):
+        if need not in frame.columns:
+            raise CaseFileError(f"{cf.path}: the stored series has no column {need!r}")
+    if diameter is None:
+        diameter = float(cf.sample().diameter)
+    return cfg, list(frame.columns), frame.to_numpy(dtype=np.float64), diameter
 
 
 def offsets_of_series(cfg: CaseConfig, columns: list, series: np.ndarray, s: dict, diameter: float, offsets=None,

@@ -16,7 +16,9 @@ from rockcd.core.report.findings import (BOOTSTRAP, NOT_ENOUGH, NOT_SUPPORTED, S
                                          spread_texts, strength_view)
 from rockcd.core.report.load import Results
 from rockcd.core.report.tables import TABLES
-from rockcd.core.yield_offset import DEFAULT_SHARE, MOVED as OFFSET_MOVED
+from rockcd.core.check import MOVED
+from rockcd.core.near_miss import MARGIN
+from rockcd.core.yield_offset import DEFAULT_SHARE
 
 # ---------------------------------------------------------------------------
 # HTML
@@ -114,11 +116,19 @@ _CAPTIONS = {
 
 
 def offset_moved(df: pd.DataFrame) -> int:
-    """Cases whose sigma_y moves by more than OFFSET_MOVED, or is lost, at the probe offsets (report/load.py)."""
+    """Cases whose sigma_y moves by more than MOVED, or is lost, at the probe offsets (report/load.py)."""
     if "sigma_y_offset_spread" not in df:
         return 0
     lost = df["sigma_y_offset_lost"].fillna(False).astype(bool) if "sigma_y_offset_lost" in df else False
-    return int(((df["sigma_y_offset_spread"].astype(float) > OFFSET_MOVED) | lost).sum())
+    return int(((df["sigma_y_offset_spread"].astype(float) > MOVED) | lost).sum())
+
+
+def near_missed(df: pd.DataFrame) -> int:
+    """Cases whose sigma_c a near miss of the collapse rule would read more than MOVED lower (report/load.py)."""
+    if "sigma_c_near_miss" not in df or "sigma_c_over_Cn" not in df:
+        return 0
+    there = df["sigma_c_near_miss"].astype(float)
+    return int((df["sigma_c_over_Cn"].astype(float) > (1.0 + MOVED) * there).sum())
 
 
 def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -> str:
@@ -137,12 +147,18 @@ def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -
     moved = offset_moved(df)
     if moved:
         out.append(f"<p class='note'><b>σ_y of {moved} of the {len(df)} cases depends on the yield offset</b>: "
-                   f"read again at "
-                   f"{1 - DEFAULT_SHARE:g} and {1 + DEFAULT_SHARE:g} × the offset, σ_y moves by more than "
-                   f"{OFFSET_MOVED:.0%} or the rule finds no yield point (the curve climbs in steps, or the "
+                   f"read again at {1 - DEFAULT_SHARE:g} and {1 + DEFAULT_SHARE:g} × the offset, σ_y moves by more "
+                   f"than {MOVED:.0%} or the rule finds no yield point (the curve climbs in steps, or the "
                    "collapse comes within that travel). Columns sigma_y_offset_spread and sigma_y_offset_lost of "
-                   "strength.csv; <code>rockcd yield-offsets</code> case by case (docs/run.md, 'Two strengths')."
-                   "</p>")
+                   "strength.csv; <code>rockcd check</code> case by case (docs/run.md, 'Two strengths').</p>")
+    near = near_missed(df)
+    if near:
+        out.append(f"<p class='note'><b>σ_c of {near} of the {len(df)} cases rests on a near miss of the collapse "
+                   f"rule</b>: before the collapse the reaction fell to within {MARGIN:.0%} of the rule's line "
+                   f"(70 % of its peak) and recovered, and a collapse declared there would read σ_c more than "
+                   f"{MOVED:.0%} lower; another tolerance or contact order can move such a σ_c that far. Column "
+                   "sigma_c_near_miss of strength.csv; <code>rockcd check</code> case by case (docs/run.md, "
+                   "'Failure').</p>")
     out.append("<h2 id='findings'>Findings of the paper (docs/model.md §6)</h2>")
     out.append(_findings_html(both, df, len(df), n_flagged))
     out.append("<h2>Figures</h2>")

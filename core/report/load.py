@@ -20,10 +20,10 @@ import numpy as np
 import pandas as pd
 
 from rockcd.core.case_io import CaseFile, CaseFileError
+from rockcd.core.check import check_case
 from rockcd.core.config import ConfigError, load_sweep
 from rockcd.core.report.findings import CENTRAL_BAND, PLATEN_BAND
 from rockcd.core.sweep import INDEX_SUMMARY_KEYS, read_index
-from rockcd.core.yield_offset import offsets_of
 from rockcd.solver_ext.binding import BOND_BROKEN_SHEAR, BOND_INTACT
 
 # ---------------------------------------------------------------------------
@@ -96,21 +96,24 @@ def _case_row(case_id: str, cf, grid: dict) -> dict:
     except Exception as exc:  # noqa: BLE001 - a crack measure must not hide the rest of the case
         sample = None
         row["crack_error"] = f"{type(exc).__name__}: {exc}"
-    row.update(_offset_fields(cf, sample))
+    row.update(_check_fields(cf, sample))
     return row
 
 
-def _offset_fields(cf, sample) -> dict:
-    """How far sigma_y moves when the yield offset moves by +/- DEFAULT_SHARE (rockcd.core.yield_offset):
-    NaN where there is no sigma_y, or the stored series cannot give it (thinned, another rule)."""
+def _check_fields(cf, sample) -> dict:
+    """How far sigma_y moves when the yield offset moves by +/- DEFAULT_SHARE, and the sigma_c a near miss of
+    the collapse rule would have given (rockcd.core.check): NaN where there is nothing to read or the
+    stored series cannot give it (thinned, another rule)."""
     if cf.config.get("method", "cd") != "cd":
         return {}
     try:
-        r = offsets_of(cf, diameter=None if sample is None else float(sample.diameter))
+        c = check_case(cf, diameter=None if sample is None else float(sample.diameter))
     except Exception as exc:  # noqa: BLE001 - a re-read must not hide the rest of the case
-        return {"sigma_y_offset_spread": math.nan, "sigma_y_offset_lost": False,
-                "offset_error": f"{type(exc).__name__}: {exc}"}
-    return {"sigma_y_offset_spread": r.spread, "sigma_y_offset_lost": bool(r.lost_yield)}
+        return {"sigma_y_offset_spread": math.nan, "sigma_y_offset_lost": False, "sigma_c_near_miss": math.nan,
+                "check_error": f"{type(exc).__name__}: {exc}"}
+    m = c.near_miss
+    return {"sigma_y_offset_spread": c.yield_offsets.spread, "sigma_y_offset_lost": bool(c.yield_offsets.lost_yield),
+            "sigma_c_near_miss": math.nan if m is None else m.sigma_c_there}
 
 
 def _number(text: str):

@@ -15,7 +15,8 @@ TABLES = ("strength", "energy", "coordination", "runs")
 # ---------------------------------------------------------------------------
 _TABLE_COLS = {
     "strength": ["case_id", "eta", "theta", "seed", "n_cells", "F_y", "sigma_y", "sigma_y_over_Cn", "disp_y", "t_y",
-                 "sigma_y_offset_spread", "sigma_y_offset_lost", "F_c", "sigma_c", "sigma_c_over_Cn", "sigma_c_censored", "disp_c", "t_c", "flags"],
+                 "sigma_y_offset_spread", "sigma_y_offset_lost", "F_c", "sigma_c", "sigma_c_over_Cn",
+                 "sigma_c_censored", "sigma_c_near_miss", "disp_c", "t_c", "flags"],
     "energy": ["case_id", "eta", "theta", "seed", "E_n", "E_t", "Ec_over_2gamma_d", "E_n_at_y", "E_t_at_y",
                "E_n_at_Fc", "E_t_at_Fc", "E_n_end", "E_t_end", "E_t_over_E_n", "share_before_tc"],
     "coordination": ["case_id", "eta", "theta", "seed", "Z0", "Z_y", "Z_star"],

@@ -1,6 +1,7 @@
-"""sigma_y re-read at other yield offsets from a case's stored series (rockcd.core.yield_offset,
-`rockcd yield-offsets`): the summary's own number at the run's own offset, the offset rule's
-window mean on a staircase, clear errors on bad input."""
+"""How much a case's strengths depend on the rules that read them, from its stored series (rockcd.core.check,
+`rockcd check`): sigma_y re-read at other yield offsets (the summary's own number at the run's own offset, the
+offset rule's window mean on a staircase) and the collapse rule's near misses (the dip found where it is, the
+sigma_c a collapse there reads); clear errors on bad input."""
 
 from __future__ import annotations
 
@@ -104,14 +105,16 @@ def test_cli_table_csv_and_a_damaged_case_skipped_by_name(ci_sweep_copy, tmp_pat
     damaged = sorted((out / "cases").glob("*.h5"))[0]
     damaged.write_bytes(damaged.read_bytes()[:2000])           # truncated
     csv = tmp_path / "y.csv"
-    res = CliRunner().invoke(cli, ["yield-offsets", str(out), "--csv", str(csv)])
+    res = CliRunner().invoke(cli, ["check", str(out), "--csv", str(csv)])
     assert res.exit_code == 1
     assert "4 case(s)" not in res.output and "3 case(s)" in res.output
     assert damaged.name in res.output                          # named, the others still read
     table = pd.read_csv(csv)
-    assert len(table) == 3 * 3
-    own = table[table.offset == table.own_offset]
-    assert np.allclose(own.sigma_y_over_Cn, own.reported_sigma_y_over_Cn, equal_nan=True)
+    assert len(table) == 3
+    for _, row in table.iterrows():
+        r = read_offsets(out / "cases" / f"{row.case_id}.h5")
+        assert row.sigma_y_over_Cn == pytest.approx(r.reported, nan_ok=True)
+        assert row.sigma_y_spread == pytest.approx(r.spread, nan_ok=True)
 
 
 @pytest.mark.parametrize("args, words", [
@@ -121,14 +124,14 @@ def test_cli_table_csv_and_a_damaged_case_skipped_by_name(ci_sweep_copy, tmp_pat
 ])
 def test_cli_bad_options_are_named(ci_sweep, args, words):
     _, out, _ = ci_sweep
-    res = CliRunner().invoke(cli, ["yield-offsets", str(out), *args])
+    res = CliRunner().invoke(cli, ["check", str(out), *args])
     assert res.exit_code == 2 and words in res.output
 
 
 def test_cli_missing_path_and_empty_directory(tmp_path):
-    res = CliRunner().invoke(cli, ["yield-offsets", str(tmp_path / "nope.h5")])
+    res = CliRunner().invoke(cli, ["check", str(tmp_path / "nope.h5")])
     assert res.exit_code == 1 and "no such file" in res.output
-    res = CliRunner().invoke(cli, ["yield-offsets", str(tmp_path)])
+    res = CliRunner().invoke(cli, ["check", str(tmp_path)])
     assert res.exit_code == 1 and "no case files" in res.output
 
 
@@ -159,7 +162,7 @@ def test_a_thinned_series_or_another_rules_summary_is_refused_by_name(tiny_case_
 
 
 def test_the_report_carries_each_cases_spread_and_counts_the_moved_ones(ci_report):
-    from rockcd.core.report.html import offset_moved
+    from rockcd.core.report.html import near_missed, offset_moved
 
     _, out, _ = ci_report
     table = pd.read_csv(out / "report" / "strength.csv")
@@ -171,6 +174,8 @@ def test_the_report_carries_each_cases_spread_and_counts_the_moved_ones(ci_repor
                        "sigma_y_offset_lost": [False, False, False, True]})
     assert offset_moved(df) == 2                               # one moved above 10 %, one lost its yield point
     assert offset_moved(df.drop(columns=["sigma_y_offset_spread", "sigma_y_offset_lost"])) == 0
+    near = pd.DataFrame({"sigma_c_over_Cn": [2.0, 2.0, 2.0], "sigma_c_near_miss": [1.0, 1.9, math.nan]})
+    assert near_missed(near) == 1                              # 2.0 / 1.9 is 5 % above: not counted
 
 
 def test_a_results_directory_is_read_as_its_index_lists_it(ci_sweep_copy):
@@ -195,17 +200,17 @@ def _fake_run(step_at):
     own = sigma_y_at(cfg, COLUMNS, series, None, 0.0, 1.0, 400, (cfg.loading.yield_offset,))[0]
     summary = {"t_fail": None, "F_dead": 0.0, "n_cells": 400, "sigma_y_over_Cn": own}
     return SimpleNamespace(config=cfg, columns=tuple(COLUMNS), series=series, summary=summary,
-                           sample=SimpleNamespace(diameter=1.0))
+                           sample=SimpleNamespace(diameter=1.0, n_bonds=1000))
 
 
 def test_rockcd_run_prints_a_caution_only_when_sigma_y_depends_on_the_offset():
-    from rockcd.cli.run import _yield_offset_caution
+    from rockcd.cli.run import _cautions
 
     cfg = load_case(None)
     u_off = cfg.loading.yield_offset * cfg.delta_c
-    line = _yield_offset_caution(_fake_run(1.2 * u_off))
-    assert line is not None and "depends on the yield offset" in line and "at 1.15 x" in line
-    assert _yield_offset_caution(_fake_run(None)) is None                 # a flat curve: nothing to say
+    lines = _cautions(_fake_run(1.2 * u_off))
+    assert len(lines) == 1 and "depends on the yield offset" in lines[0] and "at 1.15 x" in lines[0]
+    assert _cautions(_fake_run(None)) == []                     # a flat curve: nothing to say
 
 
 def test_the_api_reads_a_run_in_memory_as_its_case_file(tmp_path):
@@ -213,10 +218,95 @@ def test_the_api_reads_a_run_in_memory_as_its_case_file(tmp_path):
 
     r = rockcd.run(config={"sample": {"n_cells": 40, "exact_cells": True}, "solver": {"h": 4e-3}},
                    out=tmp_path / "c.h5")
-    mem, disk = r.yield_offsets(), rockcd.load(tmp_path / "c.h5").yield_offsets()
-    assert mem.offsets == disk.offsets and mem.values == disk.values
-    assert mem.values[mem.offsets.index(mem.offset)] == r.summary["sigma_y_over_Cn"] or \
+    mem, disk = r.check(), rockcd.load(tmp_path / "c.h5").check()
+    assert mem.yield_offsets.offsets == disk.yield_offsets.offsets
+    assert mem.yield_offsets.values == disk.yield_offsets.values and mem.near_miss == disk.near_miss
+    own = mem.yield_offsets
+    assert own.values[own.offsets.index(own.offset)] == r.summary["sigma_y_over_Cn"] or \
         math.isnan(r.summary["sigma_y_over_Cn"])
+
+
+# ------------------------------------------------------------------ the collapse rule's near misses
+
+NEAR_COLUMNS = ["time", "disp", "F_fixed", "n_intact_points"]
+
+
+def _crush(dip: float | None, recovers: bool = True, rows: int = 30001):
+    """A velocity test at 0.04 m/s, travel 0 .. 30 mm: the reaction k u, one row at 10 mm at ``dip`` x the
+    running peak (None: none), the collapse at 20 mm (the reaction then 0.5 x its peak); recovers=False:
+    the dip is where the reaction falls for good. One of 100 bond points broken after the first row (the rule armed)."""
+    cfg = load_case(None)
+    u = np.linspace(0.0, 0.03, rows)
+    k = 1.0e6
+    F = k * u
+    i_dip = int(np.searchsorted(u, 0.010))
+    if dip is not None:
+        F[i_dip] = dip * F[i_dip - 1]
+        if not recovers:
+            F[i_dip:] = dip * F[i_dip - 1]
+    i_col = int(np.searchsorted(u, 0.020))
+    F[i_col:] = np.minimum(F[i_col:], 0.5 * F[i_col - 1])
+    intact = np.full(rows, 99.0)
+    intact[0] = 100.0                                            # a point breaks in the first step: the rule is armed
+    series = np.column_stack([u / 0.04, u, F, intact])
+    return cfg, series, u, F, i_col
+
+
+def _summary(cfg, series, rule_time):
+    """The summary's own F_c for a collapse at rule_time, as the run would have written it."""
+    from rockcd.core.measure import PLATEAU_TOL, peak_fields, reaction_curve
+
+    col = {c: i for i, c in enumerate(NEAR_COLUMNS)}
+    reaction = reaction_curve(cfg, series, col, 0.0, rule_time, 0.0)
+    fields, _, _ = peak_fields(cfg, series, col, reaction, f_dead=0.0, t_fail=rule_time, rule="drop", yielded=True,
+                               diameter=1.0, plateau_tol=PLATEAU_TOL)
+    return {"t_fail": rule_time, "F_dead": 0.0, "load_start": 0.0, "failure_rule": "drop", "n_cells": 400,
+            "sigma_c_over_Cn": fields["sigma_c_over_Cn"], "flags": []}
+
+
+def test_a_dip_that_recovers_is_found_where_it_is_and_read_as_a_collapse_there():
+    from rockcd.core.near_miss import near_miss_of_series
+
+    cfg, series, u, F, i_col = _crush(0.72)
+    s = _summary(cfg, series, float(series[i_col, 0]))
+    m = near_miss_of_series(cfg, NEAR_COLUMNS, series, s, 1.0, 50)
+    assert m is not None and m.travel == pytest.approx(0.010, abs=2e-6) and m.ratio == pytest.approx(0.72, abs=1e-3)
+    to_cn = 2.0 / math.pi / cfg.material.cn
+    # a collapse at 10 mm reads the window mean of k u around it (the F_c window: delta_c / 5 of travel), k 10 mm
+    assert m.sigma_c_there == pytest.approx(1.0e6 * 0.010 * to_cn, rel=2e-3)
+    # the run went on to harden: its sigma_c, read the same way near 20 mm, is about 19 / 10 of it
+    assert m.rise == pytest.approx(0.9, abs=0.02)
+
+
+def test_a_shallow_dip_or_the_collapse_itself_is_no_near_miss():
+    from rockcd.core.near_miss import near_miss_of_series
+
+    for dip, recovers in ((0.8, True), (0.72, False), (None, True)):
+        cfg, series, u, F, i_col = _crush(dip, recovers)
+        t_fail = float(series[i_col, 0]) if recovers else float(series[int(np.searchsorted(u, 0.010)), 0])
+        s = _summary(cfg, series, t_fail)
+        assert near_miss_of_series(cfg, NEAR_COLUMNS, series, s, 1.0, 50) is None, (dip, recovers)
+
+
+def test_a_summary_the_curve_does_not_give_back_is_refused():
+    from rockcd.core.near_miss import near_miss_of_series
+
+    cfg, series, u, F, i_col = _crush(0.72)
+    s = _summary(cfg, series, float(series[i_col, 0]))
+    s["sigma_c_over_Cn"] *= 1.01
+    with pytest.raises(ValueError, match="not the summary's"):
+        near_miss_of_series(cfg, NEAR_COLUMNS, series, s, 1.0, 50)
+
+
+def test_every_case_of_a_sweep_gives_its_sigma_c_back(ci_sweep):
+    from rockcd.core.case_io import CaseFile
+    from rockcd.core.check import check_case
+
+    _, out, _ = ci_sweep
+    for f in case_files([out])[0]:
+        with CaseFile(f) as cf:
+            c = check_case(cf)                                   # raises if the re-read is not the summary's
+        assert c.sigma_c == cf.summary["sigma_c_over_Cn"] or math.isnan(c.sigma_c)
 
 
 def test_an_empty_series_or_a_t_fail_before_it_is_refused_by_name():
