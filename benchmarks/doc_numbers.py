@@ -386,6 +386,27 @@ def block_strength_checks() -> str:
                           f"{date_of(rows)}.\n")
 
 
+def block_near_miss_verdicts() -> str:
+    """The strength findings judged as the runs read sigma_c and with every near-miss sigma_c read as a collapse
+    there (benchmarks/near_miss_verdicts.py)."""
+    rows = newest(read("near_miss_verdicts.csv"), "study", "finding")
+    order = ("paper", "paper_replicates")
+    rows.sort(key=lambda r: (order.index(r["study"]) if r["study"] in order else len(order), r["finding"]))
+
+    def v(verdict, support):
+        return verdict + ("" if support in ("", None) or not math.isfinite(float(support)) else
+                          f" ({float(support):.2f})")
+    head = ("| study | σ_c replaced | finding | verdict as run (support) | with each near miss read as the collapse "
+            "|\n|---|---|---|---|---|\n")
+    body = "".join(f"| `{r['study']}` | {r['replaced']:.0f} of {r['cases']:.0f} | {r['finding']:.0f} | "
+                   f"{v(r['verdict'], r['support'])} | {v(r['verdict_near_miss'], r['support_near_miss'])} |\n"
+                   for r in rows)
+    rise = "".join(f"- `{r['study']}`, finding 3: as run, {str(r['value']).split(';')[0]}; with the near misses, "
+                   f"{str(r['value_near_miss']).split(';')[0]}.\n" for r in rows if r["finding"] == 3)
+    return head + body + "\n" + rise + f"\nCases run at results version {int(rows[0]['results_version'])}; read " \
+        f"{date_of(rows)} on {machine_of(rows)}.\n"
+
+
 def block_yade() -> str:
     rows = sorted(newest(read("peer_yade.csv"), "size"), key=lambda r: r["size"])
     head = ("| size | YADE spheres / bonds | YADE σ_c/C_n | YADE run [s] | rockcd cells / bonds | rockcd σ_c/C_n | "
@@ -791,6 +812,7 @@ BLOCKS = {
     "studies": block_studies,
     "yade": block_yade,
     "strength-checks": block_strength_checks,
+    "near-miss-verdicts": block_near_miss_verdicts,
     "mesh": block_mesh,
     "verdicts": block_verdicts,
     "laws": block_laws,
