@@ -386,25 +386,31 @@ def block_strength_checks() -> str:
                           f"{date_of(rows)}.\n")
 
 
-def block_near_miss_verdicts() -> str:
-    """The strength findings judged as the runs read sigma_c and with every near-miss sigma_c read as a collapse
-    there (benchmarks/near_miss_verdicts.py)."""
-    rows = newest(read("near_miss_verdicts.csv"), "study", "finding")
+def block_rule_verdicts() -> str:
+    """The strength findings judged as the runs read the strengths and with the rules that read them moved:
+    near misses of the collapse rule read as collapses (sigma_c), the yield offset -/+ 15 % (sigma_y)
+    (benchmarks/rule_verdicts.py)."""
+    rows = newest(read("rule_verdicts.csv"), "study", "strength", "reading", "finding")
     order = ("paper", "paper_replicates")
-    rows.sort(key=lambda r: (order.index(r["study"]) if r["study"] in order else len(order), r["finding"]))
+    rows.sort(key=lambda r: (order.index(r["study"]) if r["study"] in order else len(order), r["strength"] != "sigma_c",
+                             str(r["reading"]), r["finding"]))
 
     def v(verdict, support):
         return verdict + ("" if support in ("", None) or not math.isfinite(float(support)) else
                           f" ({float(support):.2f})")
-    head = ("| study | σ_c replaced | finding | verdict as run (support) | with each near miss read as the collapse "
-            "|\n|---|---|---|---|---|\n")
-    body = "".join(f"| `{r['study']}` | {r['replaced']:.0f} of {r['cases']:.0f} | {r['finding']:.0f} | "
-                   f"{v(r['verdict'], r['support'])} | {v(r['verdict_near_miss'], r['support_near_miss'])} |\n"
+    head = ("| study | reading | values moved (without a σ there) | finding | verdict as run (support) | "
+            "verdict so read (support) |\n|---|---|---|---|---|---|\n")
+    body = "".join(f"| `{r['study']}` | {'σ_c' if r['strength'] == 'sigma_c' else 'σ_y'}: {r['reading']} | "
+                   f"{r['replaced']:.0f} of {r['cases']:.0f} ({r['lost']:.0f}) | {r['finding']:.0f} | "
+                   f"{v(r['verdict'], r['support'])} | {v(r['verdict_moved'], r['support_moved'])} |\n"
                    for r in rows)
-    rise = "".join(f"- `{r['study']}`, finding 3: as run, {str(r['value']).split(';')[0]}; with the near misses, "
-                   f"{str(r['value_near_miss']).split(';')[0]}.\n" for r in rows if r["finding"] == 3)
-    return head + body + "\n" + rise + f"\nCases run at results version {int(rows[0]['results_version'])}; read " \
-        f"{date_of(rows)} on {machine_of(rows)}.\n"
+    sym = {"sigma_c": "σ_c", "sigma_y": "σ_y"}
+    changed = "".join(f"- `{r['study']}`, finding {r['finding']:.0f} on {sym[r['strength']]}, {r['reading']}: as run, "
+                      f"{r['value']}; so read, {r['value_moved']}.\n"
+                      for r in rows if r["verdict"] != r["verdict_moved"] or r["finding"] == 3 and
+                      r["strength"] == "sigma_c")
+    return head + body + "\n" + changed + f"\nCases run at results version {int(rows[0]['results_version'])}; " \
+        f"read {date_of(rows)} on {machine_of(rows)}.\n"
 
 
 def block_yade() -> str:
@@ -812,7 +818,7 @@ BLOCKS = {
     "studies": block_studies,
     "yade": block_yade,
     "strength-checks": block_strength_checks,
-    "near-miss-verdicts": block_near_miss_verdicts,
+    "rule-verdicts": block_rule_verdicts,
     "mesh": block_mesh,
     "verdicts": block_verdicts,
     "laws": block_laws,
