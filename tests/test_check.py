@@ -317,3 +317,51 @@ def test_an_empty_series_or_a_t_fail_before_it_is_refused_by_name():
     series[:, 0] += 1.0                                          # the series starts at t = 1 s
     with pytest.raises(ValueError, match="t_fail"):
         sigma_y_at(cfg, COLUMNS, series, 0.5, 0.0, 1.0, 400, (0.3,))
+
+
+# ------------------------------------------------------------------ the report's verdicts under the readings
+
+def test_readings_replace_only_what_they_read_and_an_unmoved_reading_keeps_every_verdict(ci_report):
+    from rockcd.core.report.findings import evaluate
+    from rockcd.core.report.load import load_results
+    from rockcd.core.report.robust import judge_readings, reading_tables
+
+    _, out, _ = ci_report
+    df = load_results(out).df
+    tables = reading_tables(df)
+    assert set(tables) == {"yield_low", "yield_high", "peak_near_miss"}
+    low, moved, lost = tables["yield_low"]
+    assert np.allclose(low["sigma_y_over_Cn"], df["sigma_y_offset_low"], equal_nan=True)
+    assert (low["sigma_c_over_Cn"].equals(df["sigma_c_over_Cn"]))            # the other strength untouched
+    # a reading that moves nothing judges as the run does
+    same = df.copy()
+    same["sigma_y_offset_low"] = same["sigma_y_over_Cn"]
+    same["sigma_y_offset_high"] = same["sigma_y_over_Cn"]
+    same["sigma_c_near_miss"] = np.nan
+    base = {f.number: f.verdict for f in evaluate(same)["yield"]}
+    got = judge_readings(same)
+    assert got["yield_low"]["moved"] == 0 and got["peak_near_miss"]["moved"] == 0
+    assert all(got["yield_low"]["findings"][n].verdict == base[n] for n in (1, 2, 3, 4))
+    # a near miss replaces sigma_c only where the run's reads more than 10 % above it
+    near = df.copy()
+    near["sigma_c_near_miss"] = near["sigma_c_over_Cn"] / np.where(np.arange(len(near)) == 0, 2.0, 1.05)
+    alt, moved, _ = reading_tables(near)["peak_near_miss"]
+    assert moved == 1 and alt["sigma_c_over_Cn"].iloc[0] == pytest.approx(df["sigma_c_over_Cn"].iloc[0] / 2)
+    assert np.allclose(alt["sigma_c_over_Cn"].iloc[1:], df["sigma_c_over_Cn"].iloc[1:])
+
+
+def test_the_report_page_and_findings_json_carry_the_readings(ci_report):
+    import json
+
+    from rockcd.core.report.findings import Finding
+    from rockcd.core.report.html import _readings_html
+
+    _, out, _ = ci_report
+    d = json.loads((out / "report" / "findings.json").read_text())
+    assert set(d["readings"]) == {"yield_low", "yield_high", "peak_near_miss"}
+    assert [f["number"] for f in d["readings"]["yield_high"]["findings"]] == [1, 2, 3, 4]
+    readings = {"x": {"strength": "yield", "label": "yield offset × 1.15",
+                      "findings": {3: Finding(3, "not supported", "", "")}}}
+    assert "<b>yield offset × 1.15: not supported</b>" in _readings_html(readings, "yield", 3, "supported")
+    assert "<b>" not in _readings_html(readings, "yield", 3, "not supported")      # the same verdict: not bold
+    assert _readings_html(readings, "peak", 3, "supported") == ""

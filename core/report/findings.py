@@ -458,13 +458,13 @@ def _censored_count(df: pd.DataFrame, number: int) -> tuple[int, int]:
     return k, len(rows)
 
 
-def _judge(df: pd.DataFrame) -> dict[str, list[Finding]]:
-    """Every finding on both strengths, as the data are."""
+def _judge(df: pd.DataFrame, strengths=STRENGTHS, numbers=None) -> dict[str, list[Finding]]:
+    """Every finding (or those ``numbers``) on both strengths (or those ``strengths``), as the data are."""
     out = {}
-    for strength in STRENGTHS:
+    for strength in strengths:
         view = strength_view(df, strength)
         out[strength] = [rule(view) if len(view) else _finding(n, [], "no readable cases")
-                         for n, rule in FINDINGS.items()]
+                         for n, rule in FINDINGS.items() if numbers is None or n in numbers]
     return out
 
 
@@ -473,18 +473,21 @@ def _groups(df: pd.DataFrame) -> list[np.ndarray]:
     return [np.asarray(g) for g in df.groupby(["eta", "theta"]).indices.values()] if len(df) else []
 
 
-def _supported_counts(df: pd.DataFrame, groups: list[np.ndarray], n: int, seed: tuple) -> dict[str, np.ndarray]:
+def _supported_counts(df: pd.DataFrame, groups: list[np.ndarray], n: int, seed: tuple, strengths=STRENGTHS,
+                      numbers=None) -> dict[str, np.ndarray]:
     """How often each finding is supported, per strength, over ``n`` resamples drawn from ``seed``."""
     rng = np.random.default_rng(seed)
-    hits = {s: np.zeros(len(FINDINGS)) for s in STRENGTHS}
+    k = len(FINDINGS) if numbers is None else sum(n_ in numbers for n_ in FINDINGS)
+    hits = {s: np.zeros(k) for s in strengths}
     for _ in range(n):
         d = df.iloc[np.concatenate([g[rng.integers(0, len(g), len(g))] for g in groups])]
-        for s, found in _judge(d).items():
+        for s, found in _judge(d, strengths, numbers).items():
             hits[s] += [f.verdict == SUPPORTED for f in found]
     return hits
 
 
-def support_shares(df: pd.DataFrame, n: int = BOOTSTRAP, seed: int = 0, n_jobs: int = 2) -> dict | None:
+def support_shares(df: pd.DataFrame, n: int = BOOTSTRAP, seed: int = 0, n_jobs: int = 2, strengths=STRENGTHS,
+                   numbers=None) -> dict | None:
     """Per strength, the share of ``n`` bootstrap resamples in which each finding is supported: within each
     (eta, theta) point its cases drawn with replacement (the sample seeds resampled). Deterministic (the
     resamples come in fixed chunks of fixed seeds, whatever n_jobs); None when no point has two cases."""
@@ -493,11 +496,12 @@ def support_shares(df: pd.DataFrame, n: int = BOOTSTRAP, seed: int = 0, n_jobs: 
         return None
     chunks = [min(25, n - k) for k in range(0, n, 25)]
     parts = Parallel(n_jobs=min(n_jobs, len(chunks)))(
-        delayed(_supported_counts)(df, groups, m, (seed, k)) for k, m in enumerate(chunks))
-    return {s: sum(p[s] for p in parts) / n for s in STRENGTHS}
+        delayed(_supported_counts)(df, groups, m, (seed, k), strengths, numbers) for k, m in enumerate(chunks))
+    return {s: sum(p[s] for p in parts) / n for s in strengths}
 
 
-def evaluate(df: pd.DataFrame, bootstrap: int | None = None) -> dict[str, list[Finding]]:
+def evaluate(df: pd.DataFrame, bootstrap: int | None = None, strengths=STRENGTHS,
+             numbers=None) -> dict[str, list[Finding]]:
     """Every finding judged on both strengths: {'peak': [...], 'yield': [...]} (empty table: no cases).
 
     A peak verdict carries how many of the peak values it read are lower bounds (Finding.censored);
@@ -506,18 +510,19 @@ def evaluate(df: pd.DataFrame, bootstrap: int | None = None) -> dict[str, list[F
     supported. A
     verdict stands when at least SURE of them agree with it; else it is "undecided" (the data's own
     verdict is kept in data_verdict)."""
-    out = _judge(df)
-    for f in out["peak"]:
+    out = _judge(df, strengths, numbers)
+    for f in out.get("peak", []):
         f.censored = _censored_count(df, f.number)
     bootstrap = BOOTSTRAP if bootstrap is None else bootstrap
-    shares = support_shares(df, bootstrap) if bootstrap else None
+    shares = support_shares(df, bootstrap, strengths=strengths, numbers=numbers) if bootstrap else None
     if shares is not None:
-        for s in STRENGTHS:
+        for s in strengths:
             for f, h in zip(out[s], shares[s]):
                 f.support, f.data_verdict = float(h), f.verdict
                 if f.verdict != NOT_ENOUGH and (1.0 - SURE) < h < SURE:
                     f.verdict = UNDECIDED
-    out["yield"] = [_renamed(f) for f in out["yield"]]
+    if "yield" in out:
+        out["yield"] = [_renamed(f) for f in out["yield"]]
     return out
 
 

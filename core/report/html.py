@@ -66,8 +66,21 @@ def _parts_html(f: Finding) -> str:
         or _e(f.value)
 
 
-def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -> str:
+def _readings_html(readings: dict, strength: str, number: int, verdict: str) -> str:
+    """The verdict again under each reading of this strength (rockcd.core.report.robust), bold where it differs."""
+    parts = []
+    for r in readings.values():
+        f = r["findings"].get(number)
+        if r["strength"] != strength or f is None:
+            continue
+        text = f"{r['label']}: {f.verdict}" + (f" ({f.support:.0%})" if f.support is not None else "")
+        parts.append(f"<b>{_e(text)}</b>" if f.verdict != verdict else _e(text))
+    return ("<br><span class='note'>" + "; ".join(parts) + "</span>") if parts else ""
+
+
+def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int, readings: dict | None = None) -> str:
     peak, yld = both["peak"], both["yield"]
+    readings = readings or {}
     rows = []
     spreads = {s: spread_texts(strength_view(df, s)) for s in ("peak", "yield")}   # once, not per finding
     for fp, fy in zip(peak, yld):
@@ -76,9 +89,11 @@ def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -
         spread_y = spreads["yield"][fy.number].replace(
             "sigma_c_over_Cn", "sigma_y_over_Cn").replace("Z_star", "Z_y").replace("share_before_tc", "share_before_ty")
         rows.append(f"<tr><td>{fp.number}</td><td class='l'><b>Finding {fp.number}.</b> {_e(fp.claim)}</td>"
-                    f"<td class='l {cy}'><b>{_e(fy.verdict)}</b>{_support_html(fy)}</td><td class='l'>{_parts_html(fy)}"
+                    f"<td class='l {cy}'><b>{_e(fy.verdict)}</b>{_support_html(fy)}"
+                    f"{_readings_html(readings, 'yield', fy.number, fy.verdict)}</td><td class='l'>{_parts_html(fy)}"
                     f"<br><span class='note'>spread: {_e(spread_y)}</span></td>"
-                    f"<td class='l {cp}'><b>{_e(fp.verdict)}</b>{_support_html(fp)}</td><td class='l'>{_parts_html(fp)}"
+                    f"<td class='l {cp}'><b>{_e(fp.verdict)}</b>{_support_html(fp)}"
+                    f"{_readings_html(readings, 'peak', fp.number, fp.verdict)}</td><td class='l'>{_parts_html(fp)}"
                     + (f"<br><b>{_e(fp.censored_text)}</b>" if fp.censored_text else "")
                     + f"<br><span class='note'>spread: {_e(spread)}</span></td>"
                     f"<td class='l note'>{_e(fp.rule)}</td></tr>")
@@ -97,7 +112,10 @@ def _findings_html(both: dict, df: pd.DataFrame, n_cases: int, n_flagged: int) -
             f"sample seeds are resampled {BOOTSTRAP} times (a bootstrap within each (η, θ) point) and the verdict "
             f"stands only where at least {SURE:.0%} of the resamples agree with it; else it is undecided (the data's "
             "own verdict and the support are given). Beside each verdict: the 95 % interval of the deciding "
-            "quantity's mean over the replicates.</p>")
+            "quantity's mean over the replicates. Under each verdict, in grey, the verdict again with the rule that "
+            "read the strength moved: σ_y at 0.85 and 1.15 × the yield offset, σ_c with each near miss of the "
+            "collapse rule read as the collapse (bold where the verdict changes: it depends on that rule, not only "
+            "on the samples; docs/paper_study.md).</p>")
     return (head + "<table><tr><th>#</th><th class='l'>finding (docs/model.md §6)</th><th class='l'>on σ_y</th>"
             "<th class='l'>the numbers (yield)</th><th class='l'>on σ_c</th><th class='l'>the numbers (peak)</th>"
             "<th class='l'>rule and threshold</th></tr>" + "".join(rows) + "</table>")
@@ -131,7 +149,7 @@ def near_missed(df: pd.DataFrame) -> int:
     return int((df["sigma_c_over_Cn"].astype(float) > (1.0 + MOVED) * there).sum())
 
 
-def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -> str:
+def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path, readings: dict | None = None) -> str:
     df = res.df
     n_flagged = int((df["flags"].fillna("") != "").sum()) if "flags" in df else 0
     now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
@@ -160,7 +178,7 @@ def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path) -
                    "sigma_c_near_miss of strength.csv; <code>rockcd check</code> case by case (docs/run.md, "
                    "'Failure').</p>")
     out.append("<h2 id='findings'>Findings of the paper (docs/model.md §6)</h2>")
-    out.append(_findings_html(both, df, len(df), n_flagged))
+    out.append(_findings_html(both, df, len(df), n_flagged, readings or {}))
     out.append("<h2>Figures</h2>")
     for name in FIGURES:
         png, notes = figs[name]

@@ -109,10 +109,13 @@ def _check_fields(cf, sample) -> dict:
     try:
         c = check_case(cf, diameter=None if sample is None else float(sample.diameter))
     except Exception as exc:  # noqa: BLE001 - a re-read must not hide the rest of the case
-        return {"sigma_y_offset_spread": math.nan, "sigma_y_offset_lost": False, "sigma_c_near_miss": math.nan,
+        return {"sigma_y_offset_spread": math.nan, "sigma_y_offset_lost": False, "sigma_y_offset_low": math.nan,
+                "sigma_y_offset_high": math.nan, "sigma_c_near_miss": math.nan,
                 "check_error": f"{type(exc).__name__}: {exc}"}
-    m = c.near_miss
-    return {"sigma_y_offset_spread": c.yield_offsets.spread, "sigma_y_offset_lost": bool(c.yield_offsets.lost_yield),
+    m, r = c.near_miss, c.yield_offsets
+    low, high = r.values[0], r.values[-1]       # the probes at (1 -/+ DEFAULT_SHARE) x the offset, the own between
+    return {"sigma_y_offset_spread": r.spread, "sigma_y_offset_lost": bool(r.lost_yield),
+            "sigma_y_offset_low": low, "sigma_y_offset_high": high,
             "sigma_c_near_miss": math.nan if m is None else m.sigma_c_there}
 
 

@@ -12,6 +12,7 @@ from rockcd.core.files import atomic_write_text, json_text
 from rockcd.core.report.figures import (fig_coordination, fig_energy_evolution, fig_energy_totals,
                                         fig_failure_patterns, fig_replicates, fig_samples, fig_strength)
 from rockcd.core.report.findings import evaluate
+from rockcd.core.report.robust import judge_readings
 from rockcd.core.report.html import page
 from rockcd.core.report.load import load_results
 from rockcd.core.report.tables import tables as make_tables
@@ -43,6 +44,7 @@ def make_report(results_dir: str | Path) -> Path:
     for name, t in tables.items():
         _csv(t, report_dir / f"{name}.csv")
     both = evaluate(df)                 # every finding on the peak and on the yield strength
+    readings = judge_readings(df)       # and again with the rules that read the strengths moved
     findings = both["peak"]
     makers = {
         "samples": lambda: fig_samples(res),
@@ -65,10 +67,12 @@ def make_report(results_dir: str | Path) -> Path:
         "problems": res.problems,
         "findings": [f.to_dict() for f in findings],
         "findings_yield": [f.to_dict() for f in both["yield"]],
+        "readings": {k: {"strength": r["strength"], "label": r["label"], "moved": r["moved"], "lost": r["lost"],
+                         "findings": [f.to_dict() for f in r["findings"].values()]} for k, r in readings.items()},
         "figure_notes": {k: v[1] for k, v in figs.items()},
     }
     atomic_write_text(report_dir / "findings.json", json_text(summary, indent=2, default=str) + "\n")
     index = report_dir / "index.html"
-    atomic_write_text(index, page(res, both, figs, tables, report_dir))
+    atomic_write_text(index, page(res, both, figs, tables, report_dir, readings))
     return index
 
