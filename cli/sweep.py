@@ -57,6 +57,15 @@ def report(results_dir):
         index = make_report(results_dir)
         written = json.loads((index.parent / "findings.json").read_text(encoding="utf-8"))
     click.echo(f"report written: {index}")
+    base = {"peak": {f["number"]: f["verdict"] for f in written["findings"]},
+            "yield": {f["number"]: f["verdict"] for f in written["findings_yield"]}}
+    for r in written.get("readings", {}).values():   # verdicts that depend on a rule that reads the strength
+        what = "sigma_c" if r["strength"] == "peak" else "sigma_y"
+        for f in r["findings"]:
+            was = base[r["strength"]].get(f["number"])
+            if was is not None and f["verdict"] != was:
+                click.echo(f"depends   finding {f['number']} on {what}: {was}, but {f['verdict']} with the "
+                           f"{r['label'].replace('×', 'x')} (the page's grey verdicts)")
     problems = written["problems"]
     if problems:   # missing, unreadable or foreign case files: listed in the page, and said here
         click.echo(f"{len(problems)} of {written['n_expected']} cases left out (listed in the report):")

@@ -365,3 +365,30 @@ def test_the_report_page_and_findings_json_carry_the_readings(ci_report):
     assert "<b>yield offset × 1.15: not supported</b>" in _readings_html(readings, "yield", 3, "supported")
     assert "<b>" not in _readings_html(readings, "yield", 3, "not supported")      # the same verdict: not bold
     assert _readings_html(readings, "peak", 3, "supported") == ""
+
+
+def test_rockcd_report_names_the_verdicts_that_depend_on_a_rule(tmp_path, monkeypatch):
+    import json
+
+    import rockcd.core.report as report_mod
+    from rockcd.cli.sweep import report
+
+    def fake(results_dir):
+        (tmp_path / "report").mkdir(exist_ok=True)
+        (tmp_path / "report" / "findings.json").write_text(json.dumps({
+            "problems": [], "n_expected": 1,
+            "findings": [{"number": 3, "verdict": "undecided"}],
+            "findings_yield": [{"number": 3, "verdict": "supported"}, {"number": 4, "verdict": "supported"}],
+            "readings": {"yield_high": {"strength": "yield", "label": "yield offset × 1.15",
+                                        "findings": [{"number": 3, "verdict": "not supported"},
+                                                     {"number": 4, "verdict": "supported"}]},
+                         "peak_near_miss": {"strength": "peak", "label": "near misses read as collapses",
+                                            "findings": [{"number": 3, "verdict": "undecided"}]}}}))
+        return tmp_path / "report" / "index.html"
+
+    monkeypatch.setattr(report_mod, "make_report", fake)
+    res = CliRunner().invoke(report, [str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    lines = [line for line in res.output.splitlines() if line.startswith("depends")]
+    assert lines == ["depends   finding 3 on sigma_y: supported, but not supported with the yield offset x 1.15 "
+                     "(the page's grey verdicts)"]
