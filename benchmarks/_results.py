@@ -52,6 +52,16 @@ def append_rows(path, rows: list[dict]) -> Path:
     return path
 
 
+def emit(rows: list[dict], name: str, write: bool = True) -> None:
+    """Print each row as one JSON line and, if ``write``, append them to results/NAME."""
+    import json
+
+    for r in rows:
+        print(json.dumps(r, ensure_ascii=False), flush=True)
+    if write:
+        append_rows(RESULTS / name, rows)
+
+
 def machine() -> str:
     """The CPU model (/proc/cpuinfo's "model name"), else what platform knows: the machine a row was measured on."""
     try:

@@ -20,11 +20,10 @@ docs/paper_study.md quotes them (block rule-verdicts, benchmarks/doc_numbers.py)
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
-from _results import RESULTS, append_rows, machine
+from _results import emit, machine
 from rockcd.core.config.case import RESULTS_VERSION
 from rockcd.core.report.findings import evaluate
 from rockcd.core.report.load import load_results
@@ -57,10 +56,7 @@ def main() -> None:
     ap.add_argument("--no-csv", action="store_true", help="print only")
     a = ap.parse_args()
     rows = [r for d in a.results for r in study(d)]
-    for r in rows:
-        print(json.dumps(r, ensure_ascii=False), flush=True)
-    if not a.no_csv:
-        append_rows(RESULTS / "rule_verdicts.csv", rows)
+    emit(rows, "rule_verdicts.csv", write=not a.no_csv)
 
 
 if __name__ == "__main__":

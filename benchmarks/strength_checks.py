@@ -22,12 +22,11 @@ them (block strength-checks, benchmarks/doc_numbers.py).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
 
-from _results import RESULTS, append_rows
+from _results import emit
 from rockcd.core.case_io import CaseFile
 from rockcd.core.check import MOVED, check_case
 from rockcd.core.config.case import RESULTS_VERSION
@@ -80,10 +79,7 @@ def main() -> None:
     ap.add_argument("--no-csv", action="store_true", help="print only")
     a = ap.parse_args()
     rows = [study(d, a.probe) for d in a.results]
-    for r in rows:
-        print(json.dumps(r, ensure_ascii=False), flush=True)
-    if not a.no_csv:
-        append_rows(RESULTS / "strength_checks.csv", rows)
+    emit(rows, "strength_checks.csv", write=not a.no_csv)
 
 
 if __name__ == "__main__":
