@@ -38,9 +38,10 @@ def _offsets(text: str | None):
                                       "near miss of the collapse rule")
 @click.option("--above", type=click.FloatRange(min=0, min_open=True), default=0.10, show_default=True,
               help="mark (*) and count the strengths that move by more than this share")
+@click.option("--marked", is_flag=True, help="print only the marked cases (and the counts)")
 @click.option("--csv", "csv_out", type=click.Path(dir_okay=False, path_type=Path),
-              help="also write the table as CSV (one row per case)")
-def check(paths, share, offsets, margin, above, csv_out):
+              help="also write the table as CSV (one row per case, every case)")
+def check(paths, share, offsets, margin, above, marked, csv_out):
     """How much each case's sigma_y and sigma_c depend on the rules that read them, from the stored series.
 
     PATHS: case files, or results directories (the cases their index.csv
@@ -78,9 +79,11 @@ def check(paths, share, offsets, margin, above, csv_out):
         r, m = c.yield_offsets, c.near_miss
         ys = "  ".join(f"{o:g}: {'NaN' if math.isnan(v) else f'{v:.4f}'}" for o, v in zip(r.offsets, r.values))
         lost = ", no yield point at some offset" if r.lost_yield else ""
-        near = (f"near miss at {1e3 * m.travel:.3g} mm of travel ({100 * m.ratio:.0f} % of the peak), a collapse there "
+        near = (f"near miss at {1e3 * m.travel:.3g} mm of travel ({100 * m.ratio:.1f} % of the peak), a collapse there "
                 f"reads {m.sigma_c_there:.4f}" if m is not None else "no near miss")
         mark = "*" if c.sigma_y_moves(above) or c.sigma_c_moves(above) else " "
+        if marked and mark != "*":
+            continue
         click.echo(f"{mark} {r.case:32s} eta {r.eta:g} theta {r.theta:g} seed {r.seed}")
         click.echo(f"    sigma_y/C_n at offset {ys}  spread {_pct(r.spread)}{lost}")
         click.echo(f"    sigma_c/C_n {c.sigma_c:.4f}  {near}")

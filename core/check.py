@@ -44,7 +44,7 @@ class CaseCheck:
         m = self.near_miss
         if self.sigma_c_moves(above):
             out.append(f"sigma_c/C_n {m.sigma_c:.4g} rests on a near miss of the collapse rule: at "
-                       f"{1e3 * m.travel:.3g} mm of travel the reaction fell to {100 * m.ratio:.0f} % of its peak "
+                       f"{1e3 * m.travel:.3g} mm of travel the reaction fell to {100 * m.ratio:.1f} % of its peak "
                        f"(the rule fires below {100 * (1 - FAILURE_DROP):.0f} %) and recovered; a collapse there "
                        f"reads {m.sigma_c_there:.4g} (docs/run.md, 'Loading and the failure rule')")
         return out

@@ -128,6 +128,20 @@ def test_cli_bad_options_are_named(ci_sweep, args, words):
     assert res.exit_code == 2 and words in res.output
 
 
+def test_cli_marked_prints_only_the_marked_cases(tmp_path):
+    from rockcd.core.case_io import write_case
+
+    cfg = load_case(None, TINY)
+    res = run_case(cfg, progress=False)
+    path = write_case(res, tmp_path / "c.h5")
+    every = CliRunner().invoke(cli, ["check", str(path)])
+    only = CliRunner().invoke(cli, ["check", str(path), "--marked"])
+    assert every.exit_code == only.exit_code == 0
+    marked = any(line.startswith("* ") for line in every.output.splitlines())
+    assert ("c " in only.output.split("1 case(s)")[0]) == marked     # the case line only when it is marked
+    assert "1 case(s)" in only.output
+
+
 def test_cli_missing_path_and_empty_directory(tmp_path):
     res = CliRunner().invoke(cli, ["check", str(tmp_path / "nope.h5")])
     assert res.exit_code == 1 and "no such file" in res.output
