@@ -1,4 +1,5 @@
-"""How much a finished case's yield strength depends on the offset rule's offset (``rockcd yield-offsets``).
+"""How much a finished case's yield strength depends on the offset rule's offset (the sigma_y half of
+``rockcd check``, rockcd.core.check; the sigma_c half is rockcd.core.near_miss).
 
 sigma_y is read by the offset rule (rockcd.core.measure.yield_point, docs/run.md "Two strengths") at
 u_off = ``loading.yield_offset`` x delta_c. On a smooth force-travel curve a nearby offset moves it
@@ -25,7 +26,7 @@ from rockcd.core.config import CaseConfig
 from rockcd.core.measure import yield_fields
 
 DEFAULT_SHARE = 0.15   # default probes: the run's own offset times 1 - DEFAULT_SHARE and 1 + DEFAULT_SHARE
-MOVED = 0.10           # a sigma_y that moves by more than this share at a probe is shown as depending on the offset
+MOVED = 0.10           # a strength that moves by more than this share under a reading is shown as depending on its rule
 
 
 @dataclass(frozen=True)
