@@ -361,8 +361,8 @@ def block_studies() -> str:
 def block_strength_checks() -> str:
     """Per study: sigma_y read again at the offset moved by the probe share either way, and sigma_c against the
     collapse rule's near misses (benchmarks/strength_checks.py)."""
-    order = ("paper", "paper_replicates", "resolution_1600_force", "resolution_d4_unscaled_force",
-             "resolution_3200_velocity")
+    order = ("paper", "paper_replicates", "paper_linear", "paper_mohr_coulomb", "paper_force", "resolution_1600_force",
+             "resolution_d4_unscaled_force", "resolution_3200_velocity")
     rows = sorted(newest(read("strength_checks.csv"), "study"),
                   key=lambda r: (order.index(r["study"]) if r["study"] in order else len(order), r["study"]))
     head = ("| study | cells | loading | cases with a σ_y | median spread | largest | above 10 % | no σ_y at a "
@@ -391,7 +391,7 @@ def block_rule_verdicts() -> str:
     near misses of the collapse rule read as collapses (sigma_c), the yield offset -/+ 15 % (sigma_y)
     (benchmarks/rule_verdicts.py)."""
     rows = newest(read("rule_verdicts.csv"), "study", "strength", "reading", "finding")
-    order = ("paper", "paper_replicates")
+    order = ("paper", "paper_replicates", "paper_linear", "paper_mohr_coulomb", "paper_force")
     rows.sort(key=lambda r: (order.index(r["study"]) if r["study"] in order else len(order), r["strength"] != "sigma_c",
                              str(r["reading"]), r["finding"]))
 
