@@ -41,7 +41,38 @@ def sweep(config, overrides, force, dry_run, as_json, n_jobs, out_dir, progress)
         click.echo(json_text(report.to_dict(), sort_keys=True))
     else:
         click.echo(report.text())
+        if not dry_run:
+            line = _caution_line(cfg.execution.out_dir)
+            if line:
+                click.echo(line)
     sys.exit(report.exit_code)
+
+
+def _caution_line(out_dir) -> str | None:
+    """How many of the study's finished cases have a strength that moves with the rule reading it
+    (rockcd.core.check); None when none does, or when the results cannot be read for it."""
+    from rockcd.core.case_io import CaseFile
+    from rockcd.core.check import check_case
+    from rockcd.core.yield_offset import case_files
+
+    try:
+        files, _ = case_files([out_dir])
+    except (OSError, ValueError):
+        return None
+    n_y = n_c = 0
+    for f in files:
+        try:
+            with CaseFile(f) as cf:
+                c = check_case(cf)
+        except Exception:  # noqa: BLE001 - a case that cannot be read again is the report's to name, not this line's
+            continue
+        n_y += c.sigma_y_moves()
+        n_c += c.sigma_c_moves()
+    if not (n_y or n_c):
+        return None
+    return (f"caution   of the {len(files)} finished cases, {n_y} have a sigma_y that moves with the yield offset "
+            f"and {n_c} a sigma_c that rests on a near miss of the collapse rule: rockcd check {out_dir} --marked "
+            "(docs/run.md, 'Two strengths')")
 
 
 @click.command()

@@ -406,3 +406,22 @@ def test_rockcd_report_names_the_verdicts_that_depend_on_a_rule(tmp_path, monkey
     lines = [line for line in res.output.splitlines() if line.startswith("depends")]
     assert lines == ["depends   finding 3 on sigma_y: supported, but not supported with the yield offset x 1.15 "
                      "(the page's grey verdicts)"]
+
+
+def test_rockcd_sweep_ends_with_the_count_rockcd_check_gives(ci_sweep):
+    from rockcd.cli.sweep import _caution_line
+    from rockcd.core.case_io import CaseFile
+    from rockcd.core.check import check_case
+
+    _, out, _ = ci_sweep
+    checks = []
+    for f in case_files([out])[0]:
+        with CaseFile(f) as cf:
+            checks.append(check_case(cf))
+    n_y, n_c = sum(c.sigma_y_moves() for c in checks), sum(c.sigma_c_moves() for c in checks)
+    line = _caution_line(out)
+    if n_y or n_c:
+        assert f"{n_y} have a sigma_y" in line and f"{n_c} a sigma_c" in line
+    else:
+        assert line is None
+    assert _caution_line(out / "no-such-folder") is None
