@@ -15,6 +15,7 @@ from rockcd.core.report.figures import FIGURES
 from rockcd.core.report.findings import (BOOTSTRAP, NOT_ENOUGH, NOT_SUPPORTED, SURE, SUPPORTED, UNDECIDED, Finding,
                                          spread_texts, strength_view)
 from rockcd.core.report.load import Results
+from rockcd.core.report.robust import near_miss_mask, offset_moved_mask
 from rockcd.core.report.tables import TABLES
 from rockcd.core.check import MOVED
 from rockcd.core.near_miss import MARGIN
@@ -135,18 +136,12 @@ _CAPTIONS = {
 
 def offset_moved(df: pd.DataFrame) -> int:
     """Cases whose sigma_y moves by more than MOVED, or is lost, at the probe offsets (report/load.py)."""
-    if "sigma_y_offset_spread" not in df:
-        return 0
-    lost = df["sigma_y_offset_lost"].fillna(False).astype(bool) if "sigma_y_offset_lost" in df else False
-    return int(((df["sigma_y_offset_spread"].astype(float) > MOVED) | lost).sum())
+    return int(offset_moved_mask(df).sum())
 
 
 def near_missed(df: pd.DataFrame) -> int:
     """Cases whose sigma_c a near miss of the collapse rule would read more than MOVED lower (report/load.py)."""
-    if "sigma_c_near_miss" not in df or "sigma_c_over_Cn" not in df:
-        return 0
-    there = df["sigma_c_near_miss"].astype(float)
-    return int((df["sigma_c_over_Cn"].astype(float) > (1.0 + MOVED) * there).sum())
+    return int(near_miss_mask(df).sum())
 
 
 def page(res: Results, both: dict, figs: dict, tables: dict, report_dir: Path, readings: dict | None = None) -> str:

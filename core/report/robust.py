@@ -27,6 +27,23 @@ READINGS = {
 }
 
 
+def offset_moved_mask(df: pd.DataFrame) -> np.ndarray:
+    """(len(df),) True where sigma_y moves by more than MOVED, or is lost, at the probe offsets (False where the
+    table has no such columns): CaseCheck.sigma_y_moves on the report's table."""
+    if "sigma_y_offset_spread" not in df:
+        return np.zeros(len(df), bool)
+    lost = df["sigma_y_offset_lost"].fillna(False).astype(bool) if "sigma_y_offset_lost" in df else False
+    return np.asarray((df["sigma_y_offset_spread"].astype(float) > MOVED) | lost, bool)
+
+
+def near_miss_mask(df: pd.DataFrame) -> np.ndarray:
+    """(len(df),) True where sigma_c reads more than MOVED above the sigma_c of its near miss (False where the
+    table has no such columns): CaseCheck.sigma_c_moves on the report's table."""
+    if "sigma_c_near_miss" not in df or "sigma_c_over_Cn" not in df:
+        return np.zeros(len(df), bool)
+    return (df["sigma_c_over_Cn"].astype(float) > (1.0 + MOVED) * df["sigma_c_near_miss"].astype(float)).to_numpy()
+
+
 def reading_tables(df: pd.DataFrame) -> dict[str, tuple[pd.DataFrame, int, int]]:
     """Each reading's per-case table, with how many values it moved and how many it left without a value;
     {} when the table has no such columns (a report of cases without stored curves)."""
@@ -40,10 +57,9 @@ def reading_tables(df: pd.DataFrame) -> dict[str, tuple[pd.DataFrame, int, int]]
             lost = int((alt["sigma_y_over_Cn"].isna() & df["sigma_y_over_Cn"].notna()).sum())
             out[key] = (alt, moved, lost)
     if "sigma_c_near_miss" in df.columns:
-        there = df["sigma_c_near_miss"].astype(float)
-        moved = (df["sigma_c_over_Cn"].astype(float) > (1.0 + MOVED) * there).to_numpy()
+        moved = near_miss_mask(df)
         alt = df.copy()
-        alt.loc[moved, "sigma_c_over_Cn"] = there[moved]
+        alt.loc[moved, "sigma_c_over_Cn"] = df["sigma_c_near_miss"].astype(float)[moved]
         out["peak_near_miss"] = (alt, int(moved.sum()), 0)
     return out
 
