@@ -21,6 +21,7 @@ import numpy as np
 from rockcd.core.config import CaseConfig
 from rockcd.core.failure import FAILURE_DROP
 from rockcd.core.measure import PLATEAU_TOL, SMOOTH_TRAVEL, peak_fields, reaction_curve
+from rockcd.core.yield_offset import same_reading
 
 MARGIN = 0.05     # a dip below (1 - FAILURE_DROP + MARGIN) of the running peak is a near miss
 
@@ -69,7 +70,7 @@ def near_miss_of_series(cfg: CaseConfig, columns: list, series: np.ndarray, s: d
         return fields["sigma_c_over_Cn"]
 
     own = sigma_at(t_fail, s["failure_rule"])
-    if own != s["sigma_c_over_Cn"]:
+    if not same_reading(own, float(s["sigma_c_over_Cn"])):
         raise ValueError(f"{where}: sigma_c read again at the run's own collapse ({own!r} C_n) is not the summary's "
                          f"({s['sigma_c_over_Cn']!r}): the series is not the curve the run read it on")
     t, u = rows[:, col["time"]], rows[:, col["disp"]]
@@ -84,16 +85,11 @@ def near_miss_of_series(cfg: CaseConfig, columns: list, series: np.ndarray, s: d
     k_fail = int(np.nonzero(t <= t_fail)[0][-1])
     floor = 1e-3 * cfg.material.cn * diameter
     close = armed & (peak > floor) & (F < (1.0 - FAILURE_DROP + margin) * peak)
-    for k in np.flatnonzero(close[:k_fail]):
-        if F[k + 1:k_fail + 1].max(initial=-np.inf) >= peak[k]:   # it recovered to a new peak before the collapse
-            return NearMiss(ratio=float(F[k] / peak[k]), travel=float(u[k]), time=float(t[k]),
-                            sigma_c_there=float(sigma_at(float(t[k]), "drop")), sigma_c=float(sigma_c))
-    return None
-
-
-def near_miss_of(cf, margin: float = MARGIN, diameter: float | None = None) -> NearMiss | None:
-    """:func:`near_miss_of_series` of an open CaseFile (rockcd.core.case_io)."""
-    from rockcd.core.yield_offset import stored_series
-
-    cfg, columns, series, diameter = stored_series(cf, diameter)
-    return near_miss_of_series(cfg, columns, series, cf.summary, diameter, cf.n_bonds, margin)
+    # the largest reaction after each row, up to the collapse: a dip recovered if it reaches the peak again
+    later = np.append(np.maximum.accumulate(F[k_fail:0:-1])[::-1], -np.inf)[:k_fail]
+    hit = np.flatnonzero(close[:k_fail] & (later >= peak[:k_fail]))
+    if not hit.size:
+        return None
+    k = int(hit[0])
+    return NearMiss(ratio=float(F[k] / peak[k]), travel=float(u[k]), time=float(t[k]),
+                    sigma_c_there=float(sigma_at(float(t[k]), "drop")), sigma_c=float(sigma_c))

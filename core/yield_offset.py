@@ -64,6 +64,17 @@ class OffsetRead:
         return self.own > 0 and any(math.isnan(v) for v in self.values)
 
 
+REREAD_RTOL = 1e-12   # a re-read equals the summary's value within this (the same arithmetic on another CPU or numpy)
+
+
+def same_reading(mine: float, reported: float) -> bool:
+    """Whether a strength read again from the stored curve is the summary's (both NaN, or equal within
+    REREAD_RTOL): the check that the curve is the one the run read it on."""
+    if math.isnan(mine) or math.isnan(reported):
+        return math.isnan(mine) and math.isnan(reported)
+    return math.isclose(mine, reported, rel_tol=REREAD_RTOL, abs_tol=0.0)
+
+
 def probe_offsets(own: float, share: float = DEFAULT_SHARE) -> tuple[float, float, float]:
     """The run's own offset and the two at (1 -/+ share) of it."""
     if not 0 < share < 1:
@@ -79,22 +90,9 @@ def read_offsets(path, offsets=None, share: float = DEFAULT_SHARE) -> OffsetRead
     from rockcd.core.case_io import CaseFile
 
     with CaseFile(path) as cf:
-        return offsets_of(cf, offsets, share)
-
-
-def offsets_of(cf, offsets=None, share: float = DEFAULT_SHARE, diameter: float | None = None) -> OffsetRead:
-    """:func:`read_offsets` of an open CaseFile (``diameter``: the sample's, when the caller has loaded
-    it already; else it is read from the file)."""
-    cfg, columns, series, diameter = stored_series(cf, diameter)
-    return offsets_of_series(cfg, columns, series, cf.summary, diameter, offsets, share, name=Path(cf.path).stem,
-                             where=str(cf.path))
-
-
-def offsets_of_run(result, offsets=None, share: float = DEFAULT_SHARE) -> OffsetRead:
-    """:func:`read_offsets` of a run in memory (a rockcd.core.result.CaseResult, as `rockcd run` holds it)."""
-    check_series_source(result.config, "the run")
-    return offsets_of_series(result.config, list(result.columns), result.series, result.summary,
-                             float(result.sample.diameter), offsets, share, name="run")
+        cfg, columns, series, diameter = stored_series(cf)
+        return offsets_of_series(cfg, columns, series, cf.summary, diameter, offsets, share,
+                                 name=Path(cf.path).stem, where=str(cf.path))
 
 
 def check_series_source(cfg: CaseConfig, where) -> None:
@@ -132,7 +130,7 @@ def offsets_of_series(cfg: CaseConfig, columns: list, series: np.ndarray, s: dic
                         int(s["n_cells"]), wanted)
     reported = float(s["sigma_y_over_Cn"]) if s.get("sigma_y_over_Cn") is not None else math.nan
     mine = values[wanted.index(own)]
-    if not ((math.isnan(mine) and math.isnan(reported)) or mine == reported):
+    if not same_reading(mine, reported):
         raise ValueError(f"{where or name}: sigma_y read again at the run's own offset ({mine!r} C_n) is not the "
                          f"summary's ({reported!r}): the file was written by another version of the yield rule")
     return OffsetRead(case=name, eta=float(cfg.sample.eta), theta=float(cfg.loading.theta),
