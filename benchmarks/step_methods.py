@@ -92,6 +92,34 @@ class Step:
         return float(np.abs(F).max() / max(np.abs(r).max(), 1e-300))
 
 
+def _direction_rows(s: Step, r, u, F):
+    """The generalised-Jacobian split of a Newton step on the natural map: (inside, d, I, rhs). Rows at a
+    bound are put onto it (d = -F, a lagged friction bound); the rows inside, I, are left to the bodies'
+    system with its right-hand side rhs = -(diag W_II F_I + W_IO d_O)."""
+    A, T0, muT = s.law[:, 0], s.law[:, 1], s.law[:, 2]
+    R, U = r.reshape(-1, 2), u.reshape(-1, 2)
+    zn = R[:, 0] + A - (U[:, 0] - s.b[:, 0]) / s.w[:, 0]
+    T = T0 + muT * np.maximum(R[:, 0], 0.0)
+    y = R[:, 1] - (U[:, 1] - s.b[:, 1]) / s.w[:, 1]
+    inside = np.column_stack([zn > 0.0, np.abs(y) < T]).reshape(-1)
+    Ff = F.reshape(-1)
+    d = np.zeros_like(r)
+    out = ~inside
+    d[out] = -Ff[out]
+    I = np.flatnonzero(inside)
+    rhs = -(s.w.reshape(-1)[I] * Ff[I]) - (s.W[I][:, out] @ d[out]) if I.size else np.zeros(0)
+    return inside, d, I, rhs
+
+
+def _bodies_system(s: Step, I, D, rhs):
+    """(W_II + diag D) d_I = rhs through the bodies' space (Woodbury): (HI, K, y1, g) with K the SPD matrix
+    Lambda^-1 + H_I D^-1 H_I^T; then d_I = y1 - H_I^T K^-1 g / D."""
+    HI = s.Hr[:, I]
+    K = (sparse.diags(1.0 / s.lam) + HI @ sparse.diags(1.0 / D) @ HI.T).tocsc()
+    y1 = rhs / D
+    return HI, K, y1, HI @ y1
+
+
 def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptive: bool = False,
            fallback: int = 0, pcg: int = 0, pre: int = 0) -> dict:
     """NSN from the warm start. adaptive: the proximal term shrinks with the residual (eps * error / error_0,
@@ -108,7 +136,6 @@ def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptiv
                                         acceleration="momentum", law=s.law, target=s.b)
     F, u = s.residual(r)
     theta = 0.5 * float(np.sum(F * F))
-    A, T0, muT = s.law[:, 0], s.law[:, 1], s.law[:, 2]
     wflat = s.w.reshape(-1)
     prev_in = None
     changes, lengths, factor_s = [], [], 0.0
@@ -120,29 +147,15 @@ def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptiv
         if s.error(r, F) <= target:
             why = "target"
             break
-        R = r.reshape(-1, 2)
-        U = u.reshape(-1, 2)
-        zn = R[:, 0] + A - (U[:, 0] - s.b[:, 0]) / s.w[:, 0]
-        T = T0 + muT * np.maximum(R[:, 0], 0.0)
-        y = R[:, 1] - (U[:, 1] - s.b[:, 1]) / s.w[:, 1]
-        inside = np.column_stack([zn > 0.0, np.abs(y) < T]).reshape(-1)
+        inside, d, I, rhs = _direction_rows(s, r, u, F)
         if prev_in is not None:
             changes.append(int(np.count_nonzero(inside != prev_in)))
         prev_in = inside
-        Ff = F.reshape(-1)
-        d = np.zeros_like(r)
-        out = ~inside
-        d[out] = -Ff[out]                        # rows at a bound: onto the bound (a lagged friction bound)
-        I = np.flatnonzero(inside)
         if I.size:
-            rhs = -(wflat[I] * Ff[I]) - (s.W[I][:, out] @ d[out])
             e_k = eps * min(1.0, s.error(r, F) / start_error) if adaptive else eps
             D = e_k * wflat[I]                   # the proximal term eps diag(W_II)
-            HI = s.Hr[:, I]
             tf = time.perf_counter()
-            K = (sparse.diags(1.0 / s.lam) + HI @ sparse.diags(1.0 / D) @ HI.T).tocsc()
-            y1 = rhs / D
-            g = HI @ y1
+            HI, K, y1, g = _bodies_system(s, I, D, rhs)
             if pcg == 0 or refactor:
                 lu = _factor(K)
                 n_factor += 1
@@ -186,7 +199,8 @@ def newton(s: Step, target: float, eps: float, max_iter: int = MAX_ITER, adaptiv
             + (f" pcg={pcg}" if pcg else "") + (f" pre={pre}" if pre else ""))
     return {"method": name, "iterations": it, "nsgs_sweeps": sweeps, "factorizations": n_factor,
             "cg_iterations": cg_its, "stop": why, "time_s": round(wall, 4),
-            "factor_s": round(factor_s, 4),   # the bodies' system: assembly, factorization or CG, solves "start_residual": start_error, "law_residual": s.error(r, F),
+            # factor_s: the bodies' system's linear algebra (assembly, factorization or CG, solves)
+            "factor_s": round(factor_s, 4), "start_residual": start_error, "law_residual": s.error(r, F),
             "median_step_length": float(np.median(lengths)) if lengths else None,
             "median_state_changes": float(np.median(changes)) if changes else None,
             "rows": int(r.size)}
@@ -348,8 +362,6 @@ def tnn_amg(s: Step, target: float, nu: int, kappa: float, cg_its: int, levels: 
                                shape=(3 * len(inv_mass), 3 * n_agg))
     P0 = (E.T @ P0full).tocsr()
     P0 = P0[:, np.flatnonzero(np.asarray(abs(P0).sum(axis=0)).ravel() > 0)]
-    A, T0 = s.law[:, 0], s.law[:, 1]
-    muT = s.law[:, 2]
     wflat = s.w.reshape(-1)
     r = s.r0.copy()
     sweeps, cycles, accepted, products, cg_total, la_s, sweep_s = 0, 0, 0, 0, 0, 0.0, 0.0
@@ -370,23 +382,11 @@ def tnn_amg(s: Step, target: float, nu: int, kappa: float, cg_its: int, levels: 
         if cg_its == 0:                        # the baseline: the same sweeps, called nu at a time, no correction
             continue
         tl = time.perf_counter()
-        R, U = r.reshape(-1, 2), u.reshape(-1, 2)
-        zn = R[:, 0] + A - (U[:, 0] - s.b[:, 0]) / s.w[:, 0]
-        T = T0 + muT * np.maximum(R[:, 0], 0.0)
-        y = R[:, 1] - (U[:, 1] - s.b[:, 1]) / s.w[:, 1]
-        inside = np.column_stack([zn > 0.0, np.abs(y) < T]).reshape(-1)
-        Ff = F.reshape(-1)
-        d = np.zeros_like(r)
-        out = ~inside
-        d[out] = -Ff[out]
-        I = np.flatnonzero(inside)
+        _, d, I, rhs = _direction_rows(s, r, u, F)
         if I.size:
-            rhs = -(wflat[I] * Ff[I]) - (s.W[I][:, out] @ d[out])
             D = kappa * wflat[I]
-            HI = s.Hr[:, I]
-            K = (sparse.diags(1.0 / s.lam) + HI @ sparse.diags(1.0 / D) @ HI.T).tocsr()
-            y1 = rhs / D
-            g = HI @ y1
+            HI, K, y1, g = _bodies_system(s, I, D, rhs)
+            K = K.tocsr()
             pre = TwoLevel(K, P0)
             its = [0]
             z, _ = cg(K, g, rtol=1e-12, maxiter=cg_its, M=LinearOperator(K.shape, pre.apply),
