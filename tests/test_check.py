@@ -425,3 +425,13 @@ def test_rockcd_sweep_ends_with_the_count_rockcd_check_gives(ci_sweep):
     else:
         assert line is None
     assert _caution_line(out / "no-such-folder") is None
+
+
+def test_the_check_commands_defaults_are_the_cores():
+    from rockcd.cli.check import check
+    from rockcd.core.check import MOVED
+    from rockcd.core.near_miss import MARGIN
+    from rockcd.core.yield_offset import DEFAULT_SHARE
+
+    defaults = {p.name: p.default for p in check.params}
+    assert defaults["share"] == DEFAULT_SHARE and defaults["margin"] == MARGIN and defaults["above"] == MOVED
